@@ -1,0 +1,99 @@
+/* ----------------------------------------------------------------------
+   tbbm: compute tbbm/atom
+
+   compute ID group tbbm/atom
+   columns: 1 damage ratio, 2 initial bonds, 3 intact bonds
+
+   Each bond is kept by one atom; both ends are counted by tallying to the
+   partner (often a ghost) and summing ghosts back by reverse comm.
+------------------------------------------------------------------------- */
+
+#include "compute_tbbm_atom.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "pair_tbbm.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+
+ComputeTBBMAtom::ComputeTBBMAtom(LAMMPS *lmp, int narg, char **arg) :
+    Compute(lmp, narg, arg), nmax(0), values(nullptr), pair(nullptr)
+{
+  if (narg != 3) error->all(FLERR, "compute tbbm/atom takes no arguments after the group");
+  peratom_flag = 1;
+  size_peratom_cols = 3;
+  comm_reverse = 2;
+}
+
+ComputeTBBMAtom::~ComputeTBBMAtom() { memory->destroy(values); }
+
+void ComputeTBBMAtom::init()
+{
+  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+  if (!pair) error->all(FLERR, "compute tbbm/atom requires pair_style tbbm");
+  pair->ensure_storage();
+}
+
+void ComputeTBBMAtom::compute_peratom()
+{
+  invoked_peratom = update->ntimestep;
+  if (atom->nmax > nmax) {
+    memory->destroy(values);
+    nmax = atom->nmax;
+    memory->create(values, nmax, 3, "tbbm/atom:values");
+    array_atom = values;
+  }
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  for (int i = 0; i < nall; i++) values[i][0] = values[i][1] = values[i][2] = 0.0;
+
+  int **ib;
+  double **db;
+  pair->bond_arrays(ib, db);
+  const int maxbond = pair->max_bonds();
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+      const double intact = ib[i][2 * k + 1] == tbbm::INTACT ? 1.0 : 0.0;
+      values[i][1] += 1.0;
+      values[i][2] += intact;
+      const int j = atom->map(ib[i][2 * k]);
+      if (j >= 0) {
+        values[j][1] += 1.0;
+        values[j][2] += intact;
+      }
+    }
+  comm->reverse_comm(this);
+
+  int *mask = atom->mask;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) {
+      values[i][0] = values[i][1] = values[i][2] = 0.0;
+      continue;
+    }
+    values[i][0] = values[i][1] > 0.0 ? (values[i][1] - values[i][2]) / values[i][1] : 0.0;
+  }
+}
+
+int ComputeTBBMAtom::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    buf[m++] = values[i][1];
+    buf[m++] = values[i][2];
+  }
+  return m;
+}
+
+void ComputeTBBMAtom::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int i = 0; i < n; i++) {
+    values[list[i]][1] += buf[m++];
+    values[list[i]][2] += buf[m++];
+  }
+}
+
+double ComputeTBBMAtom::memory_usage() { return (double) nmax * 3 * sizeof(double); }

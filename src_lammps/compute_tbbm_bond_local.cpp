@@ -1,0 +1,94 @@
+/* ----------------------------------------------------------------------
+   tbbm: compute tbbm/bond/local
+
+   compute ID group tbbm/bond/local
+   one row per bond kept by an atom of the group (broken bonds keep the
+   loads they had when they broke):
+     1 id_a  2 id_b  3 length  4 N (tension > 0)  5 shear force
+     6 twisting moment  7 bending moment (larger end)
+     8 tensile stress  9 shear stress  10 compressive stress
+     11 tensile strength  12 shear strength  13 compressive strength
+     14 state (0 intact, 1 tension, 2 shear, 3 compression, 4 flipped)
+------------------------------------------------------------------------- */
+
+#include "compute_tbbm_bond_local.h"
+
+#include "atom.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "pair_tbbm.h"
+#include "update.h"
+
+#include <cmath>
+
+using namespace LAMMPS_NS;
+using namespace tbbm;
+
+ComputeTBBMBondLocal::ComputeTBBMBondLocal(LAMMPS *lmp, int narg, char **arg) :
+    Compute(lmp, narg, arg), nmax(0), rows(nullptr), pair(nullptr)
+{
+  if (narg != 3) error->all(FLERR, "compute tbbm/bond/local takes no arguments after the group");
+  local_flag = 1;
+  size_local_cols = NCOLS;
+  size_local_rows = 0;
+}
+
+ComputeTBBMBondLocal::~ComputeTBBMBondLocal() { memory->destroy(rows); }
+
+void ComputeTBBMBondLocal::init()
+{
+  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+  if (!pair) error->all(FLERR, "compute tbbm/bond/local requires pair_style tbbm");
+  pair->ensure_storage();
+}
+
+void ComputeTBBMBondLocal::compute_local()
+{
+  invoked_local = update->ntimestep;
+  int **ib;
+  double **db;
+  pair->bond_arrays(ib, db);
+  const int maxbond = pair->max_bonds();
+  const double cs = pair->shear_factor();
+  int *mask = atom->mask;
+  tagint *tag = atom->tag;
+
+  int count = 0;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (mask[i] & groupbit)
+      for (int k = 0; k < maxbond && ib[i][2 * k]; k++) count++;
+  if (count > nmax) {
+    memory->destroy(rows);
+    nmax = count;
+    memory->create(rows, nmax, NCOLS, "tbbm/bond/local:rows");
+  }
+  array_local = rows;
+  size_local_rows = count;
+
+  int m = 0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+      const double *s = db[i] + k * slot::NVALUES;
+      const BeamStress st = beam_stress(s, cs);
+      double *r = rows[m++];
+      r[0] = tag[i];
+      r[1] = ib[i][2 * k];
+      r[2] = s[slot::LPREV];
+      r[3] = s[slot::N];
+      r[4] = beam_shear_force(s);
+      r[5] = std::fabs(s[slot::MA]);
+      r[6] = beam_bending_moment(s);
+      r[7] = st.tension;
+      r[8] = st.shear;
+      r[9] = st.compression;
+      r[10] = s[slot::STR_T];
+      r[11] = s[slot::STR_S];
+      r[12] = s[slot::STR_C];
+      r[13] = ib[i][2 * k + 1];
+    }
+  }
+}
+
+double ComputeTBBMBondLocal::memory_usage() { return (double) nmax * NCOLS * sizeof(double); }

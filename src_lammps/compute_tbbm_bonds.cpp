@@ -1,0 +1,86 @@
+/* ----------------------------------------------------------------------
+   tbbm: compute tbbm/bonds
+
+   compute ID group tbbm/bonds [near 0.8]
+   vector: 1 intact, 2 broken in tension, 3 in shear, 4 in compression,
+           5 intact bonds at or above near x tensile strength,
+           6 intact bonds at or above near x shear strength,
+           7 bonds created, 8 broken by flipping within one step
+   A bond counts when its keeper (lower-tag atom) is in the group.
+------------------------------------------------------------------------- */
+
+#include "compute_tbbm_bonds.h"
+
+#include "atom.h"
+#include "error.h"
+#include "force.h"
+#include "pair_tbbm.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace tbbm;
+
+ComputeTBBMBonds::ComputeTBBMBonds(LAMMPS *lmp, int narg, char **arg) :
+    Compute(lmp, narg, arg), near_fraction(0.8), pair(nullptr)
+{
+  int iarg = 3;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "near") == 0 && iarg + 1 < narg) {
+      near_fraction = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(near_fraction > 0.0 && near_fraction <= 1.0))
+        error->all(FLERR, "compute tbbm/bonds: keyword near must be in (0, 1], got {}", arg[iarg + 1]);
+      iarg += 2;
+    } else
+      error->all(FLERR, "compute tbbm/bonds: unknown keyword {} (allowed: near)", arg[iarg]);
+  }
+  vector_flag = 1;
+  size_vector = 8;
+  extvector = 0;
+  vector = new double[size_vector];
+}
+
+ComputeTBBMBonds::~ComputeTBBMBonds() { delete[] vector; }
+
+void ComputeTBBMBonds::init()
+{
+  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+  if (!pair) error->all(FLERR, "compute tbbm/bonds requires pair_style tbbm");
+  pair->ensure_storage();
+}
+
+void ComputeTBBMBonds::compute_vector()
+{
+  invoked_vector = update->ntimestep;
+  int **ib;
+  double **db;
+  pair->bond_arrays(ib, db);
+  const int maxbond = pair->max_bonds();
+  const double cs = pair->shear_factor();
+  int *mask = atom->mask;
+  double local[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+      local[6] += 1.0;
+      const int state = ib[i][2 * k + 1];
+      if (state == INTACT) {
+        const double *s = db[i] + k * slot::NVALUES;
+        const BeamStress st = beam_stress(s, cs);
+        local[0] += 1.0;
+        if (st.tension >= near_fraction * s[slot::STR_T]) local[4] += 1.0;
+        if (st.shear >= near_fraction * s[slot::STR_S]) local[5] += 1.0;
+      } else if (state == BROKEN_TENSION)
+        local[1] += 1.0;
+      else if (state == BROKEN_SHEAR)
+        local[2] += 1.0;
+      else if (state == BROKEN_COMPRESSION)
+        local[3] += 1.0;
+      else
+        local[7] += 1.0;
+    }
+  }
+  MPI_Allreduce(local, vector, 8, MPI_DOUBLE, MPI_SUM, world);
+}

@@ -1,0 +1,68 @@
+/* ----------------------------------------------------------------------
+   tbbm: compute tbbm/breaks
+
+   compute ID all tbbm/breaks
+   one row per bond failure since the previous invocation of this compute,
+   so a dump local of it lists every break exactly once:
+     1 step  2 time  3 id_a  4 id_b  5-7 midpoint x y z
+     8 mode (1 tension, 2 shear, 3 compression, 4 flipped)
+     9 tensile stress  10 shear stress  11 compressive stress (at the break)
+------------------------------------------------------------------------- */
+
+#include "compute_tbbm_breaks.h"
+
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "pair_tbbm.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+
+ComputeTBBMBreaks::ComputeTBBMBreaks(LAMMPS *lmp, int narg, char **arg) :
+    Compute(lmp, narg, arg), cursor(0), nmax(0), rows(nullptr), pair(nullptr)
+{
+  if (narg != 3) error->all(FLERR, "compute tbbm/breaks takes no arguments after the group");
+  local_flag = 1;
+  size_local_cols = NCOLS;
+  size_local_rows = 0;
+}
+
+ComputeTBBMBreaks::~ComputeTBBMBreaks() { memory->destroy(rows); }
+
+void ComputeTBBMBreaks::init()
+{
+  auto p = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+  if (!p) error->all(FLERR, "compute tbbm/breaks requires pair_style tbbm");
+  if (p != pair) cursor = p->breaks.size();    // report failures from now on
+  pair = p;
+}
+
+void ComputeTBBMBreaks::compute_local()
+{
+  invoked_local = update->ntimestep;
+  const auto &rec = pair->breaks;
+  if (cursor > rec.size()) cursor = rec.size();
+  const int count = (int) (rec.size() - cursor);
+  if (count > nmax) {
+    memory->destroy(rows);
+    nmax = count;
+    memory->create(rows, nmax, NCOLS, "tbbm/breaks:rows");
+  }
+  array_local = rows;
+  size_local_rows = count;
+  for (int m = 0; m < count; m++) {
+    const TBBMBreak &b = rec[cursor + m];
+    double *r = rows[m];
+    r[0] = (double) b.step;
+    r[1] = b.time;
+    r[2] = b.tag_a;
+    r[3] = b.tag_b;
+    for (int c = 0; c < 3; c++) r[4 + c] = b.x[c];
+    r[7] = b.mode;
+    r[8] = b.tension;
+    r[9] = b.shear;
+    r[10] = b.compression;
+  }
+  cursor = rec.size();
+}

@@ -1,0 +1,31 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   tbbm: compute tbbm/breaks.  The bond failures since its last call.
+------------------------------------------------------------------------- */
+
+#ifndef TBBM_COMPUTE_TBBM_BREAKS_H
+#define TBBM_COMPUTE_TBBM_BREAKS_H
+
+#include "compute.h"
+
+#include <cstddef>
+
+namespace LAMMPS_NS {
+
+class ComputeTBBMBreaks : public Compute {
+ public:
+  static constexpr int NCOLS = 11;
+  ComputeTBBMBreaks(class LAMMPS *, int, char **);
+  ~ComputeTBBMBreaks() override;
+  void init() override;
+  void compute_local() override;
+
+ private:
+  std::size_t cursor;    // first record not yet reported
+  int nmax;
+  double **rows;
+  class PairTBBM *pair;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

@@ -1,0 +1,262 @@
+/* ----------------------------------------------------------------------
+   tbbm: fix tbbm/wall
+
+   fix ID group tbbm/wall plane px py pz nx ny nz keyword value ...
+   keywords: E or G, nu, e, mu_s, mu_r (all required), velocity vx vy vz
+
+   Particles live on the side the normal points to.  The wall's material
+   mixes with each particle type's material from pair_style tbbm.
+------------------------------------------------------------------------- */
+
+#include "fix_tbbm_wall.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "pair_tbbm.h"
+#include "update.h"
+#include "utils.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using namespace tbbm;
+
+/* ---------------------------------------------------------------------- */
+
+FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), last_step(-1)
+{
+  if (narg < 10 || strcmp(arg[3], "plane") != 0)
+    error->all(FLERR, "fix tbbm/wall: expected 'plane px py pz nx ny nz' followed by keywords");
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    error->all(FLERR, "fix tbbm/wall requires atom attributes radius, rmass, omega and torque (atom_style sphere)");
+  for (int c = 0; c < 3; c++) {
+    point[c] = utils::numeric(FLERR, arg[4 + c], false, lmp);
+    normal[c] = utils::numeric(FLERR, arg[7 + c], false, lmp);
+    vwall[c] = 0.0;
+  }
+  const double nlen = norm3(normal);
+  if (!(nlen > 0.0)) error->all(FLERR, "fix tbbm/wall: the plane normal must be non-zero");
+  scale3(1.0 / nlen, normal, normal);
+
+  bool hasE = false, hasG = false, hasnu = false, hase = false, hasmus = false, hasmur = false;
+  double G = 0.0;
+  int iarg = 10;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (key == "velocity") {
+      if (iarg + 4 > narg) error->all(FLERR, "fix tbbm/wall: keyword velocity needs three values");
+      for (int c = 0; c < 3; c++) vwall[c] = utils::numeric(FLERR, arg[iarg + 1 + c], false, lmp);
+      iarg += 4;
+      continue;
+    }
+    if (iarg + 2 > narg) error->all(FLERR, "fix tbbm/wall: keyword {} needs a value", key);
+    const double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+    if (key == "E" || key == "G") {
+      if (!(v > 0.0)) error->all(FLERR, "fix tbbm/wall: {} must be > 0, got {}", key, arg[iarg + 1]);
+      if (key == "E") {
+        wall_E = v;
+        hasE = true;
+      } else {
+        G = v;
+        hasG = true;
+      }
+    } else if (key == "nu") {
+      if (!(v > -1.0 && v < 0.5)) error->all(FLERR, "fix tbbm/wall: nu must be in (-1, 0.5), got {}", arg[iarg + 1]);
+      wall_nu = v;
+      hasnu = true;
+    } else if (key == "e") {
+      if (!(v > 0.0 && v <= 1.0)) error->all(FLERR, "fix tbbm/wall: e must be in (0, 1], got {}", arg[iarg + 1]);
+      restitution = v;
+      hase = true;
+    } else if (key == "mu_s" || key == "mu_r") {
+      if (!(v >= 0.0)) error->all(FLERR, "fix tbbm/wall: {} must be >= 0, got {}", key, arg[iarg + 1]);
+      if (key == "mu_s") {
+        mu_s = v;
+        hasmus = true;
+      } else {
+        mu_r = v;
+        hasmur = true;
+      }
+    } else {
+      error->all(FLERR, "fix tbbm/wall: unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, velocity)", key);
+    }
+    iarg += 2;
+  }
+  if (hasE == hasG) error->all(FLERR, "fix tbbm/wall: give exactly one of E or G for the wall material");
+  if (!hasnu || !hase || !hasmus || !hasmur)
+    error->all(FLERR, "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required");
+  if (hasG) wall_E = 2.0 * G * (1.0 + wall_nu);
+
+  vector_flag = 1;
+  size_vector = 5;
+  global_freq = 1;
+  extvector = 1;
+  restart_global = 1;
+  restart_peratom = 1;
+
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  atom->add_callback(Atom::RESTART);
+  for (int i = 0; i < atom->nlocal; i++) history[i][0] = history[i][1] = history[i][2] = 0.0;
+  for (int m = 0; m < 5; m++) wall_local[m] = wall_all[m] = 0.0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixTBBMWall::~FixTBBMWall()
+{
+  atom->delete_callback(id, Atom::GROW);
+  atom->delete_callback(id, Atom::RESTART);
+  memory->destroy(history);
+}
+
+int FixTBBMWall::setmask() { return POST_FORCE; }
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMWall::init()
+{
+  auto pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+  if (!pair) error->all(FLERR, "fix tbbm/wall requires pair_style tbbm (for the particle materials)");
+  const int n = atom->ntypes;
+  law.assign(n + 1, ContactLaw());
+  for (int t = 1; t <= n; t++) {
+    ContactLaw &l = law[t];
+    const double E = pair->type_young(t), nu = pair->type_poisson(t);
+    if (!(E > 0.0)) error->all(FLERR, "fix tbbm/wall: atom type {} has no material in pair_style tbbm", t);
+    l.Estar = effective_young(E, nu, wall_E, wall_nu);
+    l.Gstar = effective_shear(E, nu, wall_E, wall_nu);
+    l.beta = restitution_beta(restitution);
+    l.mu_s = mu_s;
+    l.mu_r = mu_r;
+    l.rolling = pair->rolling_enabled();
+    l.clamp = pair->clamp_enabled();
+  }
+}
+
+void FixTBBMWall::setup(int vflag)
+{
+  in_setup = true;
+  post_force(vflag);
+  in_setup = false;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMWall::post_force(int /*vflag*/)
+{
+  const bigint step = update->ntimestep;
+  const bool increment = step != last_step && !in_setup;
+  last_step = step;
+  const double dt = update->dt;
+  if (increment) axpy3(dt, vwall, point);
+
+  double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double *radius = atom->radius, *rmass = atom->rmass;
+  int *mask = atom->mask, *type = atom->type;
+  const int nlocal = atom->nlocal;
+  const double zero[3] = {0.0, 0.0, 0.0};
+  double n[3];
+  scale3(-1.0, normal, n);    // from the particle towards the wall
+  for (int m = 0; m < 5; m++) wall_local[m] = 0.0;
+  reduced = false;
+
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    double dx[3] = {x[i][0] - point[0], x[i][1] - point[1], x[i][2] - point[2]};
+    const double delta = radius[i] - dot3(dx, normal);
+    if (delta <= 0.0) {
+      history[i][0] = history[i][1] = history[i][2] = 0.0;
+      continue;
+    }
+    const double R = radius[i], m = rmass[i];
+    ContactBody a{v[i], omega[i], R, 0.4 * m * R * R};
+    ContactBody b{vwall, zero, 0.0, 0.0};
+    ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    hertz_mindlin(law[type[i]], n, delta, R, m, a, b, dt, increment, history[i], res);
+    for (int c = 0; c < 3; c++) {
+      f[i][c] += res.fa[c];
+      torque[i][c] += res.ta[c];
+      wall_local[c] -= res.fa[c];
+    }
+    wall_local[3] += dot3(res.fa, normal);
+    wall_local[4] += 1.0;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixTBBMWall::compute_vector(int n)
+{
+  if (!reduced) {
+    MPI_Allreduce(wall_local, wall_all, 5, MPI_DOUBLE, MPI_SUM, world);
+    reduced = true;
+  }
+  return wall_all[n];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMWall::write_restart(FILE *fp)
+{
+  if (comm->me == 0) {
+    int size = 3 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(point, sizeof(double), 3, fp);
+  }
+}
+
+void FixTBBMWall::restart(char *buf)
+{
+  auto p = (double *) buf;
+  for (int c = 0; c < 3; c++) point[c] = p[c];
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixTBBMWall::memory_usage() { return (double) atom->nmax * 3 * sizeof(double); }
+
+void FixTBBMWall::grow_arrays(int nmax) { memory->grow(history, nmax, 3, "tbbm/wall:history"); }
+
+void FixTBBMWall::copy_arrays(int i, int j, int /*delflag*/)
+{
+  for (int c = 0; c < 3; c++) history[j][c] = history[i][c];
+}
+
+int FixTBBMWall::pack_exchange(int i, double *buf)
+{
+  for (int c = 0; c < 3; c++) buf[c] = history[i][c];
+  return 3;
+}
+
+int FixTBBMWall::unpack_exchange(int nlocal, double *buf)
+{
+  for (int c = 0; c < 3; c++) history[nlocal][c] = buf[c];
+  return 3;
+}
+
+int FixTBBMWall::pack_restart(int i, double *buf)
+{
+  buf[0] = 4;
+  for (int c = 0; c < 3; c++) buf[1 + c] = history[i][c];
+  return 4;
+}
+
+void FixTBBMWall::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
+  m++;
+  for (int c = 0; c < 3; c++) history[nlocal][c] = extra[nlocal][m++];
+}
+
+int FixTBBMWall::size_restart(int /*nlocal*/) { return 4; }
+
+int FixTBBMWall::maxsize_restart() { return 4; }

@@ -1,0 +1,51 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   tbbm: fix tbbm/wall.  A plane wall, fixed or moving at a constant
+   velocity, with the Hertz-Mindlin + rolling law of pair_style tbbm.
+------------------------------------------------------------------------- */
+
+#ifndef TBBM_FIX_TBBM_WALL_H
+#define TBBM_FIX_TBBM_WALL_H
+
+#include "fix.h"
+
+#include "tbbm_contact.h"
+
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixTBBMWall : public Fix {
+ public:
+  FixTBBMWall(class LAMMPS *, int, char **);
+  ~FixTBBMWall() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+  double compute_vector(int) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+  double memory_usage() override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+
+ private:
+  double point[3], normal[3], vwall[3];
+  double wall_E, wall_nu, restitution, mu_s, mu_r;
+  std::vector<tbbm::ContactLaw> law;    // per particle type
+  double **history;                     // tangential spring per atom
+  double wall_local[5], wall_all[5];    // force on the wall (3), normal force, contacts
+  bool reduced, in_setup;
+  bigint last_step;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

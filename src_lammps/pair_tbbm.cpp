@@ -1,0 +1,824 @@
+/* ----------------------------------------------------------------------
+   tbbm: Timoshenko beam bond model for LAMMPS (plugin).
+   pair_style tbbm: bonded pairs follow the Timoshenko beam law with
+   failure; unbonded pairs follow Hertz-Mindlin with rolling friction.
+
+   Every pair's state lives once, on its lower-tag atom ("keeper"), in a
+   fix property/atom (migration, restart and data files come from LAMMPS),
+   and is computed on the keeper's rank only, so results do not depend on
+   the number of ranks.  Forces on ghost partners return by reverse comm.
+------------------------------------------------------------------------- */
+
+#include "pair_tbbm.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "update.h"
+#include "utils.h"
+
+#include "tbbm_strength.h"
+#include "tbbm_timestep.h"
+
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace tbbm;
+
+namespace {
+// which pair_coeff keywords a type pair has received
+enum : int {
+  HAVE_E = 1 << 0,
+  HAVE_MUS = 1 << 1,
+  HAVE_MUR = 1 << 2,
+  HAVE_BE = 1 << 3,
+  HAVE_BNU = 1 << 4,
+  HAVE_LAMBDA = 1 << 5,
+  HAVE_SC = 1 << 6,
+  HAVE_ST = 1 << 7,
+  HAVE_SS = 1 << 8
+};
+constexpr int CONTACT_KEYS = HAVE_E | HAVE_MUS | HAVE_MUR;
+constexpr int BOND_KEYS = HAVE_BE | HAVE_BNU | HAVE_LAMBDA | HAVE_SC | HAVE_ST | HAVE_SS;
+constexpr double PI = 3.14159265358979323846;
+constexpr double BIG = 1.0e300;
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+PairTBBM::PairTBBM(LAMMPS *lmp) :
+    Pair(lmp), young(nullptr), poisson(nullptr), matset(nullptr), coeffset(nullptr), restitution(nullptr),
+    mu_s(nullptr), mu_r(nullptr), bondset(nullptr), bond_E(nullptr), bond_nu(nullptr), bond_lambda(nullptr),
+    str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
+    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1),
+    setup_pending(false), setup_step(-1), last_step(-1)
+{
+  single_enable = 0;
+  restartinfo = 1;
+  no_virial_fdotr_compute = 1;
+  finitecutflag = 1;
+
+  beam_timoshenko = true;
+  rolling = true;
+  contacts = true;
+  clamp = false;
+  shear_fac = 4.0 / 3.0;
+  maxbond = 16;
+  maxcontact = 16;
+  dt_check = 2;
+}
+
+/* ---------------------------------------------------------------------- */
+
+PairTBBM::~PairTBBM()
+{
+  if (allocated) {
+    memory->destroy(setflag);
+    memory->destroy(cutsq);
+    memory->destroy(young);
+    memory->destroy(poisson);
+    memory->destroy(matset);
+    memory->destroy(coeffset);
+    memory->destroy(restitution);
+    memory->destroy(mu_s);
+    memory->destroy(mu_r);
+    memory->destroy(bondset);
+    memory->destroy(bond_E);
+    memory->destroy(bond_nu);
+    memory->destroy(bond_lambda);
+    memory->destroy(str_c);
+    memory->destroy(str_t);
+    memory->destroy(str_s);
+    memory->destroy(cov_c);
+    memory->destroy(cov_t);
+    memory->destroy(cov_s);
+    memory->destroy(maxrad_type);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   per-type and per-type-pair arrays; setflag is set for every pair so that
+   our own checks (which name the missing keyword) report missing coefficients
+------------------------------------------------------------------------- */
+
+void PairTBBM::allocate()
+{
+  allocated = 1;
+  const int n = atom->ntypes + 1;
+  memory->create(setflag, n, n, "pair:setflag");
+  memory->create(cutsq, n, n, "pair:cutsq");
+  memory->create(young, n, "pair:young");
+  memory->create(poisson, n, "pair:poisson");
+  memory->create(matset, n, "pair:matset");
+  memory->create(maxrad_type, n, "pair:maxrad_type");
+  memory->create(coeffset, n, n, "pair:coeffset");
+  memory->create(restitution, n, n, "pair:restitution");
+  memory->create(mu_s, n, n, "pair:mu_s");
+  memory->create(mu_r, n, n, "pair:mu_r");
+  memory->create(bondset, n, n, "pair:bondset");
+  memory->create(bond_E, n, n, "pair:bond_E");
+  memory->create(bond_nu, n, n, "pair:bond_nu");
+  memory->create(bond_lambda, n, n, "pair:bond_lambda");
+  memory->create(str_c, n, n, "pair:str_c");
+  memory->create(str_t, n, n, "pair:str_t");
+  memory->create(str_s, n, n, "pair:str_s");
+  memory->create(cov_c, n, n, "pair:cov_c");
+  memory->create(cov_t, n, n, "pair:cov_t");
+  memory->create(cov_s, n, n, "pair:cov_s");
+  for (int i = 0; i < n; i++) {
+    young[i] = poisson[i] = maxrad_type[i] = 0.0;
+    matset[i] = 0;
+    for (int j = 0; j < n; j++) {
+      setflag[i][j] = 1;
+      coeffset[i][j] = 0;
+      restitution[i][j] = mu_s[i][j] = mu_r[i][j] = 0.0;
+      bond_E[i][j] = bond_nu[i][j] = bond_lambda[i][j] = 0.0;
+      str_c[i][j] = str_t[i][j] = str_s[i][j] = 0.0;
+      cov_c[i][j] = cov_t[i][j] = cov_s[i][j] = 0.0;
+    }
+  }
+  law.assign(n * n, ContactLaw());
+}
+
+/* ----------------------------------------------------------------------
+   pair_style tbbm keyword value ...
+------------------------------------------------------------------------- */
+
+void PairTBBM::settings(int narg, char **arg)
+{
+  int iarg = 0;
+  while (iarg < narg) {
+    const std::string key = arg[iarg];
+    if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
+    const char *val = arg[iarg + 1];
+    if (key == "beam") {
+      if (strcmp(val, "timoshenko") == 0)
+        beam_timoshenko = true;
+      else if (strcmp(val, "euler") == 0)
+        beam_timoshenko = false;
+      else
+        error->all(FLERR, "pair_style tbbm: keyword beam must be timoshenko or euler, got {}", val);
+    } else if (key == "bending") {
+      beam_opt.bending = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "twisting") {
+      beam_opt.twisting = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "rolling") {
+      rolling = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "contacts") {
+      contacts = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "clamp") {
+      clamp = utils::logical(FLERR, val, false, lmp);
+    } else if (key == "shear_factor") {
+      shear_fac = utils::numeric(FLERR, val, false, lmp);
+      if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
+    } else if (key == "max_bonds") {
+      maxbond = utils::inumeric(FLERR, val, false, lmp);
+      if (maxbond < 1 || maxbond > 64)
+        error->all(FLERR, "pair_style tbbm: keyword max_bonds must be in [1, 64], got {}", val);
+    } else if (key == "max_contacts") {
+      maxcontact = utils::inumeric(FLERR, val, false, lmp);
+      if (maxcontact < 1 || maxcontact > 64)
+        error->all(FLERR, "pair_style tbbm: keyword max_contacts must be in [1, 64], got {}", val);
+    } else if (key == "dt_check") {
+      if (strcmp(val, "error") == 0)
+        dt_check = 2;
+      else if (strcmp(val, "warn") == 0)
+        dt_check = 1;
+      else if (strcmp(val, "no") == 0)
+        dt_check = 0;
+      else
+        error->all(FLERR, "pair_style tbbm: keyword dt_check must be error, warn or no, got {}", val);
+    } else {
+      error->all(FLERR,
+                 "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
+                 "clamp, shear_factor, max_bonds, max_contacts, dt_check)",
+                 key);
+    }
+    iarg += 2;
+  }
+  if (!allocated) allocate();
+}
+
+/* ----------------------------------------------------------------------
+   pair_coeff I J keyword value ...  (keywords accumulate over lines)
+------------------------------------------------------------------------- */
+
+void PairTBBM::coeff(int narg, char **arg)
+{
+  if (narg < 2) error->all(FLERR, "pair_coeff (tbbm): expected I J keyword value ...");
+  if (!allocated) allocate();
+  int ilo, ihi, jlo, jhi;
+  utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
+  utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
+  if ((narg - 2) % 2) error->all(FLERR, "pair_coeff (tbbm): every keyword needs a value");
+
+  auto positive = [&](const std::string &key, const char *v) {
+    double x = utils::numeric(FLERR, v, false, lmp);
+    if (!(x > 0.0) || !std::isfinite(x)) error->all(FLERR, "pair_coeff (tbbm): {} must be > 0, got {}", key, v);
+    return x;
+  };
+  auto nonnegative = [&](const std::string &key, const char *v) {
+    double x = utils::numeric(FLERR, v, false, lmp);
+    if (!(x >= 0.0) || !std::isfinite(x))
+      error->all(FLERR, "pair_coeff (tbbm): {} must be >= 0, got {}", key, v);
+    return x;
+  };
+  auto poisson_ratio = [&](const std::string &key, const char *v) {
+    double x = utils::numeric(FLERR, v, false, lmp);
+    if (!(x > -1.0 && x < 0.5)) error->all(FLERR, "pair_coeff (tbbm): {} must be in (-1, 0.5), got {}", key, v);
+    return x;
+  };
+
+  // material (per type): only on lines whose two type ranges coincide
+  double mE = 0.0, mG = 0.0, mnu = 0.0;
+  bool hasE = false, hasG = false, hasnu = false;
+  int have = 0;
+  double ve = 0, vmus = 0, vmur = 0, vbe = 0, vbnu = 0, vlam = 0, vsc = 0, vst = 0, vss = 0;
+  double vcc = -1, vct = -1, vcs = -1;
+  for (int iarg = 2; iarg < narg; iarg += 2) {
+    const std::string key = arg[iarg];
+    const char *v = arg[iarg + 1];
+    if (key == "E") {
+      mE = positive(key, v);
+      hasE = true;
+    } else if (key == "G") {
+      mG = positive(key, v);
+      hasG = true;
+    } else if (key == "nu") {
+      mnu = poisson_ratio(key, v);
+      hasnu = true;
+    } else if (key == "e") {
+      ve = utils::numeric(FLERR, v, false, lmp);
+      if (!(ve > 0.0 && ve <= 1.0)) error->all(FLERR, "pair_coeff (tbbm): e must be in (0, 1], got {}", v);
+      have |= HAVE_E;
+    } else if (key == "mu_s") {
+      vmus = nonnegative(key, v);
+      have |= HAVE_MUS;
+    } else if (key == "mu_r") {
+      vmur = nonnegative(key, v);
+      have |= HAVE_MUR;
+    } else if (key == "bond_E") {
+      vbe = positive(key, v);
+      have |= HAVE_BE;
+    } else if (key == "bond_nu") {
+      vbnu = poisson_ratio(key, v);
+      have |= HAVE_BNU;
+    } else if (key == "lambda") {
+      vlam = positive(key, v);
+      have |= HAVE_LAMBDA;
+    } else if (key == "sigma_c") {
+      vsc = positive(key, v);
+      have |= HAVE_SC;
+    } else if (key == "sigma_t") {
+      vst = positive(key, v);
+      have |= HAVE_ST;
+    } else if (key == "sigma_s") {
+      vss = positive(key, v);
+      have |= HAVE_SS;
+    } else if (key == "cov") {
+      vcc = vct = vcs = nonnegative(key, v);
+    } else if (key == "cov_c") {
+      vcc = nonnegative(key, v);
+    } else if (key == "cov_t") {
+      vct = nonnegative(key, v);
+    } else if (key == "cov_s") {
+      vcs = nonnegative(key, v);
+    } else {
+      error->all(FLERR,
+                 "pair_coeff (tbbm): unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, bond_E, bond_nu, "
+                 "lambda, sigma_c, sigma_t, sigma_s, cov, cov_c, cov_t, cov_s)",
+                 key);
+    }
+  }
+
+  if (hasE && hasG) error->all(FLERR, "pair_coeff (tbbm): give either E or G for a material, not both");
+  if ((hasE || hasG) != hasnu)
+    error->all(FLERR, "pair_coeff (tbbm): a material needs nu together with E or G");
+  if (hasnu) {
+    if (ilo != jlo || ihi != jhi)
+      error->all(FLERR,
+                 "pair_coeff (tbbm): material keywords E/G/nu set a type's own material; use them on "
+                 "pair_coeff I I (or * *), not on {} {}",
+                 arg[0], arg[1]);
+    for (int i = ilo; i <= ihi; i++) {
+      young[i] = hasE ? mE : 2.0 * mG * (1.0 + mnu);
+      poisson[i] = mnu;
+      matset[i] = 1;
+    }
+  }
+
+  for (int i = ilo; i <= ihi; i++) {
+    for (int j = MAX(jlo, i); j <= jhi; j++) {
+      if (have & HAVE_E) restitution[i][j] = ve;
+      if (have & HAVE_MUS) mu_s[i][j] = vmus;
+      if (have & HAVE_MUR) mu_r[i][j] = vmur;
+      if (have & HAVE_BE) bond_E[i][j] = vbe;
+      if (have & HAVE_BNU) bond_nu[i][j] = vbnu;
+      if (have & HAVE_LAMBDA) bond_lambda[i][j] = vlam;
+      if (have & HAVE_SC) str_c[i][j] = vsc;
+      if (have & HAVE_ST) str_t[i][j] = vst;
+      if (have & HAVE_SS) str_s[i][j] = vss;
+      if (vcc >= 0.0) cov_c[i][j] = vcc;
+      if (vct >= 0.0) cov_t[i][j] = vct;
+      if (vcs >= 0.0) cov_s[i][j] = vcs;
+      coeffset[i][j] |= have;
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+std::string PairTBBM::store_command() const
+{
+  return fmt::format("{} all property/atom i2_tbbm_bondtag {} d2_tbbm_bond {} i2_tbbm_conttag {} "
+                     "d2_tbbm_cont {} ghost no",
+                     STORE_ID, 2 * maxbond, slot::NVALUES * maxbond, maxcontact, 3 * maxcontact);
+}
+
+/* ----------------------------------------------------------------------
+   find (or create) the per-atom storage of bond and contact state
+------------------------------------------------------------------------- */
+
+void PairTBBM::ensure_storage()
+{
+  int flag, cols;
+  if (atom->find_custom("tbbm_bondtag", flag, cols) < 0) modify->add_fix(store_command());
+
+  struct Want {
+    const char *name;
+    int flag, cols;
+    int *idx;
+  } want[] = {{"tbbm_bondtag", 0, 2 * maxbond, &idx_ibond},
+              {"tbbm_bond", 1, slot::NVALUES * maxbond, &idx_dbond},
+              {"tbbm_conttag", 0, maxcontact, &idx_icontact},
+              {"tbbm_cont", 1, 3 * maxcontact, &idx_dcontact}};
+  for (auto &w : want) {
+    const int idx = atom->find_custom(w.name, flag, cols);
+    if (idx < 0 || flag != w.flag || cols != w.cols)
+      error->all(FLERR,
+                 "pair_style tbbm: per-atom storage {}2_{} is missing or has {} columns where max_bonds {} and "
+                 "max_contacts {} need {}; define it before read_data with: fix {}",
+                 w.flag ? 'd' : 'i', w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols, store_command());
+    *w.idx = idx;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairTBBM::bond_arrays(int **&ib, double **&db)
+{
+  ib = atom->iarray[idx_ibond];
+  db = atom->darray[idx_dbond];
+}
+
+/* ---------------------------------------------------------------------- */
+
+bool PairTBBM::bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const
+{
+  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
+  if ((coeffset[i][j] & BOND_KEYS) != BOND_KEYS) return false;
+  E = bond_E[i][j];
+  nu = bond_nu[i][j];
+  lambda = bond_lambda[i][j];
+  return true;
+}
+
+void PairTBBM::draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared,
+                                   double &sc, double &st, double &ss) const
+{
+  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
+  PairRandom rng((std::uint64_t) seed, (std::uint64_t) MIN(ta, tb), (std::uint64_t) MAX(ta, tb));
+  Strengths s = draw_strengths(rng, str_c[i][j], str_t[i][j], str_s[i][j], cov_c[i][j], cov_t[i][j], cov_s[i][j],
+                               shared);
+  sc = s.c;
+  st = s.t;
+  ss = s.s;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairTBBM::init_style()
+{
+  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+    error->all(FLERR, "pair_style tbbm requires atom attributes radius, rmass, omega and torque "
+                      "(use atom_style sphere)");
+  if (!comm->ghost_velocity)
+    error->all(FLERR, "pair_style tbbm requires ghost velocities: add 'comm_modify vel yes'");
+  if (force->newton_pair == 0)
+    error->all(FLERR, "pair_style tbbm requires 'newton on' (each pair is computed once, by the rank "
+                      "owning its lower-tag atom; forces reach ghosts by reverse communication)");
+  if (atom->map_style == Atom::MAP_NONE)
+    error->all(FLERR, "pair_style tbbm requires an atom map: add 'atom_modify map array' before the box "
+                      "is created (read_data, create_box)");
+  if (domain->triclinic) error->all(FLERR, "pair_style tbbm does not support triclinic boxes");
+  if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
+
+  ensure_storage();
+  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE);
+
+  // largest radius per type sets the contact cutoff
+  const int ntypes = atom->ntypes;
+  std::vector<double> local(ntypes + 1, 0.0);
+  for (int i = 0; i < atom->nlocal; i++)
+    local[atom->type[i]] = MAX(local[atom->type[i]], atom->radius[i]);
+  MPI_Allreduce(local.data(), maxrad_type, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
+
+  // ghosts must reach every bond partner
+  int **ib;
+  double **db;
+  bond_arrays(ib, db);
+  double maxlen = 0.0;
+  for (int i = 0; i < atom->nlocal; i++)
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
+      if (ib[i][2 * k + 1] == INTACT) maxlen = MAX(maxlen, db[i][k * slot::NVALUES + slot::LPREV]);
+  double allmax;
+  MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  const double need = 1.2 * allmax + neighbor->skin;
+  if (allmax > 0.0 && comm->cutghostuser < need) comm->cutghostuser = need;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairTBBM::init_one(int i, int j)
+{
+  if (contacts && (coeffset[i][j] & CONTACT_KEYS) != CONTACT_KEYS) {
+    std::string miss;
+    if (!(coeffset[i][j] & HAVE_E)) miss += " e";
+    if (!(coeffset[i][j] & HAVE_MUS)) miss += " mu_s";
+    if (!(coeffset[i][j] & HAVE_MUR)) miss += " mu_r";
+    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j, miss);
+  }
+  const int bonds = coeffset[i][j] & BOND_KEYS;
+  if (bonds && bonds != BOND_KEYS)
+    error->all(FLERR,
+               "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition (needs all of bond_E, "
+               "bond_nu, lambda, sigma_c, sigma_t, sigma_s)",
+               i, j);
+  for (int t : {i, j})
+    if (!matset[t])
+      error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
+                 t, t, t);
+
+  ContactLaw &l = law[i * (atom->ntypes + 1) + j];
+  l.Estar = effective_young(young[i], poisson[i], young[j], poisson[j]);
+  l.Gstar = effective_shear(young[i], poisson[i], young[j], poisson[j]);
+  l.beta = restitution_beta(restitution[i][j] > 0.0 ? restitution[i][j] : 1.0);
+  l.mu_s = mu_s[i][j];
+  l.mu_r = mu_r[i][j];
+  l.rolling = rolling;
+  l.clamp = clamp;
+  law[j * (atom->ntypes + 1) + i] = l;
+
+  coeffset[j][i] = coeffset[i][j];
+  restitution[j][i] = restitution[i][j];
+  mu_s[j][i] = mu_s[i][j];
+  mu_r[j][i] = mu_r[i][j];
+  bond_E[j][i] = bond_E[i][j];
+  bond_nu[j][i] = bond_nu[i][j];
+  bond_lambda[j][i] = bond_lambda[i][j];
+  str_c[j][i] = str_c[i][j];
+  str_t[j][i] = str_t[i][j];
+  str_s[j][i] = str_s[i][j];
+  cov_c[j][i] = cov_c[i][j];
+  cov_t[j][i] = cov_t[i][j];
+  cov_s[j][i] = cov_s[i][j];
+
+  return maxrad_type[i] + maxrad_type[j];
+}
+
+/* ----------------------------------------------------------------------
+   run setup: the force call that follows repeats the last step's state,
+   so it must not add increments (hard case 6); check the time step
+------------------------------------------------------------------------- */
+
+void PairTBBM::setup()
+{
+  setup_pending = true;
+  setup_step = update->ntimestep;
+  check_timestep();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairTBBM::check_timestep()
+{
+  double *radius = atom->radius, *rmass = atom->rmass;
+  int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  double local[3] = {BIG, BIG, BIG};    // Rayleigh, bond axial, bond rotational
+  for (int i = 0; i < nlocal; i++) {
+    const double R = radius[i];
+    if (!(R > 0.0) || !(rmass[i] > 0.0))
+      error->one(FLERR, "pair_style tbbm: atom {} has radius {} and mass {}; both must be > 0", atom->tag[i], R,
+                 rmass[i]);
+    const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
+    const double E = young[type[i]], nu = poisson[type[i]];
+    local[0] = MIN(local[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
+  }
+  int **ib;
+  double **db;
+  bond_arrays(ib, db);
+  for (int i = 0; i < nlocal; i++) {
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+      if (ib[i][2 * k + 1] != INTACT) continue;
+      const double *s = db[i] + k * slot::NVALUES;
+      int j = atom->map(ib[i][2 * k]);
+      const double mj = j >= 0 ? rmass[j] : rmass[i];
+      const double rj = j >= 0 ? radius[j] : radius[i];
+      const double m = MIN(rmass[i], mj);
+      const double inertia = 0.4 * MIN(rmass[i] * radius[i] * radius[i], mj * rj * rj);
+      local[1] = MIN(local[1], spring_step(m, s[slot::KA]));
+      const double krot = s[slot::K4] + std::fabs(s[slot::K2]);
+      if (krot > 0.0) local[2] = MIN(local[2], spring_step(inertia, krot));
+    }
+  }
+  double all[3];
+  MPI_Allreduce(local, all, 3, MPI_DOUBLE, MPI_MIN, world);
+  const double crit = MIN(all[0], MIN(all[1], all[2]));
+  const double dt = update->dt;
+  if (comm->me == 0) {
+    auto show = [](double v) { return v < BIG ? fmt::format("{:.4g} s", v) : std::string("none"); };
+    utils::logmesg(lmp,
+                   "pair tbbm time step check: Rayleigh {}, bond axial {}, bond rotational {}; critical {}; "
+                   "timestep {:.4g} s = {:.3g}% of critical\n",
+                   show(all[0]), show(all[1]), show(all[2]), show(crit), dt, 100.0 * dt / crit);
+  }
+  if (crit >= BIG || dt_check == 0) return;
+  if (dt > crit) {
+    if (dt_check == 2)
+      error->all(FLERR,
+                 "pair_style tbbm: timestep {:.4g} s exceeds the critical step {:.4g} s (use a timestep <= "
+                 "{:.4g} s, 10% of critical, or pair_style tbbm dt_check warn)",
+                 dt, crit, 0.1 * crit);
+    error->warning(FLERR, "pair_style tbbm: timestep {:.4g} s exceeds the critical step {:.4g} s", dt, crit);
+  } else if (dt > 0.1 * crit) {
+    error->warning(FLERR, "pair_style tbbm: timestep {:.4g} s is above 10% of the critical step {:.4g} s", dt,
+                   crit);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairTBBM::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  const bigint step = update->ntimestep;
+  const bool increment = step != last_step && !(setup_pending && step == setup_step);
+  setup_pending = false;
+  last_step = step;
+
+  compute_bonds(increment);
+  if (contacts) compute_contacts(increment);
+}
+
+/* ----------------------------------------------------------------------
+   bonds: loop over the keeper's bond slots; partners are found by tag
+------------------------------------------------------------------------- */
+
+void PairTBBM::compute_bonds(bool increment)
+{
+  double **x = atom->x, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
+  int **ib;
+  double **db;
+  bond_arrays(ib, db);
+
+  double fa[3], ta[3], tb[3], d[3];
+  for (int i = 0; i < nlocal; i++) {
+    int *bi = ib[i];
+    for (int k = 0; k < maxbond && bi[2 * k]; k++) {
+      if (bi[2 * k + 1] != INTACT) continue;
+      double *s = db[i] + k * slot::NVALUES;
+      int j = atom->map(bi[2 * k]);
+      if (j < 0)
+        error->one(FLERR,
+                   "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
+                   "comm_modify cutoff above the longest bond, {:.4g} m now)",
+                   bi[2 * k], tag[i], s[slot::LPREV]);
+      j = domain->closest_image(i, j);
+      for (int c = 0; c < 3; c++) d[c] = x[j][c] - x[i][c];
+
+      if (increment) {
+        if (!beam_update(s, d, omega[i], omega[j], dt, beam_opt)) {
+          bi[2 * k + 1] = BROKEN_FLIP;
+          record_break(i, j, s, BROKEN_FLIP, beam_stress(s, shear_fac));
+          continue;
+        }
+        const BeamStress st = beam_stress(s, shear_fac);
+        const int mode = beam_failure(s, st);
+        if (mode != INTACT) {
+          bi[2 * k + 1] = mode;
+          record_break(i, j, s, mode, st);
+          continue;
+        }
+      }
+
+      beam_particle_loads(s, fa, ta, tb);
+      for (int c = 0; c < 3; c++) {
+        f[i][c] += fa[c];
+        f[j][c] -= fa[c];
+        torque[i][c] += ta[c];
+        torque[j][c] += tb[c];
+      }
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
+                     -d[1], -d[2]);
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void PairTBBM::record_break(int i, int j, const double *s, int mode, const BeamStress &st)
+{
+  (void) s;
+  TBBMBreak b;
+  b.step = update->ntimestep;
+  b.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+  b.tag_a = atom->tag[i];
+  b.tag_b = atom->tag[j];
+  for (int c = 0; c < 3; c++) b.x[c] = 0.5 * (atom->x[i][c] + atom->x[j][c]);
+  b.mode = mode;
+  b.tension = st.tension;
+  b.compression = st.compression;
+  b.shear = st.shear;
+  breaks.push_back(b);
+}
+
+/* ----------------------------------------------------------------------
+   contacts: full neighbor list, each pair taken by its lower-tag atom,
+   which keeps the tangential history keyed by the partner's tag
+------------------------------------------------------------------------- */
+
+void PairTBBM::compute_contacts(bool increment)
+{
+  double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double *radius = atom->radius, *rmass = atom->rmass;
+  tagint *tag = atom->tag;
+  int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  const int ntp = atom->ntypes + 1;
+  const double dt = update->dt;
+  int **ib, **ic = atom->iarray[idx_icontact];
+  double **db, **dc = atom->darray[idx_dcontact];
+  bond_arrays(ib, db);
+
+  std::vector<tagint> old_tag(maxcontact);
+  std::vector<double> old_xi(3 * maxcontact);
+
+  const int inum = list->inum;
+  const int *ilist = list->ilist, *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    if (i >= nlocal) continue;
+    // take the old contact list aside, rebuild it from the current contacts
+    int nold = 0;
+    while (nold < maxcontact && ic[i][nold]) {
+      old_tag[nold] = ic[i][nold];
+      for (int c = 0; c < 3; c++) old_xi[3 * nold + c] = dc[i][3 * nold + c];
+      nold++;
+    }
+    for (int m = 0; m < nold; m++) ic[i][m] = 0;
+    int nnew = 0;
+
+    const int *jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      if (tag[j] <= tag[i]) continue;
+      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+      const double rsq = dot3(d, d);
+      const double radsum = radius[i] + radius[j];
+      if (rsq >= radsum * radsum) continue;
+      bool bonded = false;
+      for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
+        if (ib[i][2 * k] == tag[j] && ib[i][2 * k + 1] == INTACT) {
+          bonded = true;
+          break;
+        }
+      if (bonded) continue;
+      const double r = std::sqrt(rsq);
+      if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[i], tag[j]);
+      double n[3];
+      scale3(1.0 / r, d, n);
+
+      if (nnew == maxcontact)
+        error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
+                   tag[i], maxcontact);
+      double *xi = dc[i] + 3 * nnew;
+      xi[0] = xi[1] = xi[2] = 0.0;
+      for (int m = 0; m < nold; m++)
+        if (old_tag[m] == tag[j]) {
+          for (int c = 0; c < 3; c++) xi[c] = old_xi[3 * m + c];
+          break;
+        }
+      ic[i][nnew++] = tag[j];
+
+      const double Ri = radius[i], Rj = radius[j];
+      const double mi = rmass[i], mj = rmass[j];
+      ContactBody a{v[i], omega[i], Ri, 0.4 * mi * Ri * Ri};
+      ContactBody b{v[j], omega[j], Rj, 0.4 * mj * Rj * Rj};
+      ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+      hertz_mindlin(law[type[i] * ntp + type[j]], n, radsum - r, Ri * Rj / radsum, mi * mj / (mi + mj), a, b, dt,
+                    increment, xi, res);
+      for (int c = 0; c < 3; c++) {
+        f[i][c] += res.fa[c];
+        f[j][c] -= res.fa[c];
+        torque[i][c] += res.ta[c];
+        torque[j][c] += res.tb[c];
+      }
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   restart: settings and coefficients (per-atom state is in the store fix)
+------------------------------------------------------------------------- */
+
+void PairTBBM::write_restart(FILE *fp)
+{
+  int iset[8] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp, maxbond, maxcontact};
+  fwrite(iset, sizeof(int), 8, fp);
+  fwrite(&dt_check, sizeof(int), 1, fp);
+  fwrite(&shear_fac, sizeof(double), 1, fp);
+  const int n = atom->ntypes;
+  for (int i = 1; i <= n; i++) {
+    fwrite(&matset[i], sizeof(int), 1, fp);
+    fwrite(&young[i], sizeof(double), 1, fp);
+    fwrite(&poisson[i], sizeof(double), 1, fp);
+  }
+  for (int i = 1; i <= n; i++)
+    for (int j = i; j <= n; j++) {
+      fwrite(&coeffset[i][j], sizeof(int), 1, fp);
+      double vals[12] = {restitution[i][j], mu_s[i][j],  mu_r[i][j],  bond_E[i][j], bond_nu[i][j], bond_lambda[i][j],
+                         str_c[i][j],       str_t[i][j], str_s[i][j], cov_c[i][j],  cov_t[i][j],   cov_s[i][j]};
+      fwrite(vals, sizeof(double), 12, fp);
+    }
+}
+
+void PairTBBM::read_restart(FILE *fp)
+{
+  if (!allocated) allocate();
+  const int me = comm->me;
+  int iset[8];
+  if (me == 0) {
+    utils::sfread(FLERR, iset, sizeof(int), 8, fp, nullptr, error);
+    utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
+  }
+  MPI_Bcast(iset, 8, MPI_INT, 0, world);
+  MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
+  MPI_Bcast(&shear_fac, 1, MPI_DOUBLE, 0, world);
+  beam_timoshenko = iset[0];
+  beam_opt.bending = iset[1];
+  beam_opt.twisting = iset[2];
+  rolling = iset[3];
+  contacts = iset[4];
+  clamp = iset[5];
+  maxbond = iset[6];
+  maxcontact = iset[7];
+  const int n = atom->ntypes;
+  for (int i = 1; i <= n; i++) {
+    if (me == 0) {
+      utils::sfread(FLERR, &matset[i], sizeof(int), 1, fp, nullptr, error);
+      utils::sfread(FLERR, &young[i], sizeof(double), 1, fp, nullptr, error);
+      utils::sfread(FLERR, &poisson[i], sizeof(double), 1, fp, nullptr, error);
+    }
+    MPI_Bcast(&matset[i], 1, MPI_INT, 0, world);
+    MPI_Bcast(&young[i], 1, MPI_DOUBLE, 0, world);
+    MPI_Bcast(&poisson[i], 1, MPI_DOUBLE, 0, world);
+  }
+  for (int i = 1; i <= n; i++)
+    for (int j = i; j <= n; j++) {
+      double vals[12];
+      if (me == 0) {
+        utils::sfread(FLERR, &coeffset[i][j], sizeof(int), 1, fp, nullptr, error);
+        utils::sfread(FLERR, vals, sizeof(double), 12, fp, nullptr, error);
+      }
+      MPI_Bcast(&coeffset[i][j], 1, MPI_INT, 0, world);
+      MPI_Bcast(vals, 12, MPI_DOUBLE, 0, world);
+      double *dst[12] = {&restitution[i][j], &mu_s[i][j],  &mu_r[i][j],  &bond_E[i][j], &bond_nu[i][j], &bond_lambda[i][j],
+                         &str_c[i][j],       &str_t[i][j], &str_s[i][j], &cov_c[i][j],  &cov_t[i][j],   &cov_s[i][j]};
+      for (int m = 0; m < 12; m++) *dst[m] = vals[m];
+    }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double PairTBBM::memory_usage()
+{
+  return Pair::memory_usage() + breaks.capacity() * sizeof(TBBMBreak);
+}

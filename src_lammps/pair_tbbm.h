@@ -1,0 +1,98 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   tbbm: Timoshenko beam bond model for LAMMPS (plugin).
+   pair_style tbbm: every pair of particles is either bonded (Timoshenko
+   beam with failure) or not (Hertz-Mindlin with rolling friction).
+------------------------------------------------------------------------- */
+
+#ifndef TBBM_PAIR_TBBM_H
+#define TBBM_PAIR_TBBM_H
+
+#include "pair.h"
+
+#include "tbbm_beam.h"
+#include "tbbm_contact.h"
+
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+// One bond failure, kept on the rank of the bond's lower-tag atom.
+struct TBBMBreak {
+  bigint step;
+  double time;
+  tagint tag_a, tag_b;
+  double x[3];         // bond midpoint
+  int mode;            // tbbm::BondState
+  double tension, compression, shear;    // stresses at the break
+};
+
+class PairTBBM : public Pair {
+ public:
+  PairTBBM(class LAMMPS *);
+  ~PairTBBM() override;
+
+  void compute(int, int) override;
+  void settings(int, char **) override;
+  void coeff(int, char **) override;
+  void init_style() override;
+  double init_one(int, int) override;
+  void setup() override;
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  double memory_usage() override;
+
+  // ---- interface for the other tbbm styles ----
+  static constexpr const char *STORE_ID = "tbbm_store";
+  int max_bonds() const { return maxbond; }
+  int max_contacts() const { return maxcontact; }
+  double shear_factor() const { return shear_fac; }
+  // per-atom bond slots: ibond[i][2k] partner tag (0 = empty), ibond[i][2k+1] state;
+  // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
+  void bond_arrays(int **&ibond, double **&dbond);
+  void ensure_storage();
+  // bond coefficients of a type pair; false if none were given
+  bool bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const;
+  void draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared, double &sc,
+                           double &st, double &ss) const;
+  bool timoshenko() const { return beam_timoshenko; }
+  // per-type material for walls and checks
+  double type_young(int itype) const { return young[itype]; }
+  double type_poisson(int itype) const { return poisson[itype]; }
+  bool rolling_enabled() const { return rolling; }
+  bool clamp_enabled() const { return clamp; }
+  std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
+
+ protected:
+  // settings
+  bool beam_timoshenko, rolling, contacts, clamp;
+  tbbm::BeamOptions beam_opt;
+  double shear_fac;
+  int maxbond, maxcontact;
+  int dt_check;    // 0 off, 1 warn, 2 error
+
+  // per type (material), per type pair (contact and bond coefficients)
+  double *young, *poisson;
+  int *matset;
+  int **coeffset;
+  double **restitution, **mu_s, **mu_r;
+  int **bondset;
+  double **bond_E, **bond_nu, **bond_lambda, **str_c, **str_t, **str_s, **cov_c, **cov_t, **cov_s;
+  std::vector<tbbm::ContactLaw> law;    // per type pair, derived in init_one
+
+  double *maxrad_type;    // largest radius per type, for the cutoff
+  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact;
+  bool setup_pending;
+  bigint setup_step, last_step;
+
+  void allocate();
+  void compute_bonds(bool increment);
+  void compute_contacts(bool increment);
+  void check_timestep();
+  void record_break(int i, int j, const double *s, int mode, const tbbm::BeamStress &st);
+  std::string store_command() const;
+};
+
+}    // namespace LAMMPS_NS
+
+#endif

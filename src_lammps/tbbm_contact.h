@@ -1,0 +1,130 @@
+// Hertz-Mindlin contact with restitution damping, Coulomb-capped tangential
+// spring and EDEM-style constant directional rolling torque (tbbm-model.md
+// section 6).  One kernel serves particle-particle and particle-wall contacts.
+// Pure functions; no LAMMPS types.
+#ifndef TBBM_CONTACT_H
+#define TBBM_CONTACT_H
+
+#include "tbbm_vec.h"
+
+#include <cmath>
+
+namespace tbbm {
+
+// Effective moduli of two materials (E, nu) (G from E and nu).
+inline double effective_young(double Ea, double nua, double Eb, double nub)
+{
+  return 1.0 / ((1.0 - nua * nua) / Ea + (1.0 - nub * nub) / Eb);
+}
+inline double effective_shear(double Ea, double nua, double Eb, double nub)
+{
+  const double Ga = Ea / (2.0 * (1.0 + nua)), Gb = Eb / (2.0 * (1.0 + nub));
+  return 1.0 / ((2.0 - nua) / Ga + (2.0 - nub) / Gb);
+}
+
+// beta = ln e / sqrt(ln^2 e + pi^2) <= 0 (e = 1 gives 0: no damping).
+inline double restitution_beta(double e)
+{
+  const double pi = 3.14159265358979323846;
+  const double le = std::log(e);
+  return le / std::sqrt(le * le + pi * pi);
+}
+
+struct ContactLaw {
+  double Estar, Gstar;    // effective moduli
+  double beta;            // from the restitution coefficient
+  double mu_s, mu_r;      // static and rolling friction
+  bool rolling = true;    // rolling torque on/off
+  bool clamp = false;     // clamp F_n >= 0 (D4: off by default)
+};
+
+// One side of a contact.  For a wall, side b has R = 0, w = 0 and its velocity.
+struct ContactBody {
+  const double *v;    // velocity
+  const double *w;    // angular velocity
+  double R;           // lever arm to the contact point (radius)
+  double inertia;     // moment of inertia (rolling limit); 0 = not a particle
+};
+
+struct ContactResult {
+  double fa[3];    // force on a (b receives -fa)
+  double ta[3];    // torque on a
+  double tb[3];    // torque on b
+  double energy;   // Hertz normal elastic energy
+};
+
+// Rolling torque -mu_r F R w_hat, limited so it cannot reverse the spin within a step.
+inline void rolling_torque(double muF, const ContactBody &p, double dt, double *t)
+{
+  const double w = norm3(p.w);
+  if (w <= 1e-300 || p.inertia <= 0.0) return;
+  double mag = muF * p.R;
+  const double cap = p.inertia * w / dt;
+  if (mag > cap) mag = cap;
+  axpy3(-mag / w, p.w, t);
+}
+
+// n: unit normal from a to b; delta > 0: overlap; Rstar, mstar: effective radius
+// and mass; xi: tangential history (updated in place); increment = false repeats
+// a force evaluation without advancing the history (run setup).  Results are
+// added to r.
+inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, double Rstar, double mstar,
+                          const ContactBody &a, const ContactBody &b, double dt, bool increment, double *xi,
+                          ContactResult &r)
+{
+  // contact velocity of a relative to b
+  double wsum[3], u[3];
+  for (int c = 0; c < 3; c++) wsum[c] = a.R * a.w[c] + b.R * b.w[c];
+  cross3(wsum, n, u);
+  for (int c = 0; c < 3; c++) u[c] += a.v[c] - b.v[c];
+  const double un = dot3(u, n);
+  double ut[3];
+  for (int c = 0; c < 3; c++) ut[c] = u[c] - un * n[c];
+
+  const double sqrt_rd = std::sqrt(Rstar * delta);
+  const double Sn = 2.0 * law.Estar * sqrt_rd;
+  const double St = 8.0 * law.Gstar * sqrt_rd;
+  const double damp = -2.0 * std::sqrt(5.0 / 6.0) * law.beta;
+  const double cn = damp * std::sqrt(Sn * mstar);
+  const double ct = damp * std::sqrt(St * mstar);
+
+  const double fel = 4.0 / 3.0 * law.Estar * sqrt_rd * delta;
+  double fn = fel + cn * un;
+  if (law.clamp && fn < 0.0) fn = 0.0;
+  r.energy += 0.4 * fel * delta;
+
+  // tangential spring: rotate history into the tangent plane keeping its length
+  const double xlen = norm3(xi);
+  axpy3(-dot3(xi, n), n, xi);
+  const double xnew = norm3(xi);
+  if (xnew > 0.0) scale3(xlen / xnew, xi, xi);
+  if (increment) axpy3(dt, ut, xi);
+  double ft[3];
+  for (int c = 0; c < 3; c++) ft[c] = -St * xi[c] - ct * ut[c];
+  const double ftmag = norm3(ft);
+  const double cap = law.mu_s * std::fabs(fn);
+  if (ftmag > cap) {
+    const double sc = ftmag > 0.0 ? cap / ftmag : 0.0;
+    for (int c = 0; c < 3; c++) {
+      ft[c] *= sc;
+      xi[c] = -(ft[c] + ct * ut[c]) / St;
+    }
+  }
+
+  double tt[3];
+  cross3(n, ft, tt);
+  for (int c = 0; c < 3; c++) {
+    r.fa[c] += -fn * n[c] + ft[c];
+    r.ta[c] += a.R * tt[c];
+    r.tb[c] += b.R * tt[c];
+  }
+  if (law.rolling && law.mu_r > 0.0) {
+    const double muF = law.mu_r * fel;
+    rolling_torque(muF, a, dt, r.ta);
+    rolling_torque(muF, b, dt, r.tb);
+  }
+}
+
+}    // namespace tbbm
+
+#endif

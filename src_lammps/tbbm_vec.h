@@ -1,0 +1,70 @@
+// Small 3-vector helpers for the TBBM kernels: plain double[3], no LAMMPS types.
+#ifndef TBBM_VEC_H
+#define TBBM_VEC_H
+
+#include <cmath>
+
+namespace tbbm {
+
+inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+inline double norm3(const double *a) { return std::sqrt(dot3(a, a)); }
+
+inline void cross3(const double *a, const double *b, double *c)
+{
+  const double c0 = a[1] * b[2] - a[2] * b[1];
+  const double c1 = a[2] * b[0] - a[0] * b[2];
+  const double c2 = a[0] * b[1] - a[1] * b[0];
+  c[0] = c0;
+  c[1] = c1;
+  c[2] = c2;
+}
+
+inline void copy3(const double *a, double *b)
+{
+  b[0] = a[0];
+  b[1] = a[1];
+  b[2] = a[2];
+}
+
+inline void scale3(double s, const double *a, double *b)
+{
+  b[0] = s * a[0];
+  b[1] = s * a[1];
+  b[2] = s * a[2];
+}
+
+// b += s * a
+inline void axpy3(double s, const double *a, double *b)
+{
+  b[0] += s * a[0];
+  b[1] += s * a[1];
+  b[2] += s * a[2];
+}
+
+// Rotate v by the rotation vector t (axis t/|t|, angle |t|), exact Rodrigues:
+//   v' = v + s1 (t x v) + s2 t x (t x v),  s1 = sin(a)/a,  s2 = (1 - cos a)/a^2.
+// The series branch keeps it smooth (and exact to round-off) at tiny angles.
+inline void rotate3(const double *t, const double *v, double *out)
+{
+  const double a2 = dot3(t, t);
+  double s1, s2;
+  if (a2 < 1e-8) {
+    s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
+    s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
+  } else {
+    const double a = std::sqrt(a2);
+    s1 = std::sin(a) / a;
+    s2 = (1.0 - std::cos(a)) / a2;
+  }
+  double tv[3], ttv[3];
+  cross3(t, v, tv);
+  cross3(t, tv, ttv);
+  out[0] = v[0] + s1 * tv[0] + s2 * ttv[0];
+  out[1] = v[1] + s1 * tv[1] + s2 * ttv[1];
+  out[2] = v[2] + s1 * tv[2] + s2 * ttv[2];
+}
+
+}    // namespace tbbm
+
+#endif
