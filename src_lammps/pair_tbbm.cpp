@@ -518,6 +518,7 @@ void PairTBBM::check_timestep()
     if (!(R > 0.0) || !(rmass[i] > 0.0))
       error->one(FLERR, "pair_style tbbm: atom {} has radius {} and mass {}; both must be > 0", atom->tag[i], R,
                  rmass[i]);
+    if (!contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
     const double E = young[type[i]], nu = poisson[type[i]];
     local[0] = MIN(local[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));

@@ -8,6 +8,7 @@
 #include "compute_tbbm_bonds.h"
 #include "compute_tbbm_breaks.h"
 #include "create_tbbm_bonds.h"
+#include "fix_tbbm_addtorque.h"
 #include "fix_tbbm_wall.h"
 #include "pair_tbbm.h"
 
@@ -68,6 +69,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory1 *) &create_bonds_creator, nullptr);
   add(reg, lmp, handle, "fix", "tbbm/wall", "plane wall with the tbbm contact law", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMWall>);
+  add(reg, lmp, handle, "fix", "tbbm/addtorque", "add a torque to each atom of a group", nullptr,
+      (lammpsplugin_factory2 *) &make<FixTBBMAddTorque>);
   add(reg, lmp, handle, "compute", "tbbm/atom", "per-atom damage ratio and bond counts", nullptr,
       (lammpsplugin_factory2 *) &make<ComputeTBBMAtom>);
   add(reg, lmp, handle, "compute", "tbbm/bonds", "global bond counts by state", nullptr,
