@@ -1,0 +1,268 @@
+// Unit tests of the pure TBBM kernels (no LAMMPS): build with
+//   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_kernels.cpp
+// Prints one line per failed check and "N passed, N failed" at the end.
+#include "tbbm_beam.h"
+#include "tbbm_contact.h"
+#include "tbbm_strength.h"
+#include "tbbm_timestep.h"
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+using namespace tbbm;
+
+static int npass = 0, nfail = 0;
+
+static void check(bool ok, const char *what, double got, double want)
+{
+  if (ok)
+    npass++;
+  else {
+    nfail++;
+    std::printf("FAIL %s: got %.12g, want %.12g\n", what, got, want);
+  }
+}
+static void close(double got, double want, double rtol, const char *what, double atol = 0.0)
+{
+  check(std::fabs(got - want) <= rtol * std::fabs(want) + atol, what, got, want);
+}
+
+static const double PI = 3.14159265358979323846;
+
+// the doublet of case 8f: R = 0.75 mm touching, R_B = 0.3375 mm, E_B = 3 GPa, nu_B = 0.4
+static void make_doublet(double *s, const double *d)
+{
+  const double rb = 0.3375e-3;
+  BeamStiffness k = beam_stiffness(3e9, 0.4, rb, norm3(d), true);
+  beam_init(s, d, rb, k, 300e6, 23e6, 10e6);
+}
+
+// Literal Table 2 increment of F_ay for a rigid rotation alpha about z of a bond along x,
+// with the relative velocity convention dU = v_a - v_b (sign = +1) or v_b - v_a (sign = -1).
+static double table2_fay(double sign, double alpha, double L, double EI, double phi)
+{
+  const double k12 = 12 * EI / (L * L * L * (1 + phi)), k6 = 6 * EI / (L * L * (1 + phi));
+  const double va_y = 0.0, vb_y = alpha * L;    // b = a + L x, omega = alpha z
+  const double du = sign * (va_y - vb_y);
+  return k12 * du + k6 * (alpha + alpha);
+}
+
+int main()
+{
+  // --- stiffness constants and identities (section 1) ---
+  {
+    const double E = 3e9, nu = 0.4, rb = 0.45e-3, L0 = 2e-3;
+    BeamStiffness k = beam_stiffness(E, nu, rb, L0, true);
+    const double I = PI * std::pow(rb, 4) / 4, phi = 20 * rb * rb * (1 + nu) / (3 * L0 * L0);
+    close(phi, 0.4725, 1e-12, "Phi of the chain set-up");
+    close(E * I, 9.6619e-5, 1e-4, "EI of the chain set-up");
+    const double k6 = 6 * E * I / (L0 * L0 * (1 + phi));
+    close(k.k4 + k.k2, k6 * L0, 1e-14, "identity k4 + k2 = k6 L0");
+    close(k.kt, E * 2 * I / (2 * (1 + nu)) / L0, 1e-14, "kt = G J / L0");
+    BeamStiffness ke = beam_stiffness(E, nu, rb, L0, false);
+    close(ke.k4, 4 * E * I / L0, 1e-14, "Euler-Bernoulli k4 = 4EI/L");
+    close(ke.k2, 2 * E * I / L0, 1e-14, "Euler-Bernoulli k2 = 2EI/L");
+    BeamStiffness ka = beam_stiffness(3e9, 0.4, 0.67e-3, 12.5e-3, true);
+    close(ka.ka, 3.3846e5, 1e-4, "case 8a axial stiffness");
+  }
+
+  // --- rigid rotation: zero increments with our convention, not with the opposite one ---
+  {
+    const double L = 1.5e-3, dt = 1e-6;
+    double d[3] = {L, 0, 0};
+    std::vector<double> s(slot::NVALUES);
+    make_doublet(s.data(), d);
+    // rotate the bond rigidly by alpha per step about z (positions exact, omega = alpha/dt)
+    const double alpha = 1e-3;
+    double w[3] = {0, 0, alpha / dt};
+    double maxload = 0.0;
+    for (int n = 1; n <= 2000; n++) {
+      const double a = alpha * n;
+      double dn[3] = {L * std::cos(a), L * std::sin(a), 0};
+      beam_update(s.data(), dn, w, w, dt, BeamOptions());
+      for (int c = 0; c < 3; c++)
+        maxload = std::fmax(maxload, std::fmax(std::fabs(s[slot::MA + c]), std::fabs(s[slot::MB + c])));
+      maxload = std::fmax(maxload, std::fabs(s[slot::N]));
+    }
+    // round-off only: |d| from cos/sin carries ~1e-19 m, times k_a ~ 7e5 N/m; a wrong
+    // convention would give moments ~ k4 alpha ~ 1e-4 N m per step
+    close(maxload, 0.0, 0.0, "rigid rotation (2 rad about z): loads stay at round-off", 1e-12);
+    close(s[slot::X + 0], std::cos(2.0), 1e-12, "frame follows the rigid rotation (x.ex)");
+    close(s[slot::Y + 1], std::cos(2.0), 1e-12, "frame follows the rigid rotation (y.ey)");
+
+    const double rb = 0.3375e-3, EI = 3e9 * PI * std::pow(rb, 4) / 4;
+    const double phi = 20 * rb * rb * 1.4 / (3 * L * L);
+    close(table2_fay(+1, 1e-3, L, EI, phi), 0.0, 0.0, "Table 2 with dU = va - vb: rigid rotation gives 0",
+          1e-18);
+    const double wrong = table2_fay(-1, 1e-3, L, EI, phi);
+    close(wrong, 24 * EI * 1e-3 / (L * L * (1 + phi)), 1e-12,
+          "Table 2 with dU = vb - va: rigid rotation gives 24 EI alpha / (L^2 (1+Phi))");
+  }
+
+  // --- objectivity: a preloaded bond rotated rigidly keeps its local loads (section 2) ---
+  {
+    const double L = 1.5e-3;
+    double d[3] = {L, 0, 0};
+    std::vector<double> s(slot::NVALUES);
+    make_doublet(s.data(), d);
+    const double dt = 1e-6;
+    // preload: bend end a by 1e-3 rad about y and stretch by 1 um
+    double wa[3] = {0, 1e-3 / dt, 0}, wb[3] = {0, 0, 0};
+    double dn[3] = {L + 1e-6, 0, 0};
+    beam_update(s.data(), dn, wa, wb, dt, BeamOptions());
+    const std::vector<double> s0 = s;
+    // one full turn about an oblique axis in 1000 steps
+    double axis[3] = {1, 2, 3};
+    scale3(1.0 / norm3(axis), axis, axis);
+    const int nsteps = 1000;
+    const double step = 2 * PI / nsteps;
+    double w[3];
+    scale3(step / dt, axis, w);
+    for (int n = 1; n <= nsteps; n++) {
+      double t[3], dr[3];
+      scale3(step * n, axis, t);
+      rotate3(t, dn, dr);
+      beam_update(s.data(), dr, w, w, dt, BeamOptions());
+    }
+    double err = 0.0, ref = std::fabs(s0[slot::N]);
+    for (int m : {(int) slot::N, (int) slot::MA, slot::MA + 1, slot::MA + 2, (int) slot::MB, slot::MB + 1, slot::MB + 2})
+      err = std::fmax(err, std::fabs(s[m] - s0[m]));
+    for (int m : {(int) slot::MA + 2, (int) slot::MB + 2, (int) slot::MA + 1, (int) slot::MB + 1})
+      ref = std::fmax(ref, std::fabs(s0[m]));
+    close(err / ref, 0.0, 0.0, "one oblique turn (1000 steps): local loads unchanged to 1e-10", 1e-10);
+  }
+
+  // --- moment equilibrium and loads (section 4) ---
+  {
+    const double L = 1.5e-3, dt = 1e-6;
+    double d[3] = {L, 0, 0};
+    std::vector<double> s(slot::NVALUES);
+    make_doublet(s.data(), d);
+    double wa[3] = {3, -2, 5}, wb[3] = {-1, 4, 2};
+    double dn[3] = {L + 2e-7, 1e-7, -3e-7};
+    beam_update(s.data(), dn, wa, wb, dt, BeamOptions());
+    double fa[3], ta[3], tb[3];
+    beam_particle_loads(s.data(), fa, ta, tb);
+    // total torque about the origin: r_a x f_a + r_b x f_b + ta + tb = d x (-fa) + ta + tb
+    double m[3];
+    cross3(dn, fa, m);
+    double res = 0, scale = 0;
+    for (int c = 0; c < 3; c++) {
+      res = std::fmax(res, std::fabs(-m[c] + ta[c] + tb[c]));
+      scale = std::fmax(scale, std::fabs(ta[c]) + std::fabs(tb[c]));
+    }
+    close(res / scale, 0.0, 0.0, "angular momentum balance of one bond", 1e-14);
+    // tension pulls a towards b
+    std::vector<double> t(slot::NVALUES);
+    make_doublet(t.data(), d);
+    double zero[3] = {0, 0, 0}, dl[3] = {L + 1e-6, 0, 0};
+    beam_update(t.data(), dl, zero, zero, dt, BeamOptions());
+    beam_particle_loads(t.data(), fa, ta, tb);
+    close(fa[0], t[slot::KA] * 1e-6, 1e-9, "tension gives f_a = +N x");
+  }
+
+  // --- failure stresses (case 8f stress-function tests) ---
+  {
+    const double L = 1.5e-3;
+    double d[3] = {L, 0, 0};
+    std::vector<double> s(slot::NVALUES);
+    make_doublet(s.data(), d);
+    // shear force Q alone: M_a + M_b = Q L about z, split evenly
+    auto shear_at = [&](double Q, double cs) {
+      s[slot::N] = 0;
+      s[slot::MA + 2] = s[slot::MB + 2] = 0.5 * Q * L;
+      // remove bending from the tensile measure: only the shear part is checked here
+      return beam_stress(s.data(), cs).shear;
+    };
+    close(shear_at(2.6839, 4.0 / 3.0), 10e6, 1e-4, "shear stress 10 MPa at Q = 2.6839 N (c_s = 4/3)");
+    close(shear_at(3.5785, 1.0), 10e6, 1e-4, "shear stress 10 MPa at Q = 3.5785 N (c_s = 1)");
+    for (int c = 0; c < 3; c++) s[slot::MA + c] = s[slot::MB + c] = 0.0;
+    s[slot::N] = -5.0;
+    BeamStress st = beam_stress(s.data(), 4.0 / 3.0);
+    close(st.tension, 0.0, 0.0, "pure compression reports zero tensile stress");
+    close(st.compression, 5.0 / (PI * 0.3375e-3 * 0.3375e-3), 1e-12, "pure compression stress N/A");
+    s[slot::N] = 8.2305;
+    st = beam_stress(s.data(), 4.0 / 3.0);
+    check(beam_failure(s.data(), st) == BROKEN_TENSION, "pull-off at sigma_T A = 8.2305 N breaks in tension",
+          st.tension, 23e6);
+    s[slot::N] = 8.2300;
+    st = beam_stress(s.data(), 4.0 / 3.0);
+    check(beam_failure(s.data(), st) == INTACT, "8.2300 N does not break", st.tension, 23e6);
+    // pure bending at M = sigma_T I / R_B
+    s[slot::N] = 0;
+    s[slot::MA + 1] = 6.9445e-4 * 1.0001;
+    check(beam_failure(s.data(), beam_stress(s.data(), 4.0 / 3.0)) == BROKEN_TENSION,
+          "pure bending at 6.9445e-4 N m breaks in tension", 0, 0);
+    s[slot::MA + 1] = 0;
+    s[slot::MA] = 6.0387e-4 * 1.0001;
+    s[slot::MB] = -s[slot::MA];
+    check(beam_failure(s.data(), beam_stress(s.data(), 4.0 / 3.0)) == BROKEN_SHEAR,
+          "pure twist at 6.0387e-4 N m breaks in shear", 0, 0);
+  }
+
+  // --- elastic energy: pure bending reduces to M^2 L / (2 EI) ---
+  {
+    const double L = 1.5e-3;
+    double d[3] = {L, 0, 0};
+    std::vector<double> s(slot::NVALUES);
+    make_doublet(s.data(), d);
+    const double M = 1e-4, EI = 3e9 * PI * std::pow(0.3375e-3, 4) / 4;
+    s[slot::MA + 2] = M;
+    s[slot::MB + 2] = -M;
+    close(beam_energy(s.data()), M * M * L / (2 * EI), 1e-12, "pure bending energy M^2 L / 2EI");
+  }
+
+  // --- strengths: truncation by redraw, determinism by tags ---
+  {
+    PairRandom a(7, 10, 20), b(7, 10, 20), c(7, 10, 21);
+    const double za = a.normal(), zb = b.normal(), zc = c.normal();
+    check(za == zb, "same (seed, tags) give the same draw", za, zb);
+    check(za != zc, "different tags give another draw", za, zc);
+    double sum = 0, sum2 = 0, mn = 1e300, mx = -1e300;
+    const int n = 400000;
+    for (int i = 0; i < n; i++) {
+      PairRandom r(11, i, i + 1);
+      Strengths s = draw_strengths(r, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5, false);
+      sum += s.t;
+      sum2 += s.t * s.t;
+      mn = std::fmin(mn, s.t);
+      mx = std::fmax(mx, s.t);
+    }
+    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+    close(mean, 1.0, 0.0, "truncated strengths keep the mean (cov 0.5)", 0.003);
+    close(sd, 0.440, 0.0, "effective CoV 0.440 at cov 0.5 (truncation by redraw)", 0.003);
+    check(mn >= 0.0 && mx <= 2.0, "strengths within [0, 2 S]", mn, mx);
+  }
+
+  // --- Hertz: one evaluation against the closed forms (section 6) ---
+  {
+    ContactLaw law;
+    law.Estar = effective_young(62.4e9, 0.2, 62.4e9, 0.2);
+    law.Gstar = effective_shear(62.4e9, 0.2, 62.4e9, 0.2);
+    close(law.Estar, 3.250e10, 1e-3, "glass-glass E*");
+    close(law.Gstar, 7.222e9, 1e-3, "glass-glass G*");
+    close(effective_young(62.4e9, 0.2, 210.6e9, 0.3), 5.075e10, 1e-3, "glass-steel E*");
+    close(effective_shear(62.4e9, 0.2, 210.6e9, 0.3), 1.108e10, 1e-3, "glass-steel G*");
+    law.beta = restitution_beta(0.6);
+    law.mu_s = 0.1;
+    law.mu_r = 0.0;
+    const double n[3] = {1, 0, 0}, va[3] = {1, 0, 0}, vb[3] = {0, 0, 0}, w0[3] = {0, 0, 0};
+    ContactBody a{va, w0, 1e-3, 1e-12}, b{vb, w0, 1e-3, 1e-12};
+    ContactResult r{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    double xi[3] = {0, 0, 0};
+    const double delta = 1e-6, Rs = 0.5e-3, ms = 1e-5;
+    hertz_mindlin(law, n, delta, Rs, ms, a, b, 1e-8, true, xi, r);
+    const double Sn = 2 * law.Estar * std::sqrt(Rs * delta);
+    const double cn = -2 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(Sn * ms);
+    close(-r.fa[0], 4.0 / 3.0 * law.Estar * std::sqrt(Rs) * std::pow(delta, 1.5) + cn * 1.0, 1e-12,
+          "Hertz normal force with damping");
+  }
+
+  // --- time steps (section 7) ---
+  close(rayleigh_step(0.70e-3, 2650, 26e9, 0.2), 7.722e-7, 1e-3, "Rayleigh step of the paper");
+  close(spring_step(3.807e-6, 8.111e5), 4.333e-6, 1e-3, "bond step of the paper");
+
+  std::printf("%d passed, %d failed\n", npass, nfail);
+  return nfail ? 1 : 0;
+}

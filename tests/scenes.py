@@ -1,0 +1,97 @@
+"""Small scene builders shared by the tests (SI units throughout).
+
+Each function issues plain LAMMPS commands, so a failing test can be replayed
+by hand from the same lines.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+import numpy as np
+
+HEADER = """
+units si
+atom_style sphere
+atom_modify map array
+comm_modify vel yes
+newton on
+"""
+
+# the paper's materials (Table 3-5): glass particles, binder bonds
+PAPER_COEFFS = (
+    "G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 "
+    "bond_E 3e9 bond_nu 0.4 lambda 0.45 sigma_c 300e6 sigma_t 23e6 sigma_s 10e6 cov 0"
+)
+STEEL_WALL = "G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045"
+
+# tbbm::slot layout of one bond's doubles (src_lammps/tbbm_beam.h)
+SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, MA=9, MB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
+            STR_C=20, STR_T=21, STR_S=22)
+NVALUES = 23
+
+
+def box(L, lo: float = -0.05, hi: float = 0.05, boundary: str = "f f f", ntypes: int = 1) -> None:
+    L.commands_string(HEADER + f"""
+boundary {boundary}
+region box block {lo} {hi} {lo} {hi} {lo} {hi}
+create_box {ntypes} box
+""")
+
+
+def spheres(L, centres: Iterable[Sequence[float]], diameter: float, density: float = 2650.0,
+            atype: int = 1) -> None:
+    """Create spheres one by one (ids in order) with the given diameter and density."""
+    first = L.get_natoms() + 1
+    for c in centres:
+        L.command(f"create_atoms {atype} single {c[0]:.17g} {c[1]:.17g} {c[2]:.17g} units box")
+    last = L.get_natoms()
+    L.command(f"set atom {first}*{last} diameter {diameter:.17g} density {density:.17g}")
+
+
+def chain(L, n_bonds: int, radius: float = 1e-3, density: float = 2650.0) -> None:
+    """n_bonds + 1 touching spheres along x starting at the origin (ids 1 .. n_bonds+1)."""
+    spheres(L, [(2 * radius * i, 0.0, 0.0) for i in range(n_bonds + 1)], 2 * radius, density)
+
+
+def pair(L, options: str = "", coeffs: str = PAPER_COEFFS) -> None:
+    L.command(f"pair_style tbbm {options}")
+    L.command(f"pair_coeff * * {coeffs}")
+
+
+def by_id(L, name: str) -> np.ndarray:
+    """Per-atom array (float64 copy) ordered by atom id (single rank)."""
+    ids = L.numpy.extract_atom("id").copy()
+    vals = np.array(L.numpy.extract_atom(name), dtype=float, copy=True)
+    order = np.argsort(ids)
+    return vals[order]
+
+
+def bond_state(L) -> dict[tuple[int, int], np.ndarray]:
+    """Raw stored state of every bond, keyed by (id_a, id_b): the slot array and the state flag."""
+    n = L.extract_setting("nlocal")
+    ids = np.array(L.numpy.extract_atom("id")[:n])
+    tags = L.numpy.extract_atom("i2_tbbm_bondtag")
+    vals = L.numpy.extract_atom("d2_tbbm_bond")
+    out = {}
+    for row in range(n):
+        t = np.array(tags[row])
+        d = np.array(vals[row])
+        for k in range(len(t) // 2):
+            if t[2 * k] == 0:
+                break
+            out[(int(ids[row]), int(t[2 * k]))] = np.concatenate(
+                [d[k * NVALUES:(k + 1) * NVALUES], [t[2 * k + 1]]])
+    return out
+
+
+def beam_constants(E: float, nu: float, rb: float, l0: float, timoshenko: bool = True) -> dict:
+    """Section 1 constants, for expected values."""
+    A = math.pi * rb ** 2
+    I = math.pi * rb ** 4 / 4
+    phi = 20 * rb ** 2 * (1 + nu) / (3 * l0 ** 2) if timoshenko else 0.0
+    G = E / (2 * (1 + nu))
+    return dict(A=A, I=I, J=2 * I, phi=phi, EI=E * I, GJ=G * 2 * I, kGA=0.9 * G * A,
+                ka=E * A / l0, kt=G * 2 * I / l0,
+                k4=(4 + phi) * E * I / (l0 * (1 + phi)), k2=(2 - phi) * E * I / (l0 * (1 + phi)))
