@@ -1,0 +1,746 @@
+"""Bad input: every error class of the tbbm styles stops LAMMPS with a message
+that names the command and the keyword (or the allowed range / the fix).
+
+How these tests avoid passing vacuously:
+
+* the scene is built *outside* ``pytest.raises``; only the one command that is
+  expected to fail runs inside it, so a typo in the set-up cannot count as the
+  expected error;
+* the ``match`` regex is anchored at the start of LAMMPS's own error line
+  (``ERROR: ...`` or ``ERROR on proc 0: ...``) and cannot run past it, so the
+  echoed ``Last input line: ...`` (which repeats the command and keyword
+  anyway) can never satisfy it;
+* every scene has a control test: the same scene without the defect runs
+  (``run 0`` or a few steps), so the error really comes from the defect.
+
+Checks that the C++ does not (yet) make are kept as ``xfail(strict=True)``
+tests with the reason; see the final report of the issue.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import scenes
+import tbbm
+from scenes import HEADER, PAPER_COEFFS, STEEL_WALL
+
+TWO = [(0.0, 0.0, 0.0), (2e-3, 0.0, 0.0)]    # two touching spheres of R = 1 mm
+DIAM = 2e-3
+
+
+def msg(*parts: str) -> str:
+    """Regex: a LAMMPS error line whose message holds ``parts`` in this order (literal text)."""
+    return r"^ERROR(?: on proc \d+)?: " + ".*".join(re.escape(p) for p in parts)
+
+
+def coeffs(drop: tuple[str, ...] = (), **override: str) -> str:
+    """PAPER_COEFFS with keywords dropped or replaced (``lambda_`` for ``lambda``)."""
+    toks = PAPER_COEFFS.split()
+    kv = dict(zip(toks[::2], toks[1::2]))
+    for k in drop:
+        kv.pop(k)
+    for k, v in override.items():
+        kv[k.rstrip("_")] = v
+    return " ".join(f"{k} {v}" for k, v in kv.items())
+
+
+def two_spheres(L, options: str = "", pair_coeffs: str = PAPER_COEFFS, centres=TWO) -> None:
+    scenes.box(L)
+    scenes.spheres(L, centres, DIAM)
+    scenes.pair(L, options, pair_coeffs)
+
+
+def n_bonds(L) -> int:
+    """Bonds stored so far (0 before the pair style has created its storage)."""
+    if L.numpy.extract_atom("i2_tbbm_bondtag") is None:
+        return 0
+    return len(scenes.bond_state(L))
+
+
+def two_types(L) -> None:
+    """Sphere 1 of type 1, sphere 2 of type 2, touching; pair_style tbbm, no coefficients yet."""
+    scenes.box(L, ntypes=2)
+    scenes.spheres(L, [TWO[0]], DIAM, atype=1)
+    scenes.spheres(L, [TWO[1]], DIAM, atype=2)
+    L.command("pair_style tbbm")
+
+
+def test_scenes_run(lmp):
+    """Control: the two-sphere scene with the paper's coefficients bonds and runs."""
+    two_spheres(lmp)
+    lmp.command("create_tbbm_bonds all")
+    lmp.command("fix nve all nve/sphere")
+    lmp.command("run 5")
+    assert lmp.get_thermo("step") == 5
+    assert list(scenes.bond_state(lmp)) == [(1, 2)]
+
+
+# ---------------------------------------------------------------------------
+# pair_coeff value ranges
+# ---------------------------------------------------------------------------
+
+BAD_PAIR_COEFF = [
+    # (keyword, bad value, expected range text); E replaces G (a material takes one of them)
+    ("E", "0", "E must be > 0"),
+    ("E", "-62.4e9", "E must be > 0"),
+    ("G", "0", "G must be > 0"),
+    ("G", "-26e9", "G must be > 0"),
+    ("bond_E", "0", "bond_E must be > 0"),
+    ("bond_E", "-3e9", "bond_E must be > 0"),
+    ("nu", "0.5", "nu must be in (-1, 0.5)"),
+    ("nu", "-1", "nu must be in (-1, 0.5)"),
+    ("nu", "0.7", "nu must be in (-1, 0.5)"),
+    ("bond_nu", "0.5", "bond_nu must be in (-1, 0.5)"),
+    ("bond_nu", "-1.5", "bond_nu must be in (-1, 0.5)"),
+    ("e", "0", "e must be in (0, 1]"),
+    ("e", "-0.6", "e must be in (0, 1]"),
+    ("e", "1.01", "e must be in (0, 1]"),
+    ("mu_s", "-0.1", "mu_s must be >= 0"),
+    ("mu_r", "-0.045", "mu_r must be >= 0"),
+    ("lambda", "0", "lambda must be > 0"),
+    ("lambda", "-0.45", "lambda must be > 0"),
+    ("cov", "-0.1", "cov must be >= 0"),
+    ("cov_c", "-0.1", "cov_c must be >= 0"),
+    ("cov_t", "-0.2", "cov_t must be >= 0"),
+    ("cov_s", "-0.3", "cov_s must be >= 0"),
+    ("sigma_c", "0", "sigma_c must be > 0"),
+    ("sigma_t", "-23e6", "sigma_t must be > 0"),
+    ("sigma_s", "0", "sigma_s must be > 0"),
+]
+
+
+@pytest.mark.parametrize("key,value,text", BAD_PAIR_COEFF, ids=[f"{k}={v}" for k, v, _ in BAD_PAIR_COEFF])
+def test_pair_coeff_out_of_range(lmp, key, value, text):
+    scenes.box(lmp)
+    scenes.spheres(lmp, TWO, DIAM)
+    lmp.command("pair_style tbbm")
+    line = coeffs(drop=("G",), E=value) if key == "E" else coeffs(**{key: value})
+    assert f"{key} {value}" in line
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): ", f"{text}, got {value}")):
+        lmp.command(f"pair_coeff * * {line}")
+
+
+GOOD_EDGES = [dict(e="1"), dict(mu_s="0", mu_r="0"), dict(cov="0"), dict(nu="-0.99", bond_nu="0.49"),
+              dict(cov_c="0.1", cov_t="0.2", cov_s="0.3")]
+
+
+@pytest.mark.parametrize("edge", GOOD_EDGES, ids=[",".join(e) for e in GOOD_EDGES])
+def test_pair_coeff_edge_values_accepted(lmp, edge):
+    """Control: values on the closed ends of the ranges are accepted and run."""
+    two_spheres(lmp, pair_coeffs=coeffs(**edge))
+    lmp.command("create_tbbm_bonds all")
+    lmp.command("run 2")
+    assert lmp.get_thermo("step") == 2
+
+
+@pytest.mark.parametrize("key", ["E", "G"])
+def test_pair_coeff_material_needs_nu(lmp, key):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): a material needs nu together with E or G")):
+        lmp.command(f"pair_coeff * * {key} 26e9")
+
+
+def test_pair_coeff_nu_alone(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): a material needs nu together with E or G")):
+        lmp.command("pair_coeff * * nu 0.2")
+
+
+def test_pair_coeff_E_and_G(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): give either E or G for a material, not both")):
+        lmp.command("pair_coeff * * E 62.4e9 G 26e9 nu 0.2")
+
+
+def test_pair_coeff_material_on_mixed_pair(lmp):
+    two_types(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): material keywords E/G/nu", "not on 1 2")):
+        lmp.command("pair_coeff 1 2 G 26e9 nu 0.2")
+
+
+def test_pair_coeff_keyword_without_value(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): every keyword needs a value")):
+        lmp.command("pair_coeff * * G 26e9 nu")
+
+
+# ---------------------------------------------------------------------------
+# missing coefficients and materials (found at run 0, by init)
+# ---------------------------------------------------------------------------
+
+CONTACT_12 = "e 0.6 mu_s 0.1 mu_r 0.045"
+
+
+def test_mixed_pair_coefficients_missing(lmp):
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: pair_coeff 1 2 is missing contact coefficient(s): "
+                                            "e mu_s mu_r")):
+        lmp.command("run 0")
+
+
+def test_mixed_pair_coefficients_partly_missing(lmp):
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
+    lmp.command("pair_coeff 1 2 e 0.5")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: pair_coeff 1 2 is missing contact coefficient(s): mu_s mu_r")):
+        lmp.command("run 0")
+
+
+def test_mixed_pair_coefficients_accumulate(lmp):
+    """Control: keywords accumulate over pair_coeff lines of the same pair."""
+    two_types(lmp)
+    lmp.command(f"pair_coeff * * {PAPER_COEFFS}")
+    lmp.command("pair_coeff 1 2 e 0.5")
+    lmp.command("pair_coeff 1 2 mu_s 0.2")
+    lmp.command("run 0")
+
+
+def test_mixed_pair_coefficients_given(lmp):
+    """Control: with pair_coeff 1 2 (or 2 1, which LAMMPS swaps) the same scene runs."""
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 1 {CONTACT_12}")
+    lmp.command("run 0")
+
+
+def test_contacts_no_needs_no_contact_coefficients(lmp):
+    """Control: with contacts no, a type pair needs no e/mu_s/mu_r."""
+    two_types(lmp)
+    lmp.command("pair_style tbbm contacts no")
+    lmp.command("pair_coeff 1 1 G 26e9 nu 0.2")
+    lmp.command("pair_coeff 2 2 G 26e9 nu 0.2")
+    lmp.command("run 0")
+
+
+@pytest.mark.parametrize("missing", ["bond_E", "bond_nu", "lambda", "sigma_c", "sigma_t", "sigma_s"])
+def test_incomplete_bond_definition(lmp, missing):
+    two_spheres(lmp, pair_coeffs=coeffs(drop=(missing,)))
+    with pytest.raises(Exception, match=msg("pair_style tbbm: pair_coeff 1 1 has an incomplete bond definition",
+                                            "needs all of bond_E, bond_nu, lambda, sigma_c, sigma_t, sigma_s")):
+        lmp.command("run 0")
+
+
+def test_no_bond_keywords_is_fine_without_bonds(lmp):
+    """Control: a type pair with no bond keywords at all is a contact-only pair."""
+    two_spheres(lmp, pair_coeffs="G 26e9 nu 0.2 " + CONTACT_12)
+    lmp.command("run 0")
+
+
+def test_material_missing_for_a_type(lmp):
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {CONTACT_12}")    # no E/G and nu for type 2
+    lmp.command(f"pair_coeff 1 2 {CONTACT_12}")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: no material for atom type 2: give E (or G) and nu "
+                                            "on pair_coeff 2 2")):
+        lmp.command("run 0")
+
+
+# ---------------------------------------------------------------------------
+# requirements on the atom style, communication and the run
+# ---------------------------------------------------------------------------
+
+def header_scene(L, header: str, region: str = "block -0.05 0.05 -0.05 0.05 -0.05 0.05") -> None:
+    L.commands_string(header + f"\nregion box {region}\ncreate_box 1 box\n")
+    scenes.spheres(L, TWO, DIAM)
+    scenes.pair(L)
+
+
+REQUIREMENTS = {
+    "no_map": (HEADER.replace("atom_modify map array\n", ""),
+               "pair_style tbbm requires an atom map: add 'atom_modify map array'"),
+    "no_ghost_velocity": (HEADER.replace("comm_modify vel yes\n", ""),
+                          "pair_style tbbm requires ghost velocities: add 'comm_modify vel yes'"),
+    "newton_off": (HEADER.replace("newton on", "newton off"), "pair_style tbbm requires 'newton on'"),
+}
+
+
+@pytest.mark.parametrize("case", list(REQUIREMENTS))
+def test_requirements(lmp, case):
+    header, text = REQUIREMENTS[case]
+    assert header != HEADER
+    header_scene(lmp, header)
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command("run 0")
+
+
+def test_requirements_control(lmp):
+    """Control: the same scene with the full header runs."""
+    header_scene(lmp, HEADER)
+    lmp.command("run 0")
+
+
+def atomic_scene(L) -> None:
+    L.commands_string(HEADER.replace("atom_style sphere", "atom_style atomic") + """
+region box block -0.05 0.05 -0.05 0.05 -0.05 0.05
+create_box 1 box
+create_atoms 1 single 0 0 0 units box
+create_atoms 1 single 0.002 0 0 units box
+mass 1 1e-5
+""")
+
+
+def test_atom_style_without_radius_pair(lmp):
+    atomic_scene(lmp)
+    scenes.pair(lmp)
+    with pytest.raises(Exception, match=msg("pair_style tbbm requires atom attributes radius, rmass, omega and "
+                                            "torque (use atom_style sphere)")):
+        lmp.command("run 0")
+
+
+def test_atom_style_without_radius_wall(lmp):
+    atomic_scene(lmp)
+    with pytest.raises(Exception, match=msg("fix tbbm/wall requires atom attributes radius, rmass, omega and "
+                                            "torque (atom_style sphere)")):
+        lmp.command(f"fix w all tbbm/wall plane 0 0 -0.01 0 0 1 {STEEL_WALL}")
+
+
+def test_triclinic(lmp):
+    header_scene(lmp, HEADER, region="prism -0.05 0.05 -0.05 0.05 -0.05 0.05 0.01 0 0")
+    with pytest.raises(Exception, match=msg("pair_style tbbm does not support triclinic boxes")):
+        lmp.command("run 0")
+
+
+def test_minimize(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_style tbbm cannot be used with minimize")):
+        lmp.command("minimize 0 0 10 10")
+
+
+def test_zero_radius(lmp):
+    two_spheres(lmp)
+    lmp.command("set atom 1 diameter 0")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: atom 1 has radius 0 and mass", "both must be > 0")):
+        lmp.command("run 0")
+
+
+def test_unbonded_atoms_at_same_position(lmp):
+    two_spheres(lmp, centres=[TWO[0], TWO[0]])
+    with pytest.raises(Exception, match=msg("pair_style tbbm: atoms 1 and 2 are at the same position")):
+        lmp.command("run 0")
+
+
+def test_max_contacts_overflow(lmp):
+    # sphere 1 overlaps three unbonded neighbours of higher id
+    two_spheres(lmp, "max_contacts 2", centres=[(0, 0, 0), (1.9e-3, 0, 0), (-1.9e-3, 0, 0), (0, 1.9e-3, 0)])
+    with pytest.raises(Exception, match=msg("pair_style tbbm: atom 1 has more than max_contacts = 2 contacts; "
+                                            "raise max_contacts")):
+        lmp.command("run 0")
+
+
+def test_max_contacts_control(lmp):
+    two_spheres(lmp, "max_contacts 3", centres=[(0, 0, 0), (1.9e-3, 0, 0), (-1.9e-3, 0, 0), (0, 1.9e-3, 0)])
+    lmp.command("run 0")
+
+
+def test_storage_mismatch(lmp):
+    """A new pair_style with another max_bonds cannot reuse the bond storage of the old one."""
+    two_spheres(lmp)
+    lmp.command("create_tbbm_bonds all")
+    scenes.pair(lmp, "max_bonds 8")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: per-atom storage i2_tbbm_bondtag", "max_bonds 8",
+                                            "fix tbbm_store all property/atom i2_tbbm_bondtag 16 d2_tbbm_bond 184")):
+        lmp.command("run 0")
+
+
+# ---------------------------------------------------------------------------
+# create_tbbm_bonds
+# ---------------------------------------------------------------------------
+
+def test_zero_length_bond_single(lmp):
+    two_spheres(lmp, centres=[TWO[0], TWO[0]])
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: atoms 1 and 2 are at the same position "
+                                            "(zero-length bond)")):
+        lmp.command("create_tbbm_bonds single 1 2")
+
+
+def test_zero_length_bond_group(lmp):
+    two_spheres(lmp, centres=[TWO[0], TWO[0]])
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: atoms 1 and 2 are at the same position")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_single_bond_control(lmp):
+    two_spheres(lmp)
+    lmp.command("create_tbbm_bonds single 2 1")
+    assert list(scenes.bond_state(lmp)) == [(1, 2)]
+
+
+def test_create_bonds_without_pair_style(lmp):
+    scenes.box(lmp)
+    scenes.spheres(lmp, TWO, DIAM)
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm to be defined first")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_create_bonds_with_other_pair_style(lmp):
+    scenes.box(lmp)
+    scenes.spheres(lmp, TWO, DIAM)
+    lmp.command("pair_style zero 0.01")
+    lmp.command("pair_coeff * *")
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm to be defined first")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_bond_coefficients_missing_at_creation(lmp):
+    two_spheres(lmp, pair_coeffs="G 26e9 nu 0.2 " + CONTACT_12)
+    lmp.command("run 0")    # a valid contact-only scene
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: no bond coefficients for atom types 1 1 (give "
+                                            "bond_E, bond_nu, lambda, sigma_c, sigma_t, sigma_s in pair_coeff)")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_bond_coefficients_missing_for_mixed_pair(lmp):
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 1 2 {CONTACT_12}")
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: no bond coefficients for atom types 1 2")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_max_bonds_overflow(lmp):
+    # sphere 1 in the middle keeps the bonds to 2 and 3
+    two_spheres(lmp, "max_bonds 1", centres=[(0, 0, 0), (2e-3, 0, 0), (-2e-3, 0, 0)])
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: atom 1 would keep more than max_bonds = 1 bonds; "
+                                            "raise pair_style tbbm max_bonds")):
+        lmp.command("create_tbbm_bonds all")
+
+
+def test_max_bonds_control(lmp):
+    two_spheres(lmp, "max_bonds 2", centres=[(0, 0, 0), (2e-3, 0, 0), (-2e-3, 0, 0)])
+    lmp.command("create_tbbm_bonds all")
+    assert sorted(scenes.bond_state(lmp)) == [(1, 2), (1, 3)]
+
+
+BAD_CREATE = [
+    ("all foo 1", "create_tbbm_bonds: unknown keyword foo (allowed: multiplier, radius, seed, strengths)"),
+    ("all bond_radius 1e-3", "create_tbbm_bonds: unknown keyword bond_radius (allowed: multiplier, radius, seed, "
+                             "strengths)"),
+    ("single 1 2 foo 1", "create_tbbm_bonds: unknown keyword foo (allowed: multiplier, radius, seed, strengths, "
+                         "bond_radius)"),
+    ("all multiplier 0.9", "create_tbbm_bonds: keyword multiplier must be in [1, 3], got 0.9"),
+    ("all multiplier 3.5", "create_tbbm_bonds: keyword multiplier must be in [1, 3], got 3.5"),
+    ("all radius foo", "create_tbbm_bonds: keyword radius must be physical or contact, got foo"),
+    ("all seed 0", "create_tbbm_bonds: keyword seed must be a positive integer, got 0"),
+    ("all strengths foo", "create_tbbm_bonds: keyword strengths must be independent or shared, got foo"),
+    ("single 1 2 bond_radius 0", "create_tbbm_bonds: keyword bond_radius must be > 0, got 0"),
+    ("all seed", "create_tbbm_bonds: keyword seed needs a value"),
+    ("nogroup", "create_tbbm_bonds: group nogroup does not exist"),
+    ("single 1", "create_tbbm_bonds single: expected two atom IDs"),
+    ("single 1 1", "create_tbbm_bonds single: atom IDs must be two different positive IDs, got 1 1"),
+]
+
+
+@pytest.mark.parametrize("args,text", BAD_CREATE, ids=[a for a, _ in BAD_CREATE])
+def test_create_bonds_bad_arguments(lmp, args, text):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command(f"create_tbbm_bonds {args}")
+    assert n_bonds(lmp) == 0
+
+
+_MISSING_ID_SCRIPT = textwrap.dedent("""
+    import tbbm
+    L = tbbm.new_lammps()
+    L.commands_string('''{header}
+    region box block -0.05 0.05 -0.05 0.05 -0.05 0.05
+    create_box 1 box
+    create_atoms 1 single 0 0 0 units box
+    create_atoms 1 single 0.002 0 0 units box
+    set atom * diameter 0.002 density 2650
+    pair_style tbbm
+    pair_coeff * * {coeffs}
+    ''')
+    try:
+        L.command('create_tbbm_bonds single 1 7')
+        print('NO ERROR')
+    except Exception as e:
+        print(str(e).splitlines()[0])
+""")
+
+
+@pytest.mark.xfail(strict=True, reason="create_tbbm_bonds.cpp: 'single' checks only that the lower ID exists; "
+                   "atom->map() of an ID above map_tag_max reads past the map (garbage index, then a wrong "
+                   "error or a segfault)")
+def test_create_bonds_single_missing_atom():
+    # in a subprocess: the unchecked map lookup can crash the interpreter
+    script = _MISSING_ID_SCRIPT.format(header=HEADER, coeffs=PAPER_COEFFS)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, f"crashed (rc {out.returncode}): {out.stdout} {out.stderr[-500:]}"
+    assert re.search(msg("create_tbbm_bonds single: atom ID 7 does not exist"), out.stdout), out.stdout
+
+
+# ---------------------------------------------------------------------------
+# bond partner missing
+# ---------------------------------------------------------------------------
+
+def bonded_then_delete(L, centres) -> None:
+    """Bond 1-2 (and nothing else), then delete atom 2 keeping the other IDs."""
+    two_spheres(L, centres=centres)
+    L.command("create_tbbm_bonds single 1 2")
+    assert list(scenes.bond_state(L)) == [(1, 2)]
+    L.command("run 0")    # fine while the partner exists
+    L.command("group partner id 2")
+    L.command("delete_atoms group partner compress no")
+    assert L.get_natoms() == len(centres) - 1
+
+
+def test_bond_partner_missing(lmp):
+    # a third, unbonded sphere far away keeps the highest ID, so the map is rebuilt over ID 2
+    bonded_then_delete(lmp, [TWO[0], TWO[1], (0.02, 0, 0)])
+    with pytest.raises(Exception, match=msg("pair_style tbbm: bond partner 2 of atom 1 is not on this rank or its "
+                                            "ghosts (raise comm_modify cutoff above the longest bond")):
+        lmp.command("run 0")
+
+
+@pytest.mark.xfail(strict=True, reason="pair_tbbm.cpp compute_bonds: atom->map(tag) is not checked against "
+                   "atom->map_tag_max; after the highest ID is deleted its map entry is stale and the bond "
+                   "keeps acting on a dead slot")
+def test_bond_partner_missing_highest_id(lmp):
+    bonded_then_delete(lmp, TWO)
+    with pytest.raises(Exception, match=msg("pair_style tbbm: bond partner 2 of atom 1 is not on this rank")):
+        lmp.command("run 0")
+
+
+# ---------------------------------------------------------------------------
+# time step check
+# ---------------------------------------------------------------------------
+
+def test_timestep_above_critical(lmp):
+    two_spheres(lmp)
+    lmp.command("create_tbbm_bonds all")
+    lmp.command("run 0")    # default 1e-8 s is fine
+    lmp.command("timestep 1e-5")
+    # Rayleigh step of R = 1 mm glass: pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 1.103e-6 s
+    with pytest.raises(Exception, match=msg("pair_style tbbm: timestep 1e-05 s exceeds the critical step "
+                                            "1.103e-06 s (use a timestep <= 1.103e-07 s, 10% of critical, "
+                                            "or pair_style tbbm dt_check warn)")):
+        lmp.command("run 0")
+
+
+def test_timestep_above_bond_critical(lmp):
+    """contacts no: the bond axial step governs, 2 sqrt(m / k_a) = 6.821e-6 s."""
+    two_spheres(lmp, "contacts no")
+    lmp.command("create_tbbm_bonds all")
+    lmp.command("timestep 1e-5")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: timestep 1e-05 s exceeds the critical step "
+                                            "6.821e-06 s")):
+        lmp.command("run 0")
+
+
+@pytest.mark.parametrize("dt,warning", [
+    ("1e-5", "WARNING: pair_style tbbm: timestep 1e-05 s exceeds the critical step 1.103e-06 s"),
+    ("5e-7", "WARNING: pair_style tbbm: timestep 5e-07 s is above 10% of the critical step 1.103e-06 s"),
+])
+def test_timestep_warn_runs(tmp_path, dt, warning):
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        two_spheres(L, "dt_check warn")
+        L.command("create_tbbm_bonds all")
+        L.command("fix nve all nve/sphere")
+        L.command(f"timestep {dt}")
+        L.command("run 3")
+        assert L.get_thermo("step") == 3
+    finally:
+        L.close()
+    text = log.read_text()
+    assert warning in text
+    assert "pair tbbm time step check: Rayleigh 1.103e-06 s, bond axial 6.821e-06 s" in text
+
+
+def test_timestep_check_no(tmp_path):
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        two_spheres(L, "dt_check no")
+        L.command("timestep 1e-5")
+        L.command("run 1")
+    finally:
+        L.close()
+    assert "WARNING: pair_style tbbm" not in log.read_text()
+
+
+# ---------------------------------------------------------------------------
+# pair_style keywords
+# ---------------------------------------------------------------------------
+
+BAD_PAIR_STYLE = [
+    ("foo 1", "pair_style tbbm: unknown keyword foo (allowed: beam, bending, twisting, rolling, contacts, clamp, "
+              "shear_factor, max_bonds, max_contacts, dt_check)"),
+    ("shear_factor 0", "pair_style tbbm: keyword shear_factor must be > 0, got 0"),
+    ("shear_factor -1.3", "pair_style tbbm: keyword shear_factor must be > 0, got -1.3"),
+    ("max_bonds 0", "pair_style tbbm: keyword max_bonds must be in [1, 64], got 0"),
+    ("max_bonds 65", "pair_style tbbm: keyword max_bonds must be in [1, 64], got 65"),
+    ("max_contacts 0", "pair_style tbbm: keyword max_contacts must be in [1, 64], got 0"),
+    ("max_contacts 65", "pair_style tbbm: keyword max_contacts must be in [1, 64], got 65"),
+    ("beam foo", "pair_style tbbm: keyword beam must be timoshenko or euler, got foo"),
+    ("dt_check foo", "pair_style tbbm: keyword dt_check must be error, warn or no, got foo"),
+    ("beam", "pair_style tbbm: keyword beam needs a value"),
+]
+
+
+@pytest.mark.parametrize("args,text", BAD_PAIR_STYLE, ids=[a for a, _ in BAD_PAIR_STYLE])
+def test_pair_style_bad_keywords(lmp, args, text):
+    scenes.box(lmp)
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command(f"pair_style tbbm {args}")
+
+
+def test_pair_style_good_keywords(lmp):
+    """Control: every keyword at a valid value."""
+    two_spheres(lmp, "beam euler bending yes twisting yes rolling no contacts yes clamp no shear_factor 1 "
+                     "max_bonds 64 max_contacts 1 dt_check warn")
+    lmp.command("run 0")
+
+
+@pytest.mark.parametrize("key", ["bending", "twisting", "rolling", "contacts", "clamp"])
+def test_pair_style_bad_logical_raises(lmp, key):
+    scenes.box(lmp)
+    with pytest.raises(Exception, match=msg("Expected boolean parameter instead of 'foo'")):
+        lmp.command(f"pair_style tbbm {key} foo")
+
+
+@pytest.mark.xfail(strict=True, reason="pair_tbbm.cpp settings(): yes/no keywords go through utils::logical, "
+                   "whose message names neither pair_style tbbm nor the keyword")
+def test_pair_style_bad_logical_names_keyword(lmp):
+    scenes.box(lmp)
+    with pytest.raises(Exception, match=msg("pair_style tbbm", "bending")):
+        lmp.command("pair_style tbbm bending foo")
+
+
+# ---------------------------------------------------------------------------
+# pair_coeff keywords
+# ---------------------------------------------------------------------------
+
+def test_pair_coeff_unknown_keyword(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("pair_coeff (tbbm): unknown keyword foo (allowed: E, G, nu, e, mu_s, "
+                                            "mu_r, bond_E, bond_nu, lambda, sigma_c, sigma_t, sigma_s, cov, "
+                                            "cov_c, cov_t, cov_s)")):
+        lmp.command(f"pair_coeff * * {PAPER_COEFFS} foo 1")
+
+
+# ---------------------------------------------------------------------------
+# fix tbbm/wall
+# ---------------------------------------------------------------------------
+
+WALL = "fix w all tbbm/wall plane 0 0 -0.00099 0 0 1"    # 10 um overlap with both spheres
+
+
+def wall_keys(drop: tuple[str, ...] = (), **override: str) -> str:
+    toks = STEEL_WALL.split()
+    kv = dict(zip(toks[::2], toks[1::2]))
+    for k in drop:
+        kv.pop(k)
+    kv.update(override)
+    return " ".join(f"{k} {v}" for k, v in kv.items())
+
+
+def test_wall_control(lmp):
+    """Control: the wall touches both spheres and runs."""
+    two_spheres(lmp)
+    lmp.command(f"{WALL} {STEEL_WALL} velocity 0 0 0.1")
+    lmp.command("fix nve all nve/sphere")
+    lmp.command("run 2")
+    assert lmp.get_thermo("step") == 2
+    assert lmp.extract_fix("w", 0, 1, 4) == 2.0    # two contacts
+
+
+BAD_WALL = [
+    (wall_keys(nu="0.5"), "fix tbbm/wall: nu must be in (-1, 0.5), got 0.5"),
+    (wall_keys(nu="-1"), "fix tbbm/wall: nu must be in (-1, 0.5), got -1"),
+    (wall_keys(e="0"), "fix tbbm/wall: e must be in (0, 1], got 0"),
+    (wall_keys(e="1.5"), "fix tbbm/wall: e must be in (0, 1], got 1.5"),
+    (wall_keys(mu_s="-0.5"), "fix tbbm/wall: mu_s must be >= 0, got -0.5"),
+    (wall_keys(mu_r="-0.045"), "fix tbbm/wall: mu_r must be >= 0, got -0.045"),
+    (wall_keys(G="0"), "fix tbbm/wall: G must be > 0, got 0"),
+    ("E -210e9 " + wall_keys(drop=("G",)), "fix tbbm/wall: E must be > 0, got -210e9"),
+    ("E 210e9 " + STEEL_WALL, "fix tbbm/wall: give exactly one of E or G for the wall material"),
+    (wall_keys(drop=("G",)), "fix tbbm/wall: give exactly one of E or G for the wall material"),
+    (wall_keys(drop=("nu",)), "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required"),
+    (wall_keys(drop=("e",)), "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required"),
+    (wall_keys(drop=("mu_s",)), "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required"),
+    (wall_keys(drop=("mu_r",)), "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required"),
+    (STEEL_WALL + " foo 1", "fix tbbm/wall: unknown keyword foo (allowed: E, G, nu, e, mu_s, mu_r, velocity)"),
+    (STEEL_WALL + " velocity 0 1", "fix tbbm/wall: keyword velocity needs three values"),
+    (STEEL_WALL + " e", "fix tbbm/wall: keyword e needs a value"),
+]
+
+
+@pytest.mark.parametrize("keys,text", BAD_WALL, ids=[t.split(": ")[1][:40] + f"[{i}]" for i, (_, t) in
+                                                     enumerate(BAD_WALL)])
+def test_wall_bad_keywords(lmp, keys, text):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command(f"{WALL} {keys}")
+
+
+@pytest.mark.parametrize("geometry,text", [
+    ("plane 0 0 0 0 0 0", "fix tbbm/wall: the plane normal must be non-zero"),
+    ("plane 0 0 0 0 0", "fix tbbm/wall: expected 'plane px py pz nx ny nz' followed by keywords"),
+    ("zplane 0 0 0 0 0 1", "fix tbbm/wall: expected 'plane px py pz nx ny nz' followed by keywords"),
+])
+def test_wall_bad_geometry(lmp, geometry, text):
+    two_spheres(lmp)
+    keys = "" if geometry == "plane 0 0 0 0 0" else f" {STEEL_WALL}"    # too short only without keywords
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command(f"fix w all tbbm/wall {geometry}{keys}")
+
+
+def test_wall_without_pair_style(lmp):
+    scenes.box(lmp)
+    scenes.spheres(lmp, TWO, DIAM)
+    lmp.command(f"{WALL} {STEEL_WALL}")
+    with pytest.raises(Exception, match=msg("fix tbbm/wall requires pair_style tbbm")):
+        lmp.command("run 0")
+
+
+@pytest.mark.xfail(strict=True, reason="fix_tbbm_wall.cpp: the value is parsed as a number before the keyword "
+                   "is checked, so an unknown keyword with a non-numeric value reports only 'Expected floating "
+                   "point parameter'")
+def test_wall_unknown_keyword_non_numeric(lmp):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg("fix tbbm/wall: unknown keyword bogus")):
+        lmp.command(f"{WALL} {STEEL_WALL} bogus yes")
+
+
+# ---------------------------------------------------------------------------
+# fix tbbm/addtorque and the computes
+# ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("cmd,text", [
+    ("fix t all tbbm/addtorque 0 0", "fix tbbm/addtorque: expected three torque components tx ty tz"),
+    ("compute c all tbbm/atom 1", "compute tbbm/atom takes no arguments after the group"),
+    ("compute c all tbbm/bond/local 1", "compute tbbm/bond/local takes no arguments after the group"),
+    ("compute c all tbbm/breaks 1", "compute tbbm/breaks takes no arguments after the group"),
+    ("compute c all tbbm/bonds foo 1", "compute tbbm/bonds: unknown keyword foo (allowed: near)"),
+    ("compute c all tbbm/bonds near 0", "compute tbbm/bonds: keyword near must be in (0, 1], got 0"),
+    ("compute c all tbbm/bonds near 1.5", "compute tbbm/bonds: keyword near must be in (0, 1], got 1.5"),
+])
+def test_fix_compute_bad_arguments(lmp, cmd, text):
+    two_spheres(lmp)
+    with pytest.raises(Exception, match=msg(text)):
+        lmp.command(cmd)
+
+
+@pytest.mark.parametrize("style", ["tbbm/atom", "tbbm/bonds", "tbbm/bond/local", "tbbm/breaks"])
+def test_compute_without_pair_style(lmp, style):
+    scenes.box(lmp)
+    scenes.spheres(lmp, TWO, DIAM)
+    lmp.command("pair_style zero 0.01")
+    lmp.command("pair_coeff * *")
+    lmp.command(f"compute c all {style}")
+    with pytest.raises(Exception, match=msg(f"compute {style} requires pair_style tbbm")):
+        lmp.command("run 0")
