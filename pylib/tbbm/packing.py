@@ -1,0 +1,593 @@
+"""Spherical agglomerates packed to a target porosity by collective rearrangement.
+
+The paper (Chen et al. 2022, sec. 3.3) builds its agglomerate with the
+collective rearrangement technique of Labra and Onate: spheres with a
+truncated Gaussian size distribution are inserted at random, at low density,
+into a spherical mould; their overlaps are then relaxed iteratively until the
+assembly reaches the target porosity with an acceptably small maximum overlap.
+
+This module does the same, reproducibly from a seed:
+
+1. Draw the diameters from a Gaussian truncated to ``[d_min, d_max]``
+   (:func:`scipy.stats.truncnorm`, seeded :class:`numpy.random.Generator`).
+2. Fix two of (mould diameter, particle count, porosity) and derive the
+   third (:meth:`PackingParams.resolve`).  Porosity here is the mould's:
+   ``1 - sum(particle volumes) / mould volume``, with every particle inside
+   the mould (up to the overlap bound).
+3. Insert every centre at random inside the mould with all radii shrunk so
+   that the solid fraction is low (``insert_solid_fraction``, 0.2 by default).
+4. Grow the radii back to full size in ``growth_steps`` stages.  After each
+   stage relax the overlaps: minimise the overlap energy
+   ``sum(max(0, Ri + Rj - |xi - xj|)**2) + sum(max(0, |xi| + Ri - Rm)**2)``
+   with L-BFGS.  Its gradient is the vector sum of the overlap-removal
+   displacements of every particle, evaluated for all pairs at once
+   (vectorised numpy) on a :class:`scipy.spatial.cKDTree` pair list with a
+   Verlet skin.  L-BFGS is this projection scheme with a step length and
+   curvature memory chosen for it, so it converges in tens of iterations
+   where a plain Jacobi sweep needs thousands.
+5. At full size, relax until the largest overlap (particle-particle or
+   particle-mould) is below ``target_overlap``; fail with a clear message if
+   it cannot get below ``max_overlap`` (a porosity below what random packing
+   in this mould can reach).
+
+Lengths are in metres.  The paper's case (N = 4104, porosity 0.43) packs in
+a few seconds and puts the mould at about 29.05 mm: 4104 spheres of mean
+diameter 1.5 mm fill a 30 mm sphere only to porosity ~0.485.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+from scipy.spatial import cKDTree
+
+__all__ = [
+    "PackingParams",
+    "Packing",
+    "pack",
+    "coordination",
+    "bond_pairs",
+    "overlap_stats",
+    "draw_diameters",
+]
+
+#: Defaults used when fewer than two of (N, porosity, mould diameter) are given.
+DEFAULT_N = 4104
+DEFAULT_POROSITY = 0.43
+
+
+@dataclass
+class PackingParams:
+    """What to pack.  Give at most two of ``n_particles``, ``porosity`` and
+    ``mould_diameter``; the third is derived.  Missing ones are filled with
+    the paper's values (porosity 0.43 first, then N = 4104), so
+    ``PackingParams()`` is the paper's agglomerate and
+    ``PackingParams(mould_diameter=0.03)`` is a 30 mm mould at porosity 0.43.
+
+    Lengths in metres.  ``max_overlap`` and ``target_overlap`` are fractions
+    of ``d_mean``.
+    """
+
+    n_particles: int | None = None
+    porosity: float | None = None
+    mould_diameter: float | None = None
+    d_mean: float = 1.5e-3
+    d_sd: float = 0.05e-3
+    d_min: float = 1.4e-3
+    d_max: float = 1.7e-3
+    seed: int = 12345
+    max_overlap: float = 0.01
+    target_overlap: float = 0.001
+    insert_solid_fraction: float = 0.2
+    growth_steps: int = 6
+    stage_iterations: int = 60
+    max_iterations: int = 5000
+
+    def __post_init__(self) -> None:
+        given = [v is not None for v in (self.n_particles, self.porosity, self.mould_diameter)]
+        if sum(given) == 3:
+            raise ValueError(
+                "PackingParams: give at most two of n_particles, porosity, mould_diameter "
+                "(the third is derived)"
+            )
+        if self.n_particles is not None and int(self.n_particles) < 1:
+            raise ValueError(f"PackingParams: n_particles must be >= 1, got {self.n_particles}")
+        if self.porosity is not None and not (0.0 < self.porosity < 1.0):
+            raise ValueError(f"PackingParams: porosity must be in (0, 1), got {self.porosity}")
+        if self.mould_diameter is not None and not self.mould_diameter > 0:
+            raise ValueError(
+                f"PackingParams: mould_diameter must be > 0 m, got {self.mould_diameter}"
+            )
+        if not (0 < self.d_min <= self.d_mean <= self.d_max):
+            raise ValueError(
+                "PackingParams: need 0 < d_min <= d_mean <= d_max, got "
+                f"{self.d_min}, {self.d_mean}, {self.d_max}"
+            )
+        if self.d_sd < 0:
+            raise ValueError(f"PackingParams: d_sd must be >= 0, got {self.d_sd}")
+        if not (0 < self.target_overlap <= self.max_overlap):
+            raise ValueError(
+                "PackingParams: need 0 < target_overlap <= max_overlap, got "
+                f"{self.target_overlap}, {self.max_overlap}"
+            )
+        if not (0 < self.insert_solid_fraction < 1):
+            raise ValueError(
+                "PackingParams: insert_solid_fraction must be in (0, 1), got "
+                f"{self.insert_solid_fraction}"
+            )
+        if self.growth_steps < 1 or self.stage_iterations < 1 or self.max_iterations < 1:
+            raise ValueError("PackingParams: growth_steps, stage_iterations, max_iterations >= 1")
+
+    def fixed(self) -> tuple[int | None, float | None, float | None]:
+        """(n_particles, porosity, mould_diameter) with defaults filled in so
+        that exactly two are set."""
+        n, phi, dm = self.n_particles, self.porosity, self.mould_diameter
+        if sum(v is not None for v in (n, phi, dm)) < 2 and phi is None:
+            phi = DEFAULT_POROSITY
+        if sum(v is not None for v in (n, phi, dm)) < 2 and n is None:
+            n = DEFAULT_N
+        return (None if n is None else int(n)), phi, dm
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class Packing:
+    """A packed spherical agglomerate, centred at the origin.
+
+    ``positions`` (N, 3) and ``radii`` (N,) in metres.  ``porosity`` is the
+    mould porosity ``1 - sum(4/3 pi R^3) / (pi D^3 / 6)``.  ``max_overlap``
+    is the largest particle-particle or particle-mould overlap (m);
+    ``mean_overlap`` the mean over the overlapping particle pairs (m, 0 if
+    none).
+    """
+
+    positions: np.ndarray
+    radii: np.ndarray
+    params: PackingParams
+    porosity: float
+    max_overlap: float
+    mean_overlap: float
+    method: str
+    mould_diameter: float
+    n_overlapping: int = 0
+    iterations: int = 0
+    elapsed_s: float = 0.0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return int(self.radii.shape[0])
+
+    @property
+    def diameters(self) -> np.ndarray:
+        return 2.0 * self.radii
+
+    def mass(self, density: float = 2650.0) -> float:
+        """Total particle mass (kg) at the given density (kg/m^3)."""
+        return float(density * 4.0 / 3.0 * math.pi * np.sum(self.radii**3))
+
+    def summary(self) -> str:
+        d = self.params.d_mean
+        return (
+            f"N = {self.n}, mould diameter = {self.mould_diameter * 1e3:.3f} mm, "
+            f"porosity = {self.porosity:.4f}, max overlap = {self.max_overlap / d:.2e} d_mean, "
+            f"mean overlap = {self.mean_overlap / d:.2e} d_mean "
+            f"({self.n_overlapping} overlapping pairs), {self.iterations} iterations, "
+            f"{self.elapsed_s:.2f} s [{self.method}]"
+        )
+
+    # -- persistence (used by bench/ for its cache) ---------------------------------
+    def save(self, path: str | Path) -> None:
+        """Save as a compressed .npz (positions, radii, scalar results, params)."""
+        import json
+
+        np.savez_compressed(
+            Path(path),
+            positions=self.positions,
+            radii=self.radii,
+            meta=np.array(
+                json.dumps(
+                    {
+                        "params": self.params.to_dict(),
+                        "porosity": self.porosity,
+                        "max_overlap": self.max_overlap,
+                        "mean_overlap": self.mean_overlap,
+                        "method": self.method,
+                        "mould_diameter": self.mould_diameter,
+                        "n_overlapping": self.n_overlapping,
+                        "iterations": self.iterations,
+                        "elapsed_s": self.elapsed_s,
+                        "info": self.info,
+                    }
+                )
+            ),
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Packing":
+        import json
+
+        with np.load(Path(path), allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            pos = np.array(z["positions"], dtype=np.float64)
+            rad = np.array(z["radii"], dtype=np.float64)
+        meta["params"] = PackingParams(**meta["params"])
+        return cls(positions=pos, radii=rad, **meta)
+
+
+# ----------------------------------------------------------------------------------
+# size distribution
+# ----------------------------------------------------------------------------------
+def draw_diameters(rng: np.random.Generator, n: int, p: PackingParams) -> np.ndarray:
+    """n diameters (m) from a Gaussian(d_mean, d_sd) truncated to [d_min, d_max]."""
+    if p.d_sd == 0.0:
+        return np.full(n, p.d_mean)
+    a = (p.d_min - p.d_mean) / p.d_sd
+    b = (p.d_max - p.d_mean) / p.d_sd
+    return stats.truncnorm.rvs(a, b, loc=p.d_mean, scale=p.d_sd, size=n, random_state=rng)
+
+
+def _sphere_volume(r):
+    return 4.0 / 3.0 * math.pi * np.asarray(r) ** 3
+
+
+def _resolve_sizes(rng: np.random.Generator, p: PackingParams):
+    """Draw the diameters and return (diameters, mould_diameter) for the two
+    quantities fixed by the user."""
+    n, phi, dm = p.fixed()
+    if n is not None:
+        d = draw_diameters(rng, n, p)
+        if dm is None:  # N and porosity fixed: the mould follows
+            vs = float(np.sum(_sphere_volume(d / 2)))
+            dm = (6.0 * vs / (math.pi * (1.0 - phi))) ** (1.0 / 3.0)
+        return d, float(dm)
+    # mould diameter and porosity fixed: draw until the solid volume is reached
+    v_target = (1.0 - phi) * math.pi * dm**3 / 6.0
+    v_mean = math.pi / 6.0 * p.d_mean**3
+    chunk = max(64, int(1.2 * v_target / v_mean) + 64)
+    d = np.empty(0)
+    while True:
+        d = np.concatenate([d, draw_diameters(rng, chunk, p)])
+        cum = np.cumsum(_sphere_volume(d / 2))
+        if cum[-1] >= v_target:
+            break
+    k = int(np.searchsorted(cum, v_target))  # cum[k] >= v_target > cum[k-1]
+    if k > 0 and abs(cum[k - 1] - v_target) <= abs(cum[k] - v_target):
+        k -= 1
+    return d[: k + 1], float(dm)
+
+
+# ----------------------------------------------------------------------------------
+# overlap energy, its gradient, and the pair list it needs
+# ----------------------------------------------------------------------------------
+class _OverlapEnergy:
+    """E = sum_pairs h(delta_ij)^2 + sum_i h(w_i)^2 in units of d_mean, with
+    h(x) = max(x, 0); delta_ij = s (Ri + Rj) - |xi - xj|, w_i = |xi| + s Ri - Rm.
+    The pair list is a cKDTree list with a Verlet skin, rebuilt whenever some
+    particle has moved more than half the skin since the last build, so the
+    energy is always exact."""
+
+    def __init__(self, radii: np.ndarray, mould_radius: float, skin: float = 0.25):
+        self.r = radii
+        self.rm = mould_radius
+        self.skin = skin
+        self.scale = 1.0
+        self.x_ref: np.ndarray | None = None
+        self.i = self.j = None
+        self.rsum = None
+        self.n_builds = 0
+        self.n_evals = 0
+        self.last_max = math.inf
+
+    def set_scale(self, s: float) -> None:
+        self.scale = s
+        self.x_ref = None
+
+    def _update_pairs(self, x: np.ndarray) -> None:
+        if self.x_ref is not None:
+            disp2 = np.max(np.einsum("ij,ij->i", x - self.x_ref, x - self.x_ref))
+            if disp2 <= (0.5 * self.skin) ** 2:
+                return
+        cut = 2.0 * self.scale * float(self.r.max()) + self.skin
+        pairs = cKDTree(x).query_pairs(cut, output_type="ndarray")
+        self.i = pairs[:, 0].astype(np.intp)
+        self.j = pairs[:, 1].astype(np.intp)
+        self.rsum = self.r[self.i] + self.r[self.j]
+        self.x_ref = x.copy()
+        self.n_builds += 1
+
+    def __call__(self, flat: np.ndarray):
+        self.n_evals += 1
+        x = flat.reshape(-1, 3)
+        n = x.shape[0]
+        self._update_pairs(x)
+        s = self.scale
+        g = np.zeros_like(x)
+        e = 0.0
+        mx = 0.0
+        # particle-particle
+        if self.i.size:
+            dx = x[self.i] - x[self.j]
+            dist = np.sqrt(np.einsum("ij,ij->i", dx, dx))
+            delta = s * self.rsum - dist
+            m = delta > 0.0
+            if np.any(m):
+                dm = delta[m]
+                e += _dot(dm, dm)
+                mx = float(dm.max())
+                # dE/dxi = -2 delta (xi - xj)/|xi - xj|
+                f = dx[m] * (-2.0 * dm / np.maximum(dist[m], 1e-12))[:, None]
+                im, jm = self.i[m], self.j[m]
+                for k in range(3):
+                    g[:, k] += np.bincount(im, weights=f[:, k], minlength=n)
+                    g[:, k] -= np.bincount(jm, weights=f[:, k], minlength=n)
+        # particle-mould
+        rad = np.sqrt(np.einsum("ij,ij->i", x, x))
+        w = rad + s * self.r - self.rm
+        m = w > 0.0
+        if np.any(m):
+            wm = w[m]
+            e += _dot(wm, wm)
+            mx = max(mx, float(wm.max()))
+            g[m] += x[m] * (2.0 * wm / np.maximum(rad[m], 1e-12))[:, None]
+        self.last_max = mx
+        return e, g.ravel()
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    # einsum, not BLAS: a threaded BLAS ddot spins badly on a busy machine
+    return float(np.einsum("i,i->", a, b))
+
+
+def _random_in_ball(rng: np.random.Generator, limit: np.ndarray) -> np.ndarray:
+    """One uniform random point in the ball of radius limit[i], for each i."""
+    n = limit.shape[0]
+    v = rng.standard_normal((n, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    u = rng.random(n) ** (1.0 / 3.0)
+    return v * (u * limit)[:, None]
+
+
+def _lbfgs(fun, x0, maxiter, stop, m=10, max_step=0.2):
+    """Minimise fun (returning (f, grad)) by L-BFGS with an Armijo backtracking
+    line search, from x0, for at most maxiter iterations or until stop() is
+    true.  Steps are capped so that no particle moves more than max_step
+    (units of d_mean) at once.  Returns (x, iterations).
+
+    A small numpy implementation instead of scipy's L-BFGS-B: the bound
+    handling there costs more than the energy itself for 10^4 particles, and
+    its threaded BLAS calls slow down badly on a busy machine."""
+    x = x0.copy()
+    f, g = fun(x)
+    hist: list[tuple[np.ndarray, np.ndarray, float]] = []
+    nit = 0
+    while nit < maxiter and not stop():
+        q = -g
+        alphas = []
+        for s_k, y_k, rho in reversed(hist):
+            a = rho * _dot(s_k, q)
+            q = q - a * y_k
+            alphas.append(a)
+        if hist:
+            s_k, y_k, _ = hist[-1]
+            q *= _dot(s_k, y_k) / _dot(y_k, y_k)
+        for (s_k, y_k, rho), a in zip(hist, reversed(alphas)):
+            b = rho * _dot(y_k, q)
+            q = q + (a - b) * s_k
+        d = q
+        gd = _dot(g, d)
+        if not hist or gd >= 0.0:  # first step, or not a descent direction: steepest descent
+            hist.clear()
+            d = -g
+            gd = -_dot(g, g)
+        if gd == 0.0:
+            break
+        dmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", d.reshape(-1, 3), d.reshape(-1, 3)))))
+        step = min(1.0, max_step / dmax) if dmax > 0 else 1.0
+        while True:
+            xn = x + step * d
+            fn, gn = fun(xn)
+            if fn <= f + 1e-4 * step * gd:
+                break
+            step *= 0.5
+            if step * dmax < 1e-14:
+                return x, nit
+        s_k = xn - x
+        y_k = gn - g
+        sy = _dot(s_k, y_k)
+        if sy > 1e-12 * _dot(y_k, y_k):
+            hist.append((s_k, y_k, 1.0 / sy))
+            if len(hist) > m:
+                hist.pop(0)
+        x, f, g = xn, fn, gn
+        nit += 1
+    return x, nit
+
+
+def overlap_stats(positions, radii, mould_diameter: float | None = None):
+    """(max overlap, mean overlap over overlapping pairs, n overlapping pairs)
+    in the units of the input.  The mould overlap |x| + R - Rm counts in the
+    maximum when ``mould_diameter`` is given."""
+    x = np.asarray(positions, dtype=float)
+    r = np.asarray(radii, dtype=float)
+    pairs = cKDTree(x).query_pairs(2.0 * float(r.max()), output_type="ndarray")
+    mx, mean, cnt = 0.0, 0.0, 0
+    if len(pairs):
+        i, j = pairs[:, 0], pairs[:, 1]
+        delta = r[i] + r[j] - np.linalg.norm(x[i] - x[j], axis=1)
+        pos = delta[delta > 0]
+        cnt = int(pos.size)
+        if cnt:
+            mx, mean = float(pos.max()), float(pos.mean())
+    if mould_diameter is not None:
+        w = np.linalg.norm(x, axis=1) + r - 0.5 * mould_diameter
+        mx = max(mx, float(w.max(initial=0.0)))
+    return mx, mean, cnt
+
+
+# ----------------------------------------------------------------------------------
+# the packer
+# ----------------------------------------------------------------------------------
+def pack(params: PackingParams | None = None, progress: bool = False, **overrides) -> Packing:
+    """Pack a spherical agglomerate.  ``pack()`` is the paper's (N = 4104,
+    porosity 0.43); keyword overrides go to :class:`PackingParams`.
+    ``progress=True`` shows a tqdm bar (quiet by default)."""
+    if params is None:
+        params = PackingParams(**overrides)
+    elif overrides:
+        params = dataclasses.replace(params, **overrides)
+    p = params
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    rng = np.random.default_rng(p.seed)
+    diam, dm = _resolve_sizes(rng, p)
+    n = diam.shape[0]
+    vs = float(np.sum(_sphere_volume(diam / 2)))
+    vm = math.pi * dm**3 / 6.0
+    porosity = 1.0 - vs / vm
+    if porosity <= 0.0:
+        raise ValueError(
+            f"pack: {n} particles do not fit in a {dm * 1e3:.3f} mm mould (solid fraction "
+            f"{vs / vm:.3f} >= 1)"
+        )
+
+    # dimensionless: lengths in units of d_mean
+    L = p.d_mean
+    r = 0.5 * diam / L
+    rm = 0.5 * dm / L
+    if 2.0 * r.max() > 2.0 * rm:
+        raise ValueError(f"pack: mould diameter {dm} m is smaller than the largest particle")
+    solid = 1.0 - porosity
+    s0 = min(1.0, (p.insert_solid_fraction / solid) ** (1.0 / 3.0))
+    x = _random_in_ball(rng, np.maximum(rm - s0 * r, 0.0))
+
+    energy = _OverlapEnergy(r, rm)
+    scales = [s0 + (1.0 - s0) * k / p.growth_steps for k in range(1, p.growth_steps + 1)]
+    if s0 >= 1.0:
+        scales = [1.0]
+    goal = p.target_overlap
+    bound = p.max_overlap
+    iters = 0
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(scales), desc="packing", unit="stage")
+
+    def _relax(x0, maxiter, stop_at):
+        x1, nit = _lbfgs(energy, x0.ravel(), maxiter, lambda: energy.last_max <= stop_at)
+        energy(x1)  # refresh last_max for the returned iterate
+        return x1.reshape(-1, 3), nit
+
+    for k, s in enumerate(scales):
+        energy.set_scale(s)
+        last = k == len(scales) - 1
+        if not last:
+            x, nit = _relax(x, p.stage_iterations, stop_at=goal * s)
+            iters += nit
+        else:
+            # relax in chunks; give up when a chunk no longer shrinks the
+            # largest overlap (a jammed packing: the porosity is too low)
+            prev = math.inf
+            while iters < p.max_iterations:
+                x, nit = _relax(x, min(200, p.max_iterations - iters), stop_at=goal)
+                iters += nit
+                if energy.last_max <= goal or nit == 0:
+                    break
+                if energy.last_max > 0.8 * prev:
+                    break
+                prev = energy.last_max
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(scale=f"{s:.3f}", max_overlap=f"{energy.last_max:.1e}")
+    if bar is not None:
+        bar.close()
+
+    positions = x * L
+    radii = r * L
+    mx, mean, cnt = overlap_stats(positions, radii, dm)
+    if mx > bound * L * (1 + 1e-9):
+        raise RuntimeError(
+            f"pack: could not relax the overlaps below max_overlap = {bound} d_mean "
+            f"(reached {mx / L:.3g} d_mean after {iters} iterations) at porosity "
+            f"{porosity:.4f}: random packing in this mould cannot be that dense; "
+            "raise the porosity (or the mould diameter), or raise max_iterations"
+        )
+    elapsed = time.perf_counter() - t0
+    core = _core_porosity(positions, radii, dm, depth=2.0 * p.d_mean)
+    return Packing(
+        positions=positions,
+        radii=radii,
+        params=p,
+        porosity=float(porosity),
+        max_overlap=mx,
+        mean_overlap=mean,
+        method=(
+            f"collective rearrangement: random insertion at solid fraction "
+            f"{s0**3 * solid:.2f}, {len(scales)} growth stages, L-BFGS overlap relaxation "
+            "on a cKDTree pair list"
+        ),
+        mould_diameter=float(dm),
+        n_overlapping=cnt,
+        iterations=iters,
+        elapsed_s=elapsed,
+        info={
+            "cpu_s": time.process_time() - c0,
+            "pair_list_builds": energy.n_builds,
+            "energy_evaluations": energy.n_evals,
+            "core_porosity": core,
+            "d_mean_drawn": float(diam.mean()),
+            "d_sd_drawn": float(diam.std()),
+        },
+    )
+
+
+def _core_porosity(positions, radii, mould_diameter, depth, n_samples=200_000, seed=0):
+    """Porosity of the sphere of radius Rm - depth (away from the mould wall),
+    by Monte Carlo sampling (for information: the wall layer is looser)."""
+    rc = 0.5 * mould_diameter - depth
+    if rc <= 0:
+        return float("nan")
+    rng = np.random.default_rng(seed)
+    pts = _random_in_ball(rng, np.full(n_samples, rc))
+    tree = cKDTree(positions)
+    dist, idx = tree.query(pts, k=8)
+    inside = np.any(dist <= radii[idx], axis=1)
+    return float(1.0 - inside.mean())
+
+
+# ----------------------------------------------------------------------------------
+# bonds at a contact-radius multiplier
+# ----------------------------------------------------------------------------------
+def bond_pairs(packing: Packing, multiplier: float = 1.2) -> np.ndarray:
+    """(M, 2) int array of index pairs i < j with |xi - xj| <= multiplier (Ri + Rj),
+    sorted by (i, j)."""
+    if multiplier <= 0:
+        raise ValueError(f"bond_pairs: multiplier must be > 0, got {multiplier}")
+    x, r = packing.positions, packing.radii
+    pairs = cKDTree(x).query_pairs(2.0 * multiplier * float(r.max()), output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = np.linalg.norm(x[i] - x[j], axis=1)
+    keep = d <= multiplier * (r[i] + r[j])
+    out = np.sort(pairs[keep], axis=1).astype(np.int64)
+    order = np.lexsort((out[:, 1], out[:, 0]))
+    return out[order]
+
+
+def coordination(packing: Packing, multiplier: float = 1.2) -> tuple[int, float]:
+    """(number of bonds, bonds per particle) at the contact-radius multiplier:
+    pairs with |ri - rj| <= multiplier (Ri + Rj).  Bonds per particle is the
+    coordination number 2 n_bonds / N (the paper's 8.5 for 17,414 bonds)."""
+    nb = int(bond_pairs(packing, multiplier).shape[0])
+    return nb, 2.0 * nb / packing.n
