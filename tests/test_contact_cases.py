@@ -1,0 +1,149 @@
+"""Hertz-Mindlin contact verification (tbbm-model.md section 6 and case 8i).
+
+R = 0.75 mm glass (G = 26 GPa, nu = 0.2, rho = 2650) on a steel wall (G = 81 GPa,
+nu = 0.3) at 4 m/s, time step 7.72e-8 s (the paper's 10 % of the Rayleigh step).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import scenes
+
+R = 0.75e-3
+RHO = 2650.0
+MASS = RHO * 4 / 3 * math.pi * R ** 3
+DT = 7.72e-8
+GLASS = "G 26e9 nu 0.2 mu_s 0.1 mu_r 0.045"
+
+
+def contact_duration(t: np.ndarray, gap: np.ndarray) -> float:
+    """Time with gap < 0, with both crossings interpolated linearly between samples."""
+    inside = np.nonzero(gap < 0)[0]
+    i0, i1 = inside[0], inside[-1]
+    t_in = t[i0 - 1] + (t[i0] - t[i0 - 1]) * gap[i0 - 1] / (gap[i0 - 1] - gap[i0])
+    t_out = t[i1] + (t[i1 + 1] - t[i1]) * gap[i1] / (gap[i1] - gap[i1 + 1])
+    return t_out - t_in
+
+
+def wall_drop(L, tmp_path, e_wall=0.9, vz=-4.0, vx=0.0, pair_opts="", wall_extra=""):
+    scenes.box(L, -0.01, 0.01)
+    gap = 1e-6
+    scenes.spheres(L, [(0, 0, R + gap)], 2 * R, RHO)
+    scenes.pair(L, pair_opts, GLASS + " e 0.6")
+    out = tmp_path / "wall.txt"
+    L.commands_string(f"""
+fix w all tbbm/wall plane 0 0 0 0 0 1 G 81e9 nu 0.3 e {e_wall} mu_s 0.5 mu_r 0.045 {wall_extra}
+fix integ all nve/sphere
+set atom 1 vx {vx} vz {vz}
+variable vz equal vz[1]
+variable vx equal vx[1]
+variable z equal z[1]
+compute w all property/atom omegay
+compute wy all reduce sum c_w
+timestep {DT}
+fix out all print 1 "$(step) ${{z}} ${{vz}} ${{vx}} $(c_wy) $(f_w[3]) $(f_w[5])" file {out} screen no
+run {int(12e-6 / DT)}
+""")
+    return np.loadtxt(out, comments="#")
+
+
+def test_hertz_wall_impact_elastic(lmp, tmp_path):
+    """8i, undamped (e = 1): delta_max = 4.8025 um, F_max = 19.50 N, t_c = 2.9433 delta_max / v
+    = 3.534 us, each within 1 % at the paper's step."""
+    d = wall_drop(lmp, tmp_path, e_wall=1.0)
+    t, z, vz, fz = d[:, 0] * DT, d[:, 1], d[:, 2], d[:, 5]
+    estar = 1 / ((1 - 0.2 ** 2) / 62.4e9 + (1 - 0.3 ** 2) / 210.6e9)
+    dmax = (15 * MASS * 4.0 ** 2 / (16 * estar * math.sqrt(R))) ** 0.4
+    assert dmax == pytest.approx(4.8025e-6, rel=1e-4)
+    assert R - z.min() == pytest.approx(dmax, rel=0.01)
+    assert -fz.min() == pytest.approx(19.50, rel=0.01)    # the force on the wall points down
+    tc = contact_duration(t, z - R)
+    assert tc == pytest.approx(2.9433 * dmax / 4.0, rel=0.01)
+    assert tc == pytest.approx(3.534e-6, rel=0.01)
+    assert vz[-1] == pytest.approx(4.0, rel=1e-3)    # no dissipation
+
+
+@pytest.mark.parametrize("clamp,e_expected", [("no", 0.900), ("yes", 0.902)])
+def test_hertz_wall_restitution(lmp, tmp_path, clamp, e_expected):
+    """8i: restitution 0.900 without and 0.902 with the F_n >= 0 clamp, within 0.3 %."""
+    d = wall_drop(lmp, tmp_path, e_wall=0.9, pair_opts=f"clamp {clamp}")
+    vz, ncont = d[:, 2], d[:, 6]
+    assert ncont.max() == 1 and ncont[-1] == 0
+    assert vz[-1] / 4.0 == pytest.approx(e_expected, rel=0.003)
+
+
+def test_oblique_sliding_impact_obeys_coulomb(lmp, tmp_path):
+    """Gross sliding (v_t = 10 v_n): tangential impulse = mu_s x normal impulse (cap on the total
+    tangential force), and the spin gained is R F_t / I; rolling friction is off so it does not
+    add torque.  Tolerance 2e-3: the first step of contact is not yet sliding."""
+    d = wall_drop(lmp, tmp_path, vz=-1.0, vx=10.0, pair_opts="rolling no")
+    vz, vx, wy = d[:, 2], d[:, 3], d[:, 4]
+    dvn = vz[-1] - (-1.0)
+    dvt = vx[-1] - 10.0
+    assert dvt == pytest.approx(-0.5 * dvn, rel=2e-3)
+    assert wy[-1] == pytest.approx(-dvt * MASS * R / (0.4 * MASS * R ** 2), rel=2e-3)
+
+
+def test_rolling_friction_constant_torque(lmp, tmp_path):
+    """Eq 8: a sphere resting on the wall under gravity, spinning about the normal, slows at
+    alpha = mu_r F_n R / I and stops without reversing (the torque is limited at vanishing spin)."""
+    L = lmp
+    scenes.box(L, -0.01, 0.01)
+    g = 9.81
+    estar = 1 / ((1 - 0.2 ** 2) / 62.4e9 + (1 - 0.3 ** 2) / 210.6e9)
+    delta = (3 * MASS * g / (4 * estar * math.sqrt(R))) ** (2 / 3)    # static overlap
+    scenes.spheres(L, [(0, 0, R - delta)], 2 * R, RHO)
+    scenes.pair(L, "", GLASS + " e 0.6")
+    w0 = 1.0
+    alpha = 0.045 * MASS * g * R / (0.4 * MASS * R ** 2)
+    t_stop = w0 / alpha
+    out = tmp_path / "spin.txt"
+    L.commands_string(f"""
+fix w all tbbm/wall plane 0 0 0 0 0 1 G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045
+fix grav all gravity {g} vector 0 0 -1
+fix integ all nve/sphere
+set atom 1 omega 0 0 {w0}
+compute w all property/atom omegaz
+compute wz all reduce sum c_w
+timestep {DT}
+fix out all print 100 "$(step) $(c_wz)" file {out} screen no
+run {int(1.5 * t_stop / DT)}
+""")
+    d = np.loadtxt(out, comments="#")
+    t, wz = d[:, 0] * DT, d[:, 1]
+    early = t < 0.5 * t_stop
+    slope = np.polyfit(t[early], wz[early], 1)[0]
+    assert -slope == pytest.approx(alpha, rel=1e-3)
+    assert np.all(wz >= -1e-12)    # never reverses
+    assert abs(wz[-1]) < 1e-12     # and rests
+
+
+def test_particle_particle_head_on(lmp, tmp_path):
+    """8i: undamped (e = 1) head-on impact of two spheres at 4 m/s relative: t_c = 3.677 us within 1 %,
+    velocities exchanged (restitution 1 within 0.3 %), momentum conserved to round-off."""
+    L = lmp
+    scenes.box(L, -0.01, 0.01)
+    gap = 1e-6
+    scenes.spheres(L, [(-R - gap / 2, 0, 0), (R + gap / 2, 0, 0)], 2 * R, RHO)
+    scenes.pair(L, "", GLASS + " e 1.0")
+    out = tmp_path / "pp.txt"
+    L.commands_string(f"""
+set atom 1 vx 2.0
+set atom 2 vx -2.0
+fix integ all nve/sphere
+variable r equal x[2]-x[1]
+timestep {DT}
+fix out all print 1 "$(step) ${{r}} $(vx[1]) $(vx[2])" file {out} screen no
+run {int(10e-6 / DT)}
+""")
+    d = np.loadtxt(out, comments="#")
+    r, v1, v2 = d[:, 1], d[:, 2], d[:, 3]
+    tc = contact_duration(d[:, 0] * DT, r - 2 * R)
+    assert tc == pytest.approx(3.677e-6, rel=0.01)
+    assert v1[-1] == pytest.approx(-2.0, rel=0.003)
+    assert v2[-1] == pytest.approx(2.0, rel=0.003)
+    assert abs(v1[-1] + v2[-1]) < 1e-12
