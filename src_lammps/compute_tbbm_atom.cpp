@@ -59,7 +59,7 @@ void ComputeTBBMAtom::compute_peratom()
       const double intact = ib[i][2 * k + 1] == tbbm::INTACT ? 1.0 : 0.0;
       values[i][1] += 1.0;
       values[i][2] += intact;
-      const int j = atom->map(ib[i][2 * k]);
+      const int j = pair->find_atom(ib[i][2 * k]);
       if (j >= 0) {
         values[j][1] += 1.0;
         values[j][2] += intact;

@@ -104,7 +104,7 @@ void CreateTBBMBonds::command(int narg, char **arg)
     // the explicit pair may be farther apart than touching: reach its distance
     double p[6] = {0, 0, 0, 0, 0, 0}, all[6];
     for (int m = 0; m < 2; m++) {
-      const int i = atom->map(m ? id2 : id1);
+      const int i = pair->find_atom(m ? id2 : id1);
       if (i >= 0 && i < atom->nlocal)
         for (int c = 0; c < 3; c++) p[3 * m + c] = atom->x[i][c];
     }
@@ -129,17 +129,20 @@ void CreateTBBMBonds::command(int narg, char **arg)
   bigint created = 0;
   if (single) {
     const tagint ta = MIN(id1, id2), tb = MAX(id1, id2);
-    const int i = atom->map(ta);
+    for (tagint id : {ta, tb}) {
+      const int m = pair->find_atom(id);
+      bigint own = (m >= 0 && m < nlocal) ? 1 : 0, exist;
+      MPI_Allreduce(&own, &exist, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+      if (exist == 0) error->all(FLERR, "create_tbbm_bonds single: atom ID {} does not exist", id);
+    }
+    const int i = pair->find_atom(ta);
     if (i >= 0 && i < nlocal) {
-      int j = atom->map(tb);
+      int j = pair->find_atom(tb);
       if (j < 0)
         error->one(FLERR, "create_tbbm_bonds single: atom {} is not within the ghost cutoff of atom {}", tb, ta);
       j = domain->closest_image(i, j);
       if (add_bond(i, j, rb_given)) created++;
     }
-    bigint exist_local = (i >= 0 && i < nlocal) ? 1 : 0, exist;
-    MPI_Allreduce(&exist_local, &exist, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-    if (exist == 0) error->all(FLERR, "create_tbbm_bonds single: atom ID {} does not exist", ta);
   } else {
     const int groupbit = group->bitmask[igroup];
     int *mask = atom->mask;

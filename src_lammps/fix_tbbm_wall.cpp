@@ -55,6 +55,8 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
       iarg += 4;
       continue;
     }
+    if (key != "E" && key != "G" && key != "nu" && key != "e" && key != "mu_s" && key != "mu_r")
+      error->all(FLERR, "fix tbbm/wall: unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, velocity)", key);
     if (iarg + 2 > narg) error->all(FLERR, "fix tbbm/wall: keyword {} needs a value", key);
     const double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     if (key == "E" || key == "G") {
@@ -83,8 +85,6 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
         mu_r = v;
         hasmur = true;
       }
-    } else {
-      error->all(FLERR, "fix tbbm/wall: unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, velocity)", key);
     }
     iarg += 2;
   }

@@ -153,6 +153,12 @@ void PairTBBM::allocate()
 
 void PairTBBM::settings(int narg, char **arg)
 {
+  auto yesno = [&](const std::string &key, const char *val) {
+    if (strcmp(val, "yes") == 0) return true;
+    if (strcmp(val, "no") == 0) return false;
+    error->all(FLERR, "pair_style tbbm: keyword {} must be yes or no, got {}", key, val);
+    return false;
+  };
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
@@ -166,15 +172,15 @@ void PairTBBM::settings(int narg, char **arg)
       else
         error->all(FLERR, "pair_style tbbm: keyword beam must be timoshenko or euler, got {}", val);
     } else if (key == "bending") {
-      beam_opt.bending = utils::logical(FLERR, val, false, lmp);
+      beam_opt.bending = yesno(key, val);
     } else if (key == "twisting") {
-      beam_opt.twisting = utils::logical(FLERR, val, false, lmp);
+      beam_opt.twisting = yesno(key, val);
     } else if (key == "rolling") {
-      rolling = utils::logical(FLERR, val, false, lmp);
+      rolling = yesno(key, val);
     } else if (key == "contacts") {
-      contacts = utils::logical(FLERR, val, false, lmp);
+      contacts = yesno(key, val);
     } else if (key == "clamp") {
-      clamp = utils::logical(FLERR, val, false, lmp);
+      clamp = yesno(key, val);
     } else if (key == "shear_factor") {
       shear_fac = utils::numeric(FLERR, val, false, lmp);
       if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
@@ -372,6 +378,14 @@ void PairTBBM::ensure_storage()
 
 /* ---------------------------------------------------------------------- */
 
+int PairTBBM::find_atom(tagint id) const
+{
+  if (id <= 0 || id > atom->map_tag_max) return -1;
+  return atom->map(id);
+}
+
+/* ---------------------------------------------------------------------- */
+
 void PairTBBM::bond_arrays(int **&ib, double **&db)
 {
   ib = atom->iarray[idx_ibond];
@@ -530,7 +544,7 @@ void PairTBBM::check_timestep()
     for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
       if (ib[i][2 * k + 1] != INTACT) continue;
       const double *s = db[i] + k * slot::NVALUES;
-      int j = atom->map(ib[i][2 * k]);
+      int j = find_atom(ib[i][2 * k]);
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       const double rj = j >= 0 ? radius[j] : radius[i];
       const double m = MIN(rmass[i], mj);
@@ -599,7 +613,7 @@ void PairTBBM::compute_bonds(bool increment)
     for (int k = 0; k < maxbond && bi[2 * k]; k++) {
       if (bi[2 * k + 1] != INTACT) continue;
       double *s = db[i] + k * slot::NVALUES;
-      int j = atom->map(bi[2 * k]);
+      int j = find_atom(bi[2 * k]);
       if (j < 0)
         error->one(FLERR,
                    "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "

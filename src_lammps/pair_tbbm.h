@@ -51,6 +51,8 @@ class PairTBBM : public Pair {
   // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
   void bond_arrays(int **&ibond, double **&dbond);
   void ensure_storage();
+  // local index of an atom id (-1 if absent); safe for ids above the map's range
+  int find_atom(tagint id) const;
   // bond coefficients of a type pair; false if none were given
   bool bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const;
   void draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared, double &sc,

@@ -470,9 +470,6 @@ _MISSING_ID_SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.xfail(strict=True, reason="create_tbbm_bonds.cpp: 'single' checks only that the lower ID exists; "
-                   "atom->map() of an ID above map_tag_max reads past the map (garbage index, then a wrong "
-                   "error or a segfault)")
 def test_create_bonds_single_missing_atom():
     # in a subprocess: the unchecked map lookup can crash the interpreter
     script = _MISSING_ID_SCRIPT.format(header=HEADER, coeffs=PAPER_COEFFS)
@@ -504,9 +501,6 @@ def test_bond_partner_missing(lmp):
         lmp.command("run 0")
 
 
-@pytest.mark.xfail(strict=True, reason="pair_tbbm.cpp compute_bonds: atom->map(tag) is not checked against "
-                   "atom->map_tag_max; after the highest ID is deleted its map entry is stale and the bond "
-                   "keeps acting on a dead slot")
 def test_bond_partner_missing_highest_id(lmp):
     bonded_then_delete(lmp, TWO)
     with pytest.raises(Exception, match=msg("pair_style tbbm: bond partner 2 of atom 1 is not on this rank")):
@@ -606,18 +600,10 @@ def test_pair_style_good_keywords(lmp):
 
 
 @pytest.mark.parametrize("key", ["bending", "twisting", "rolling", "contacts", "clamp"])
-def test_pair_style_bad_logical_raises(lmp, key):
+def test_pair_style_bad_logical_names_keyword(lmp, key):
     scenes.box(lmp)
-    with pytest.raises(Exception, match=msg("Expected boolean parameter instead of 'foo'")):
+    with pytest.raises(Exception, match=msg("pair_style tbbm", f"keyword {key} must be yes or no", "foo")):
         lmp.command(f"pair_style tbbm {key} foo")
-
-
-@pytest.mark.xfail(strict=True, reason="pair_tbbm.cpp settings(): yes/no keywords go through utils::logical, "
-                   "whose message names neither pair_style tbbm nor the keyword")
-def test_pair_style_bad_logical_names_keyword(lmp):
-    scenes.box(lmp)
-    with pytest.raises(Exception, match=msg("pair_style tbbm", "bending")):
-        lmp.command("pair_style tbbm bending foo")
 
 
 # ---------------------------------------------------------------------------
@@ -707,9 +693,6 @@ def test_wall_without_pair_style(lmp):
         lmp.command("run 0")
 
 
-@pytest.mark.xfail(strict=True, reason="fix_tbbm_wall.cpp: the value is parsed as a number before the keyword "
-                   "is checked, so an unknown keyword with a non-numeric value reports only 'Expected floating "
-                   "point parameter'")
 def test_wall_unknown_keyword_non_numeric(lmp):
     two_spheres(lmp)
     with pytest.raises(Exception, match=msg("fix tbbm/wall: unknown keyword bogus")):
