@@ -33,6 +33,8 @@ ComputeTBBMBonds::ComputeTBBMBonds(LAMMPS *lmp, int narg, char **arg) :
       if (!(near_fraction > 0.0 && near_fraction <= 1.0))
         error->all(FLERR, "compute tbbm/bonds: keyword near must be in (0, 1], got {}", arg[iarg + 1]);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "near") == 0) {
+      error->all(FLERR, "compute tbbm/bonds: keyword near needs a value in (0, 1]");
     } else
       error->all(FLERR, "compute tbbm/bonds: unknown keyword {} (allowed: near)", arg[iarg]);
   }

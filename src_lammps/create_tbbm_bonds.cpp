@@ -141,7 +141,8 @@ void CreateTBBMBonds::command(int narg, char **arg)
       if (j < 0)
         error->one(FLERR, "create_tbbm_bonds single: atom {} is not within the ghost cutoff of atom {}", tb, ta);
       j = domain->closest_image(i, j);
-      if (add_bond(i, j, rb_given)) created++;
+      const double rb = rb_given > 0.0 ? rb_given : (contact_radius ? -multiplier : -1.0);
+      if (add_bond(i, j, rb)) created++;
     }
   } else {
     const int groupbit = group->bitmask[igroup];
@@ -195,8 +196,7 @@ void CreateTBBMBonds::command(int narg, char **arg)
               const double lim = multiplier * (radius[i] + radius[j]);
               if (dot3(d, d) > lim * lim) continue;
               if (domain->closest_image(i, j) != j) continue;
-              const double rb = contact_radius ? multiplier * MIN(radius[i], radius[j]) : -1.0;
-              if (add_bond(i, j, rb)) created++;
+              if (add_bond(i, j, contact_radius ? -multiplier : -1.0)) created++;
             }
           }
     }
@@ -220,8 +220,9 @@ void CreateTBBMBonds::command(int narg, char **arg)
 
 /* ----------------------------------------------------------------------
    add a stress-free bond kept by local atom i (lower tag) with atom j;
-   rb < 0: bond radius lambda * min(Ri, Rj).  Returns false if the pair
-   already has (or had) a bond.
+   rb > 0: that bond radius; rb < 0: bond radius lambda * |rb| * min(Ri, Rj)
+   (|rb| = 1: physical radii; the contact multiplier: contact radii).
+   Returns false if the pair already has (or had) a bond.
 ------------------------------------------------------------------------- */
 
 bool CreateTBBMBonds::add_bond(int i, int j, double rb)
@@ -246,7 +247,7 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
                "create_tbbm_bonds: no bond coefficients for atom types {} {} (give bond_E, bond_nu, lambda, "
                "sigma_c, sigma_t, sigma_s in pair_coeff)",
                type[i], type[j]);
-  if (rb < 0.0) rb = lambda * MIN(atom->radius[i], atom->radius[j]);
+  if (rb < 0.0) rb = -rb * lambda * MIN(atom->radius[i], atom->radius[j]);
   double d[3];
   for (int c = 0; c < 3; c++) d[c] = atom->x[j][c] - atom->x[i][c];
   const double L0 = norm3(d);

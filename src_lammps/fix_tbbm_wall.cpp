@@ -31,8 +31,9 @@ using namespace tbbm;
 FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), last_step(-1)
 {
-  if (narg < 10 || strcmp(arg[3], "plane") != 0)
-    error->all(FLERR, "fix tbbm/wall: expected 'plane px py pz nx ny nz' followed by keywords");
+  bool plane_ok = narg >= 10 && strcmp(arg[3], "plane") == 0;
+  for (int m = 4; plane_ok && m < 10; m++) plane_ok = utils::is_double(arg[m]);
+  if (!plane_ok) error->all(FLERR, "fix tbbm/wall: expected 'plane px py pz nx ny nz' followed by keywords");
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     error->all(FLERR, "fix tbbm/wall requires atom attributes radius, rmass, omega and torque (atom_style sphere)");
   for (int c = 0; c < 3; c++) {

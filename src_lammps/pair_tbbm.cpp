@@ -15,6 +15,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix.h"
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
@@ -159,9 +160,27 @@ void PairTBBM::settings(int narg, char **arg)
     error->all(FLERR, "pair_style tbbm: keyword {} must be yes or no, got {}", key, val);
     return false;
   };
+  // a repeated pair_style line starts again from the defaults
+  beam_timoshenko = true;
+  beam_opt = BeamOptions();
+  rolling = contacts = true;
+  clamp = false;
+  shear_fac = 4.0 / 3.0;
+  maxbond = maxcontact = 16;
+  dt_check = 2;
+
+  static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
+                                      "shear_factor", "max_bonds", "max_contacts", "dt_check"};
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
+    bool is_known = false;
+    for (const char *k : known) is_known = is_known || key == k;
+    if (!is_known)
+      error->all(FLERR,
+                 "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
+                 "clamp, shear_factor, max_bonds, max_contacts, dt_check)",
+                 key);
     if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
     if (key == "beam") {
@@ -355,7 +374,12 @@ std::string PairTBBM::store_command() const
 void PairTBBM::ensure_storage()
 {
   int flag, cols;
-  if (atom->find_custom("tbbm_bondtag", flag, cols) < 0) modify->add_fix(store_command());
+  if (atom->find_custom("tbbm_bondtag", flag, cols) < 0) {
+    // write_data must stay readable: its per-atom lines would exceed read_data's
+    // line limit, so the state goes to write_tbbm_bonds files instead
+    Fix *store = modify->add_fix(store_command());
+    store->wd_section = 0;
+  }
 
   struct Want {
     const char *name;
@@ -370,7 +394,7 @@ void PairTBBM::ensure_storage()
     if (idx < 0 || flag != w.flag || cols != w.cols)
       error->all(FLERR,
                  "pair_style tbbm: per-atom storage {}2_{} is missing or has {} columns where max_bonds {} and "
-                 "max_contacts {} need {}; define it before read_data with: fix {}",
+                 "max_contacts {} need {}; keep max_bonds and max_contacts of the existing state (storage: fix {})",
                  w.flag ? 'd' : 'i', w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols, store_command());
     *w.idx = idx;
   }
@@ -470,11 +494,15 @@ double PairTBBM::init_one(int i, int j)
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j, miss);
   }
   const int bonds = coeffset[i][j] & BOND_KEYS;
-  if (bonds && bonds != BOND_KEYS)
-    error->all(FLERR,
-               "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition (needs all of bond_E, "
-               "bond_nu, lambda, sigma_c, sigma_t, sigma_s)",
-               i, j);
+  if (bonds && bonds != BOND_KEYS) {
+    std::string miss;
+    const std::pair<int, const char *> keys[] = {{HAVE_BE, "bond_E"},  {HAVE_BNU, "bond_nu"}, {HAVE_LAMBDA, "lambda"},
+                                                 {HAVE_SC, "sigma_c"}, {HAVE_ST, "sigma_t"},  {HAVE_SS, "sigma_s"}};
+    for (const auto &k : keys)
+      if (!(bonds & k.first)) miss += std::string(" ") + k.second;
+    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition, missing:{}", i, j,
+               miss);
+  }
   for (int t : {i, j})
     if (!matset[t])
       error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
@@ -558,6 +586,11 @@ void PairTBBM::check_timestep()
   MPI_Allreduce(local, all, 3, MPI_DOUBLE, MPI_MIN, world);
   const double crit = MIN(all[0], MIN(all[1], all[2]));
   const double dt = update->dt;
+  if (crit >= BIG) {
+    if (comm->me == 0)
+      utils::logmesg(lmp, "pair tbbm time step check: no contacts and no bonds, nothing to check\n");
+    return;
+  }
   if (comm->me == 0) {
     auto show = [](double v) { return v < BIG ? fmt::format("{:.4g} s", v) : std::string("none"); };
     utils::logmesg(lmp,
@@ -565,7 +598,7 @@ void PairTBBM::check_timestep()
                    "timestep {:.4g} s = {:.3g}% of critical\n",
                    show(all[0]), show(all[1]), show(all[2]), show(crit), dt, 100.0 * dt / crit);
   }
-  if (crit >= BIG || dt_check == 0) return;
+  if (dt_check == 0) return;
   if (dt > crit) {
     if (dt_check == 2)
       error->all(FLERR,
@@ -603,6 +636,7 @@ void PairTBBM::compute_bonds(bool increment)
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
+  const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
   int **ib;
   double **db;
   bond_arrays(ib, db);
@@ -619,7 +653,7 @@ void PairTBBM::compute_bonds(bool increment)
                    "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
                    "comm_modify cutoff above the longest bond, {:.4g} m now)",
                    bi[2 * k], tag[i], s[slot::LPREV]);
-      j = domain->closest_image(i, j);
+      if (periodic) j = domain->closest_image(i, j);
       for (int c = 0; c < 3; c++) d[c] = x[j][c] - x[i][c];
 
       if (increment) {

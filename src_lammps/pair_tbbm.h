@@ -50,6 +50,8 @@ class PairTBBM : public Pair {
   // per-atom bond slots: ibond[i][2k] partner tag (0 = empty), ibond[i][2k+1] state;
   // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
   void bond_arrays(int **&ibond, double **&dbond);
+  int contact_tag_index() const { return idx_icontact; }
+  int contact_xi_index() const { return idx_dcontact; }
   void ensure_storage();
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const;

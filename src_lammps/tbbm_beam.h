@@ -33,7 +33,9 @@ namespace slot {
     STR_C = 20,    // compressive strength
     STR_T = 21,    // tensile strength
     STR_S = 22,    // shear strength
-    NVALUES = 23
+    INV_A = 23,    // 1 / A  (A = pi R_B^2)
+    RB_I = 24,     // R_B / I  (I = pi R_B^4 / 4)
+    NVALUES = 25
   };
 }
 
@@ -91,6 +93,9 @@ inline void beam_init(double *s, const double *d, double RB, const BeamStiffness
   s[slot::STR_C] = str_c;
   s[slot::STR_T] = str_t;
   s[slot::STR_S] = str_s;
+  const double pi = 3.14159265358979323846;
+  s[slot::INV_A] = 1.0 / (pi * RB * RB);
+  s[slot::RB_I] = 4.0 / (pi * RB * RB * RB);
 }
 
 struct BeamOptions {
@@ -102,32 +107,54 @@ struct BeamOptions {
 // d: current r_b - r_a; wa, wb: half-step angular velocities; dt: time step.
 // Returns false when the axis turned by more than 90 degrees in one step
 // (the bond flipped): the caller must break the bond.
+// Written for speed: in the usual small-rotation regime it needs two square
+// roots and one division, no trigonometry.
 inline bool beam_update(double *s, const double *d, const double *wa, const double *wb, double dt,
                         const BeamOptions &opt)
 {
-  const double L = norm3(d);
+  const double L = std::sqrt(dot3(d, d));
+  const double invL = 1.0 / L;
   double x[3];
-  scale3(1.0 / L, d, x);
+  scale3(invL, d, x);
 
   // 2. carry the old frame with the mean spin
   double spin[3];
   for (int c = 0; c < 3; c++) spin[c] = 0.5 * (wa[c] + wb[c]) * dt;
+  double s1, s2;
+  rodrigues_coefficients(spin, s1, s2);
   double x1[3], y1[3];
-  rotate3(spin, s + slot::X, x1);
-  rotate3(spin, s + slot::Y, y1);
+  rotate3_with(spin, s1, s2, s + slot::X, x1);
+  rotate3_with(spin, s1, s2, s + slot::Y, y1);
 
-  // 3. minimal rotation taking x1 onto x
-  double axis[3];
-  cross3(x1, x, axis);
-  const double sn = norm3(axis);
+  // 3. minimal rotation taking x1 onto x: axis k = x1 x x, |k| = sin, x1.x = cos;
+  //    applied to y1 without trigonometry: R v = c v + k x v + k (k.v) / (1 + c)
+  double k[3];
+  cross3(x1, x, k);
   const double cs = dot3(x1, x);
   if (cs <= 0.0) return false;
-  double tc[3] = {0.0, 0.0, 0.0};
-  if (sn > 0.0) scale3(std::atan2(sn, cs) / sn, axis, tc);
-  double y[3];
-  rotate3(tc, y1, y);
+  const double sn2 = dot3(k, k);
+  double per_sine, inv_1pc;
+  if (sn2 < 1e-8 * cs * cs) {
+    // series in t = tan(angle), exact to round-off for angles below 1e-4
+    const double t2 = sn2 / (cs * cs), e = 1.0 - cs;
+    const double inv_c = 1.0 + e + e * e;
+    per_sine = (1.0 - t2 * (1.0 / 3.0 - 0.2 * t2)) * inv_c;
+    inv_1pc = 0.5 * (1.0 + 0.5 * e + 0.25 * e * e);
+  } else {
+    const double sn = std::sqrt(sn2);
+    per_sine = std::atan2(sn, cs) / sn;
+    inv_1pc = 1.0 / (1.0 + cs);
+  }
+  double tc[3];
+  scale3(per_sine, k, tc);
+  double y[3], ky[3];
+  cross3(k, y1, ky);
+  const double kdy = dot3(k, y1) * inv_1pc;
+  for (int c = 0; c < 3; c++) y[c] = cs * y1[c] + ky[c] + kdy * k[c];
+  // Gram-Schmidt; |y| differs from 1 by round-off only, so one Newton step from 1
+  // replaces the square root and division
   axpy3(-dot3(y, x), x, y);
-  scale3(1.0 / norm3(y), y, y);
+  scale3(1.5 - 0.5 * dot3(y, y), y, y);
   double z[3];
   cross3(x, y, z);
 
@@ -138,16 +165,16 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
     pa[c] = h - tc[c];
     pb[c] = -h - tc[c];
   }
-  const double pa_x = dot3(pa, x), pa_y = dot3(pa, y), pa_z = dot3(pa, z);
-  const double pb_x = dot3(pb, x), pb_y = dot3(pb, y), pb_z = dot3(pb, z);
 
   s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
   if (opt.twisting) {
-    const double dmt = s[slot::KT] * (pa_x - pb_x);
+    const double dmt = s[slot::KT] * (dot3(pa, x) - dot3(pb, x));
     s[slot::MA] += dmt;
     s[slot::MB] -= dmt;
   }
   if (opt.bending) {
+    const double pa_y = dot3(pa, y), pa_z = dot3(pa, z);
+    const double pb_y = dot3(pb, y), pb_z = dot3(pb, z);
     const double k4 = s[slot::K4], k2 = s[slot::K2];
     s[slot::MA + 1] += k4 * pa_y + k2 * pb_y;
     s[slot::MA + 2] += k4 * pa_z + k2 * pb_z;
@@ -193,9 +220,9 @@ inline double beam_shear_force(const double *s)
 // Larger bending moment magnitude of the two ends.
 inline double beam_bending_moment(const double *s)
 {
-  const double ma = std::hypot(s[slot::MA + 1], s[slot::MA + 2]);
-  const double mb = std::hypot(s[slot::MB + 1], s[slot::MB + 2]);
-  return ma > mb ? ma : mb;
+  const double ma2 = s[slot::MA + 1] * s[slot::MA + 1] + s[slot::MA + 2] * s[slot::MA + 2];
+  const double mb2 = s[slot::MB + 1] * s[slot::MB + 1] + s[slot::MB + 2] * s[slot::MB + 2];
+  return std::sqrt(ma2 > mb2 ? ma2 : mb2);
 }
 
 struct BeamStress {
@@ -205,26 +232,23 @@ struct BeamStress {
 // Maximum stresses of section 5 (eqs 25-27 with the member force N; cs = shear factor).
 inline BeamStress beam_stress(const double *s, double cs)
 {
-  const double pi = 3.14159265358979323846;
-  const double rb = s[slot::RB];
-  const double A = pi * rb * rb;
-  const double I = 0.25 * pi * rb * rb * rb * rb;
-  const double bend = rb * beam_bending_moment(s) / I;
-  const double axial = s[slot::N] / A;
+  const double bend = s[slot::RB_I] * beam_bending_moment(s);
+  const double axial = s[slot::N] * s[slot::INV_A];
   BeamStress st;
   st.tension = axial + bend > 0.0 ? axial + bend : 0.0;
   st.compression = bend - axial > 0.0 ? bend - axial : 0.0;
-  st.shear = std::fabs(s[slot::MA]) * rb / (2.0 * I) + cs * beam_shear_force(s) / A;
+  st.shear = 0.5 * std::fabs(s[slot::MA]) * s[slot::RB_I] + cs * beam_shear_force(s) * s[slot::INV_A];
   return st;
 }
 
 // Failure decision: the mode of the largest stress/strength ratio if it reaches 1.
 inline int beam_failure(const double *s, const BeamStress &st)
 {
+  if (st.tension < s[slot::STR_T] && st.shear < s[slot::STR_S] && st.compression < s[slot::STR_C])
+    return INTACT;
   const double bt = st.tension / s[slot::STR_T];
   const double bs = st.shear / s[slot::STR_S];
   const double bc = st.compression / s[slot::STR_C];
-  if (bt < 1.0 && bs < 1.0 && bc < 1.0) return INTACT;
   if (bt >= bs && bt >= bc) return BROKEN_TENSION;
   if (bs >= bc) return BROKEN_SHEAR;
   return BROKEN_COMPRESSION;

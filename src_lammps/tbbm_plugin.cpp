@@ -11,6 +11,7 @@
 #include "fix_tbbm_addtorque.h"
 #include "fix_tbbm_wall.h"
 #include "pair_tbbm.h"
+#include "tbbm_bond_io.h"
 
 using namespace LAMMPS_NS;
 
@@ -40,6 +41,8 @@ void lammpsplugin_init(void *lmp, void *handle, void *regfunc);
 namespace {
 Pair *pair_tbbm_creator(LAMMPS *lmp) { return new PairTBBM(lmp); }
 Command *create_bonds_creator(LAMMPS *lmp) { return new CreateTBBMBonds(lmp); }
+Command *write_bonds_creator(LAMMPS *lmp) { return new WriteTBBMBonds(lmp); }
+Command *read_bonds_creator(LAMMPS *lmp) { return new ReadTBBMBonds(lmp); }
 template <class T> T *make(LAMMPS *lmp, int narg, char **arg) { return new T(lmp, narg, arg); }
 
 void add(lammpsplugin_regfunc reg, void *lmp, void *handle, const char *style, const char *name, const char *info,
@@ -67,6 +70,10 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory1 *) &pair_tbbm_creator, nullptr);
   add(reg, lmp, handle, "command", "create_tbbm_bonds", "bond pairs of a group by contact radius",
       (lammpsplugin_factory1 *) &create_bonds_creator, nullptr);
+  add(reg, lmp, handle, "command", "write_tbbm_bonds", "write the bond and contact state to a text file",
+      (lammpsplugin_factory1 *) &write_bonds_creator, nullptr);
+  add(reg, lmp, handle, "command", "read_tbbm_bonds", "read the bond and contact state from a text file",
+      (lammpsplugin_factory1 *) &read_bonds_creator, nullptr);
   add(reg, lmp, handle, "fix", "tbbm/wall", "plane wall with the tbbm contact law", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMWall>);
   add(reg, lmp, handle, "fix", "tbbm/addtorque", "add a torque to each atom of a group", nullptr,

@@ -42,13 +42,13 @@ inline void axpy3(double s, const double *a, double *b)
   b[2] += s * a[2];
 }
 
-// Rotate v by the rotation vector t (axis t/|t|, angle |t|), exact Rodrigues:
+// Coefficients of the exact Rodrigues rotation by the rotation vector t (angle |t|):
 //   v' = v + s1 (t x v) + s2 t x (t x v),  s1 = sin(a)/a,  s2 = (1 - cos a)/a^2.
-// The series branch keeps it smooth (and exact to round-off) at tiny angles.
-inline void rotate3(const double *t, const double *v, double *out)
+// The series branch (|t| < 1e-4, the usual case: omega dt is tiny) is exact to
+// round-off and needs no trigonometry.
+inline void rodrigues_coefficients(const double *t, double &s1, double &s2)
 {
   const double a2 = dot3(t, t);
-  double s1, s2;
   if (a2 < 1e-8) {
     s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
     s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
@@ -57,12 +57,35 @@ inline void rotate3(const double *t, const double *v, double *out)
     s1 = std::sin(a) / a;
     s2 = (1.0 - std::cos(a)) / a2;
   }
+}
+
+inline void rotate3_with(const double *t, double s1, double s2, const double *v, double *out)
+{
   double tv[3], ttv[3];
   cross3(t, v, tv);
   cross3(t, tv, ttv);
   out[0] = v[0] + s1 * tv[0] + s2 * ttv[0];
   out[1] = v[1] + s1 * tv[1] + s2 * ttv[1];
   out[2] = v[2] + s1 * tv[2] + s2 * ttv[2];
+}
+
+// Rotate v by the rotation vector t.
+inline void rotate3(const double *t, const double *v, double *out)
+{
+  double s1, s2;
+  rodrigues_coefficients(t, s1, s2);
+  rotate3_with(t, s1, s2, v, out);
+}
+
+// atan2(s, c) / s for s >= 0, c > 0: the angle per unit sine, by series when
+// the angle is small (no atan2), else exactly.
+inline double angle_over_sine(double s, double c)
+{
+  if (s < 1e-3 * c) {
+    const double t = s / c, t2 = t * t;
+    return (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 / 7.0))) / c;
+  }
+  return std::atan2(s, c) / s;
 }
 
 }    // namespace tbbm

@@ -28,8 +28,8 @@ STEEL_WALL = "G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045"
 
 # tbbm::slot layout of one bond's doubles (src_lammps/tbbm_beam.h)
 SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, MA=9, MB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
-            STR_C=20, STR_T=21, STR_S=22)
-NVALUES = 23
+            STR_C=20, STR_T=21, STR_S=22, INV_A=23, RB_I=24)
+NVALUES = 25
 
 
 def box(L, lo: float = -0.05, hi: float = 0.05, boundary: str = "f f f", ntypes: int = 1) -> None:

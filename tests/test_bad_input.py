@@ -226,7 +226,7 @@ def test_contacts_no_needs_no_contact_coefficients(lmp):
 def test_incomplete_bond_definition(lmp, missing):
     two_spheres(lmp, pair_coeffs=coeffs(drop=(missing,)))
     with pytest.raises(Exception, match=msg("pair_style tbbm: pair_coeff 1 1 has an incomplete bond definition",
-                                            "needs all of bond_E, bond_nu, lambda, sigma_c, sigma_t, sigma_s")):
+                                            f"missing: {missing}")):
         lmp.command("run 0")
 
 
@@ -349,7 +349,7 @@ def test_storage_mismatch(lmp):
     lmp.command("create_tbbm_bonds all")
     scenes.pair(lmp, "max_bonds 8")
     with pytest.raises(Exception, match=msg("pair_style tbbm: per-atom storage i2_tbbm_bondtag", "max_bonds 8",
-                                            "fix tbbm_store all property/atom i2_tbbm_bondtag 16 d2_tbbm_bond 184")):
+                                            "fix tbbm_store all property/atom i2_tbbm_bondtag 16 d2_tbbm_bond 200")):
         lmp.command("run 0")
 
 

@@ -1,0 +1,97 @@
+"""Portable bond state: write_data + write_tbbm_bonds, then read_data + read_tbbm_bonds.
+
+write_data cannot carry the bond state itself (read_data reads at most 255
+characters per line; one atom's state is ~465 numbers), so the state travels
+in a companion text file.  These tests assert that it comes back bit for bit
+and that the continued runs agree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tbbm
+import scenes
+
+COEFFS = scenes.PAPER_COEFFS.replace("cov 0", "cov 0.1")
+
+
+def cluster(L) -> None:
+    """A 4x4x4 jittered bonded block hitting a wall hard enough to break bonds and make contacts."""
+    scenes.box(L, -0.02, 0.02)
+    rng = np.random.default_rng(3)
+    d = 1.5e-3
+    pts = [(d * i + 1e-5 * rng.standard_normal(), d * j + 1e-5 * rng.standard_normal(),
+            0.8e-3 + d * k + 1e-5 * rng.standard_normal())
+           for i in range(4) for j in range(4) for k in range(4)]
+    scenes.spheres(L, pts, d)
+    scenes.pair(L, "", COEFFS)
+    L.commands_string(f"""
+create_tbbm_bonds all multiplier 1.2 seed 7
+fix wall all tbbm/wall plane 0 0 0 0 0 1 {scenes.STEEL_WALL}
+fix integ all nve/sphere
+velocity all set 0.3 -0.2 -15
+timestep 5e-8
+compute bn all tbbm/bonds
+run 800
+unfix wall
+""")
+
+
+def test_bond_state_round_trip(tmp_path):
+    data, bonds = tmp_path / "state.data", tmp_path / "state.bonds"
+    A = tbbm.new_lammps()
+    cluster(A)
+    A.command(f"write_data {data}")
+    A.command(f"write_tbbm_bonds {bonds}")
+    st_a = scenes.bond_state(A)
+    n_broken = sum(1 for s in st_a.values() if s[-1] != 0)
+    assert n_broken > 0, "the scene must break some bonds"
+    assert any(line.startswith("contacts") and int(line.split()[1]) > 0 for line in bonds.read_text().splitlines()), \
+        "the scene must leave contacts with tangential history"
+
+    B = tbbm.new_lammps()
+    B.commands_string(scenes.HEADER + f"read_data {data}\n")
+    scenes.pair(B, "", COEFFS)
+    B.command(f"read_tbbm_bonds {bonds}")
+    B.commands_string("fix integ all nve/sphere\ntimestep 5e-8\n")
+    st_b = scenes.bond_state(B)
+    assert st_a.keys() == st_b.keys()
+    for key in st_a:
+        np.testing.assert_array_equal(st_a[key], st_b[key])
+
+    # same continuation (both start a new run from the same state)
+    A.command("run 500")
+    B.command("run 500")
+    xa, xb = scenes.by_id(A, "x"), scenes.by_id(B, "x")
+    np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-15)
+    sa, sb = scenes.bond_state(A), scenes.bond_state(B)
+    for key in sa:
+        np.testing.assert_allclose(sb[key], sa[key], rtol=1e-12, atol=1e-18)
+    A.close()
+    B.close()
+
+
+def test_write_data_stays_readable_without_fix(tmp_path):
+    """A data file written while bonds exist reads back with plain read_data."""
+    L = tbbm.new_lammps()
+    cluster(L)
+    L.command(f"write_data {tmp_path / 'plain.data'}")
+    M = tbbm.new_lammps()
+    M.commands_string(scenes.HEADER + f"read_data {tmp_path / 'plain.data'}\n")
+    assert M.get_natoms() == 64
+    L.close()
+    M.close()
+
+
+def test_read_tbbm_bonds_bad_file(lmp, tmp_path):
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0, 0, 0), (1.5e-3, 0, 0)], 1.5e-3)
+    scenes.pair(lmp)
+    bad = tmp_path / "bad.bonds"
+    bad.write_text("bonds 1\n1 2 0 1.5e-3\n")
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*bad.bonds: line 2: expected 28 numbers, found 4"):
+        lmp.command(f"read_tbbm_bonds {bad}")
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*cannot open file"):
+        lmp.command(f"read_tbbm_bonds {tmp_path / 'nope'}")
