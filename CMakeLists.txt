@@ -178,6 +178,16 @@ target_compile_features(tbbmplugin PRIVATE cxx_std_17)
 target_compile_definitions(tbbmplugin PRIVATE
   "TBBM_LAMMPS_VERSION=\"${_lmp_version}\""
   "TBBM_VERSION=\"${PROJECT_VERSION}\"")
+# Speed: the batched beam kernel is written for SIMD.  -march=native suits a
+# plugin built where it runs (pip install .); turn it off to build for other CPUs.
+option(TBBM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(tbbmplugin PRIVATE -O3 -fno-math-errno)
+  if(TBBM_NATIVE)
+    target_compile_options(tbbmplugin PRIVATE -march=native)
+  endif()
+endif()
+
 set_target_properties(tbbmplugin PROPERTIES
   PREFIX ""
   SUFFIX ".so"

@@ -24,6 +24,7 @@
 #include "update.h"
 #include "utils.h"
 
+#include "tbbm_beam_batch.h"
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
 
@@ -627,7 +628,9 @@ void PairTBBM::compute(int eflag, int vflag)
 }
 
 /* ----------------------------------------------------------------------
-   bonds: loop over the keeper's bond slots; partners are found by tag
+   bonds: list the intact bonds of local keepers (partners found by tag),
+   then step them BATCH at a time with the vectorised kernel; lanes outside
+   its small-rotation regime are redone by the scalar kernel
 ------------------------------------------------------------------------- */
 
 void PairTBBM::compute_bonds(bool increment)
@@ -641,7 +644,10 @@ void PairTBBM::compute_bonds(bool increment)
   double **db;
   bond_arrays(ib, db);
 
-  double fa[3], ta[3], tb[3], d[3];
+  list_i.clear();
+  list_j.clear();
+  list_s.clear();
+  list_state.clear();
   for (int i = 0; i < nlocal; i++) {
     int *bi = ib[i];
     for (int k = 0; k < maxbond && bi[2 * k]; k++) {
@@ -654,24 +660,64 @@ void PairTBBM::compute_bonds(bool increment)
                    "comm_modify cutoff above the longest bond, {:.4g} m now)",
                    bi[2 * k], tag[i], s[slot::LPREV]);
       if (periodic) j = domain->closest_image(i, j);
-      for (int c = 0; c < 3; c++) d[c] = x[j][c] - x[i][c];
+      list_i.push_back(i);
+      list_j.push_back(j);
+      list_s.push_back(s);
+      list_state.push_back(&bi[2 * k + 1]);
+    }
+  }
 
+  const int nb = (int) list_i.size();
+  BeamBatch batch;
+  double fa[3], ta[3], tb[3], d[3];
+  for (int start = 0; start < nb; start += BATCH) {
+    const int n = MIN(BATCH, nb - start);
+    if (increment) {
+      for (int l = 0; l < BATCH; l++) {
+        const int m = start + (l < n ? l : 0);    // pad with a valid bond
+        const int i = list_i[m], j = list_j[m];
+        const double *s = list_s[m];
+        for (int c = 0; c < 3; c++) {
+          batch.d[c][l] = x[j][c] - x[i][c];
+          batch.wa[c][l] = omega[i][c];
+          batch.wb[c][l] = omega[j][c];
+        }
+        for (int v = 0; v < slot::NVALUES; v++) batch.s[v][l] = s[v];
+      }
+      beam_step_batch(batch, dt, beam_opt, shear_fac);
+    }
+
+    for (int l = 0; l < n; l++) {
+      const int m = start + l;
+      const int i = list_i[m], j = list_j[m];
+      double *s = list_s[m];
+      for (int c = 0; c < 3; c++) d[c] = x[j][c] - x[i][c];
       if (increment) {
-        if (!beam_update(s, d, omega[i], omega[j], dt, beam_opt)) {
-          bi[2 * k + 1] = BROKEN_FLIP;
-          record_break(i, j, s, BROKEN_FLIP, beam_stress(s, shear_fac));
-          continue;
+        int mode;
+        if (batch.redo[l]) {
+          if (!beam_update(s, d, omega[i], omega[j], dt, beam_opt))
+            mode = BROKEN_FLIP;
+          else
+            mode = beam_failure(s, beam_stress(s, shear_fac));
+          if (mode == INTACT) beam_particle_loads(s, fa, ta, tb);
+        } else {
+          for (int v = 0; v < slot::NVALUES; v++) s[v] = batch.s[v][l];
+          mode = batch.mode[l];
+          for (int c = 0; c < 3; c++) {
+            fa[c] = batch.fa[c][l];
+            ta[c] = batch.ta[c][l];
+            tb[c] = batch.tb[c][l];
+          }
         }
-        const BeamStress st = beam_stress(s, shear_fac);
-        const int mode = beam_failure(s, st);
         if (mode != INTACT) {
-          bi[2 * k + 1] = mode;
-          record_break(i, j, s, mode, st);
+          *list_state[m] = mode;
+          record_break(i, j, s, mode, beam_stress(s, shear_fac));
           continue;
         }
+      } else {
+        beam_particle_loads(s, fa, ta, tb);
       }
 
-      beam_particle_loads(s, fa, ta, tb);
       for (int c = 0; c < 3; c++) {
         f[i][c] += fa[c];
         f[j][c] -= fa[c];

@@ -89,6 +89,11 @@ class PairTBBM : public Pair {
   bool setup_pending;
   bigint setup_step, last_step;
 
+  // compute-time list of the intact bonds kept by local atoms
+  std::vector<int> list_i, list_j;
+  std::vector<double *> list_s;
+  std::vector<int *> list_state;
+
   void allocate();
   void compute_bonds(bool increment);
   void compute_contacts(bool increment);

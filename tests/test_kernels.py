@@ -16,7 +16,9 @@ def test_kernels(tmp_path):
     if cxx is None:
         pytest.fail("a C++ compiler (c++ or g++) is needed to build the kernel tests")
     exe = tmp_path / "test_kernels"
-    subprocess.run([cxx, "-std=c++17", "-O2", "-Wall", "-Werror", f"-I{ROOT / 'src_lammps'}",
+    # the plugin's flags, so that the vectorised batch kernel is what gets tested
+    subprocess.run([cxx, "-std=c++17", "-O3", "-march=native", "-fno-math-errno", "-Wall", "-Werror",
+                    f"-I{ROOT / 'src_lammps'}",
                     str(ROOT / "tests" / "kernels" / "test_kernels.cpp"), "-o", str(exe)], check=True)
     out = subprocess.run([str(exe)], capture_output=True, text=True)
     print(out.stdout)

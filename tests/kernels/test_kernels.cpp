@@ -2,6 +2,7 @@
 //   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_kernels.cpp
 // Prints one line per failed check and "N passed, N failed" at the end.
 #include "tbbm_beam.h"
+#include "tbbm_beam_batch.h"
 #include "tbbm_contact.h"
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
@@ -257,6 +258,66 @@ int main()
     const double cn = -2 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(Sn * ms);
     close(-r.fa[0], 4.0 / 3.0 * law.Estar * std::sqrt(Rs) * std::pow(delta, 1.5) + cn * 1.0, 1e-12,
           "Hertz normal force with damping");
+  }
+
+  // --- the batched (SIMD) step equals the scalar one, and flags what it cannot do ---
+  {
+    BeamBatch b;
+    std::vector<std::vector<double>> ref(BATCH, std::vector<double>(slot::NVALUES));
+    const double dt = 1e-7;
+    for (int l = 0; l < BATCH; l++) {
+      double d[3] = {1.5e-3, 0.0, 0.0};
+      make_doublet(ref[l].data(), d);
+      // preload with a few scalar steps so that every slot is non-trivial
+      double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
+      double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
+      for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt, BeamOptions());
+      for (int v = 0; v < slot::NVALUES; v++) b.s[v][l] = ref[l][v];
+      double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
+      for (int c = 0; c < 3; c++) {
+        b.d[c][l] = dnext[c];
+        b.wa[c][l] = wa[c] * (1 + 0.1 * l);
+        b.wb[c][l] = wb[c];
+      }
+    }
+    b.wa[0][BATCH - 1] = 2e3 / dt;    // last lane: a rotation far outside the series regime
+    beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
+    // differences relative to the scale of each quantity (unit vectors: 1; moments and torques: the
+    // largest one; axial force and force: k_a L0, since N = k_a (L - L0) inherits the absolute
+    // round-off of L, which FMA contraction changes between the scalar and the vector code)
+    double worst = 0.0;
+    auto scale_of = [](const double *v, int n) {
+      double m = 0.0;
+      for (int i = 0; i < n; i++) m = std::fmax(m, std::fabs(v[i]));
+      return m;
+    };
+    for (int l = 0; l < BATCH - 1; l++) {
+      check(b.redo[l] == 0, "batch lane within the small-rotation regime is not redone", b.redo[l], 0);
+      double d[3] = {b.d[0][l], b.d[1][l], b.d[2][l]}, wa[3] = {b.wa[0][l], b.wa[1][l], b.wa[2][l]},
+             wb[3] = {b.wb[0][l], b.wb[1][l], b.wb[2][l]};
+      beam_update(ref[l].data(), d, wa, wb, dt, BeamOptions());
+      const double *r = ref[l].data();
+      const double mscale = std::fmax(scale_of(r + slot::MA, 3), scale_of(r + slot::MB, 3));
+      for (int v = 0; v < slot::NVALUES; v++) {
+        double sc = std::fabs(r[v]);
+        if (v >= slot::X && v < slot::N) sc = 1.0;
+        if (v >= slot::MA && v < slot::RB) sc = mscale;
+        if (v == slot::N) sc = r[slot::KA] * r[slot::L0];
+        worst = std::fmax(worst, std::fabs(b.s[v][l] - r[v]) / sc);
+      }
+      double fa[3], ta[3], tb[3];
+      beam_particle_loads(r, fa, ta, tb);
+      const double fscale = r[slot::KA] * r[slot::L0], tscale = std::fmax(scale_of(ta, 3), scale_of(tb, 3));
+      for (int c = 0; c < 3; c++) {
+        worst = std::fmax(worst, std::fabs(b.fa[c][l] - fa[c]) / fscale);
+        worst = std::fmax(worst, std::fabs(b.ta[c][l] - ta[c]) / tscale);
+        worst = std::fmax(worst, std::fabs(b.tb[c][l] - tb[c]) / tscale);
+      }
+      check(b.mode[l] == beam_failure(ref[l].data(), beam_stress(ref[l].data(), 4.0 / 3.0)),
+            "batch failure mode equals scalar", b.mode[l], 0);
+    }
+    close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);
+    check(b.redo[BATCH - 1] == 1, "batch flags a large rotation for the scalar path", b.redo[BATCH - 1], 1);
   }
 
   // --- time steps (section 7) ---

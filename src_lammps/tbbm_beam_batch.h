@@ -1,0 +1,162 @@
+// Batched form of the beam step (tbbm_beam.h) for SIMD: BATCH bonds in
+// structure-of-arrays form, one branch-free loop over lanes that compilers
+// vectorise.  It covers the small-rotation regime (|omega dt| and the chord
+// rotation per step below 1e-4 rad, the series branches of the scalar code);
+// a lane outside it, or a flipped bond, is flagged and the caller repeats it
+// with the scalar beam_update.  Pure code; no LAMMPS types.
+#ifndef TBBM_BEAM_BATCH_H
+#define TBBM_BEAM_BATCH_H
+
+#include "tbbm_beam.h"
+
+#include <cmath>
+
+namespace tbbm {
+
+constexpr int BATCH = 8;
+
+struct BeamBatch {
+  // inputs: centre vector and half-step angular velocities
+  double d[3][BATCH], wa[3][BATCH], wb[3][BATCH];
+  // bond state, in and out (tbbm::slot order, one array per slot)
+  double s[slot::NVALUES][BATCH];
+  // outputs: loads on particle a (force, torque) and b (torque), failure mode,
+  // flag for lanes the scalar code must redo
+  double fa[3][BATCH], ta[3][BATCH], tb[3][BATCH];
+  int mode[BATCH];
+  int redo[BATCH];
+};
+
+// One incremental step, stress check and loads for all lanes of the batch.
+inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, double shear_factor)
+{
+  const double twist_on = opt.twisting ? 1.0 : 0.0;
+  const double bend_on = opt.bending ? 1.0 : 0.0;
+#if defined(__clang__)
+#pragma clang loop vectorize(enable)
+#elif defined(__GNUC__)
+#pragma GCC ivdep
+#endif
+  for (int l = 0; l < BATCH; l++) {
+    const double dx = b.d[0][l], dy = b.d[1][l], dz = b.d[2][l];
+    const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double invL = 1.0 / L;
+    const double x0 = dx * invL, x1c = dy * invL, x2 = dz * invL;
+
+    // mean spin, Rodrigues by series (valid for |spin| < 1e-4)
+    const double p0 = 0.5 * (b.wa[0][l] + b.wb[0][l]) * dt;
+    const double p1 = 0.5 * (b.wa[1][l] + b.wb[1][l]) * dt;
+    const double p2 = 0.5 * (b.wa[2][l] + b.wb[2][l]) * dt;
+    const double a2 = p0 * p0 + p1 * p1 + p2 * p2;
+    const double s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
+    const double s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
+
+    const double ox0 = b.s[slot::X][l], ox1 = b.s[slot::X + 1][l], ox2 = b.s[slot::X + 2][l];
+    const double oy0 = b.s[slot::Y][l], oy1 = b.s[slot::Y + 1][l], oy2 = b.s[slot::Y + 2][l];
+    // x1 = R(spin) xprev
+    double tv0 = p1 * ox2 - p2 * ox1, tv1 = p2 * ox0 - p0 * ox2, tv2 = p0 * ox1 - p1 * ox0;
+    double tt0 = p1 * tv2 - p2 * tv1, tt1 = p2 * tv0 - p0 * tv2, tt2 = p0 * tv1 - p1 * tv0;
+    const double r0 = ox0 + s1 * tv0 + s2 * tt0, r1 = ox1 + s1 * tv1 + s2 * tt1, r2 = ox2 + s1 * tv2 + s2 * tt2;
+    // y1 = R(spin) yprev
+    tv0 = p1 * oy2 - p2 * oy1;
+    tv1 = p2 * oy0 - p0 * oy2;
+    tv2 = p0 * oy1 - p1 * oy0;
+    tt0 = p1 * tv2 - p2 * tv1;
+    tt1 = p2 * tv0 - p0 * tv2;
+    tt2 = p0 * tv1 - p1 * tv0;
+    const double q0 = oy0 + s1 * tv0 + s2 * tt0, q1 = oy1 + s1 * tv1 + s2 * tt1, q2 = oy2 + s1 * tv2 + s2 * tt2;
+
+    // minimal rotation x1 -> x, series branch of the scalar code
+    const double k0 = r1 * x2 - r2 * x1c, k1 = r2 * x0 - r0 * x2, k2 = r0 * x1c - r1 * x0;
+    const double cs = r0 * x0 + r1 * x1c + r2 * x2;
+    const double sn2 = k0 * k0 + k1 * k1 + k2 * k2;
+    const double e = 1.0 - cs;
+    const double inv_c = 1.0 + e + e * e;
+    const double t2 = sn2 * inv_c * inv_c;
+    const double per_sine = (1.0 - t2 * (1.0 / 3.0 - 0.2 * t2)) * inv_c;
+    const double inv_1pc = 0.5 * (1.0 + 0.5 * e + 0.25 * e * e);
+    b.redo[l] = (a2 >= 1e-8) | (sn2 >= 1e-8 * cs * cs) | (cs <= 0.5);
+    const double c0 = per_sine * k0, c1 = per_sine * k1, c2 = per_sine * k2;
+
+    // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation
+    const double kq0 = k1 * q2 - k2 * q1, kq1 = k2 * q0 - k0 * q2, kq2 = k0 * q1 - k1 * q0;
+    const double kdy = (k0 * q0 + k1 * q1 + k2 * q2) * inv_1pc;
+    double y0 = cs * q0 + kq0 + kdy * k0, y1 = cs * q1 + kq1 + kdy * k1, y2 = cs * q2 + kq2 + kdy * k2;
+    const double yx = y0 * x0 + y1 * x1c + y2 * x2;
+    y0 -= yx * x0;
+    y1 -= yx * x1c;
+    y2 -= yx * x2;
+    const double nrm = 1.5 - 0.5 * (y0 * y0 + y1 * y1 + y2 * y2);
+    y0 *= nrm;
+    y1 *= nrm;
+    y2 *= nrm;
+    const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
+
+    // deformational rotations of both ends in the new frame
+    const double h0 = 0.5 * (b.wa[0][l] - b.wb[0][l]) * dt;
+    const double h1 = 0.5 * (b.wa[1][l] - b.wb[1][l]) * dt;
+    const double h2 = 0.5 * (b.wa[2][l] - b.wb[2][l]) * dt;
+    const double pa0 = h0 - c0, pa1 = h1 - c1, pa2 = h2 - c2;
+    const double pb0 = -h0 - c0, pb1 = -h1 - c1, pb2 = -h2 - c2;
+    const double pax = pa0 * x0 + pa1 * x1c + pa2 * x2, pbx = pb0 * x0 + pb1 * x1c + pb2 * x2;
+    const double pay = pa0 * y0 + pa1 * y1 + pa2 * y2, pby = pb0 * y0 + pb1 * y1 + pb2 * y2;
+    const double paz = pa0 * z0 + pa1 * z1 + pa2 * z2, pbz = pb0 * z0 + pb1 * z1 + pb2 * z2;
+
+    const double n = b.s[slot::KA][l] * (L - b.s[slot::L0][l]);
+    const double dmt = twist_on * b.s[slot::KT][l] * (pax - pbx);
+    const double k4 = bend_on * b.s[slot::K4][l], k2b = bend_on * b.s[slot::K2][l];
+    const double max_ = b.s[slot::MA][l] + dmt;
+    const double mbx = b.s[slot::MB][l] - dmt;
+    const double may = b.s[slot::MA + 1][l] + k4 * pay + k2b * pby;
+    const double maz = b.s[slot::MA + 2][l] + k4 * paz + k2b * pbz;
+    const double mby = b.s[slot::MB + 1][l] + k2b * pay + k4 * pby;
+    const double mbz = b.s[slot::MB + 2][l] + k2b * paz + k4 * pbz;
+
+    b.s[slot::LPREV][l] = L;
+    b.s[slot::X][l] = x0;
+    b.s[slot::X + 1][l] = x1c;
+    b.s[slot::X + 2][l] = x2;
+    b.s[slot::Y][l] = y0;
+    b.s[slot::Y + 1][l] = y1;
+    b.s[slot::Y + 2][l] = y2;
+    b.s[slot::N][l] = n;
+    b.s[slot::MA][l] = max_;
+    b.s[slot::MA + 1][l] = may;
+    b.s[slot::MA + 2][l] = maz;
+    b.s[slot::MB][l] = mbx;
+    b.s[slot::MB + 1][l] = mby;
+    b.s[slot::MB + 2][l] = mbz;
+
+    // stresses (section 5) and the failure decision (mode of the largest ratio)
+    const double ma2 = may * may + maz * maz, mb2 = mby * mby + mbz * mbz;
+    const double bend = b.s[slot::RB_I][l] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
+    const double axial = n * b.s[slot::INV_A][l];
+    const double sy = may + mby, sz = maz + mbz;
+    const double q = std::sqrt(sy * sy + sz * sz) * invL;
+    const double tension = axial + bend > 0.0 ? axial + bend : 0.0;
+    const double compression = bend - axial > 0.0 ? bend - axial : 0.0;
+    const double shear = 0.5 * std::fabs(max_) * b.s[slot::RB_I][l] + shear_factor * q * b.s[slot::INV_A][l];
+    const double bt = tension / b.s[slot::STR_T][l];
+    const double bs = shear / b.s[slot::STR_S][l];
+    const double bc = compression / b.s[slot::STR_C][l];
+    const int broken = (bt >= 1.0) | (bs >= 1.0) | (bc >= 1.0);
+    const int which = (bt >= bs && bt >= bc) ? BROKEN_TENSION : (bs >= bc ? BROKEN_SHEAR : BROKEN_COMPRESSION);
+    b.mode[l] = broken ? which : INTACT;
+
+    // loads on the particles (section 4)
+    const double fay = (maz + mbz) * invL, faz = -(may + mby) * invL;
+    b.fa[0][l] = n * x0 - fay * y0 - faz * z0;
+    b.fa[1][l] = n * x1c - fay * y1 - faz * z1;
+    b.fa[2][l] = n * x2 - fay * y2 - faz * z2;
+    b.ta[0][l] = -(max_ * x0 + may * y0 + maz * z0);
+    b.ta[1][l] = -(max_ * x1c + may * y1 + maz * z1);
+    b.ta[2][l] = -(max_ * x2 + may * y2 + maz * z2);
+    b.tb[0][l] = -(mbx * x0 + mby * y0 + mbz * z0);
+    b.tb[1][l] = -(mbx * x1c + mby * y1 + mbz * z1);
+    b.tb[2][l] = -(mbx * x2 + mby * y2 + mbz * z2);
+  }
+}
+
+}    // namespace tbbm
+
+#endif
