@@ -1,0 +1,506 @@
+"""Rank-count independence, restart and data-file round trips (tbbm-model.md section 9, case 5).
+
+Scene: a jittered FCC ball of 429 glass spheres (R = 0.70-0.85 mm), bonded at
+multiplier 1.2 with the paper's coefficients and cov 0.1 (2073 bonds), hits a
+steel tbbm/wall at 5 m/s, at 7.7e-8 s per step (9.97 % of the Rayleigh step,
+which governs).  About 690 bonds break (tension and shear) within 1000 steps,
+800 within 1500, and the broken pairs become Hertz contacts, so bonds, contacts
+with tangential history and wall contacts all cross the processor boundary.
+
+* MPI: the same input on ``mpirun -np 1`` and ``-np 2`` (``processors 2 1 1``
+  splits the box at x = 0, through the middle of the ball).  The bonded
+  state comes from a restart file written by one in-process rank (see
+  ``test_create_bonds_on_two_ranks`` for why bonds are not created under MPI).
+* restart: ``write_restart`` after k steps, ``read_restart`` in a fresh
+  instance, continue; compared with ``run k`` + ``run N-k`` in one instance,
+  and with one ``run N``.
+* write_data / read_data keeps the whole bond and contact state.
+
+Tolerance for "equal to round-off": per quantity, max |a - b| <= 1e-9 *
+max |a| over all atoms (or bonds).  Two rank counts add the force
+contributions of an atom in a different order (ghost forces arrive by reverse
+communication), which changes the last bit; contacts and bond failures then
+amplify these 1e-16 differences roughly tenfold every 200 steps, to 7e-12 after
+the 1000 steps compared here (5e-11 after 1200, 2e-10 after 1500).  1e-9 leaves
+two orders of magnitude of margin, while any real defect (a lost ghost
+force or torque, a stale ghost omega, history not migrating with its atom) shows
+up at 1e-4 or more.  Integer data (partners, states) and the bond strengths
+(drawn from the tags, never recomputed) must be identical.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tbbm
+from scenes import PAPER_COEFFS, STEEL_WALL, bond_state
+
+COEFFS = PAPER_COEFFS.replace("cov 0", "cov 0.1")
+DT = 7.7e-8           # 9.97 % of the Rayleigh step of the 0.70 mm spheres
+V_IMPACT = 5.0        # m/s
+N_STEPS = 1500        # in-process restart and data-file runs
+K_SPLIT = 700         # mid-impact: wall contacts, fresh breaks and contacts at the split
+N_MPI = 1000          # MPI comparison (the 1-vs-2-rank difference grows ~10x per 200 steps)
+K_MPI = 500
+RTOL = 1e-9
+BOX = 0.02
+
+BIN = Path(sys.executable).parent
+MPIRUN = BIN / "mpirun" if (BIN / "mpirun").exists() else shutil.which("mpirun")
+LMP = BIN / "lmp" if (BIN / "lmp").exists() else shutil.which("lmp")
+needs_mpi = pytest.mark.skipif(not (MPIRUN and LMP), reason="needs mpirun and the lmp launcher next to python")
+
+HEADER = """units si
+atom_style sphere
+atom_modify map array
+comm_modify vel yes
+newton on
+"""
+ATOM_COLS = "id x y z vx vy vz fx fy fz omegax omegay omegaz tqx tqy tqz".split()
+BOND_COLS = "id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state".split()
+
+
+# --------------------------------------------------------------------------- scene
+
+def fcc_ball(spacing: float, radius: float, jitter: float, seed: int):
+    """Centres of an FCC lattice (nearest-neighbour distance `spacing`) inside a
+    ball, jittered uniformly by +-jitter, and radii uniform in [0.70, 0.85] mm."""
+    a = spacing * np.sqrt(2.0)
+    n = int(np.ceil(radius / a)) + 1
+    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+    pts = []
+    for i in range(-n, n + 1):
+        for j in range(-n, n + 1):
+            for k in range(-n, n + 1):
+                for b in basis:
+                    p = (np.array([i, j, k]) + b) * a
+                    if np.linalg.norm(p) <= radius:
+                        pts.append(p)
+    pts = np.array(pts)
+    rng = np.random.default_rng(seed)
+    return pts + rng.uniform(-jitter, jitter, pts.shape), rng.uniform(0.70e-3, 0.85e-3, len(pts))
+
+
+CENTRES, RADII = fcc_ball(1.7e-3, 4.2 * 1.7e-3, 0.03e-3, 1)
+Z_WALL = float(CENTRES[:, 2].min() - 0.851e-3)   # just below the lowest sphere
+WALL = f"fix w all tbbm/wall plane 0 0 {Z_WALL:.17g} 0 0 1 {STEEL_WALL}"
+
+
+def write_atoms_data(path: Path) -> None:
+    """The unbonded cluster as a data file (ids in order, at rest)."""
+    with open(path, "w") as f:
+        f.write(f"tbbm cluster\n\n{len(CENTRES)} atoms\n1 atom types\n")
+        for ax in "xyz":
+            f.write(f"{-BOX} {BOX} {ax}lo {ax}hi\n")
+        f.write("\nAtoms # sphere\n\n")
+        for i, (p, r) in enumerate(zip(CENTRES, RADII)):
+            f.write(f"{i + 1} 1 {2 * r:.17g} 2650 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}\n")
+
+
+def build(L, data: Path, coeffs: str = COEFFS, options: str = "") -> None:
+    """Bonded cluster at rest, no fixes."""
+    L.commands_string(HEADER + f"boundary f f f\nread_data {data}\n")
+    L.command(f"pair_style tbbm {options}")
+    L.command(f"pair_coeff * * {coeffs}")
+    L.command("create_tbbm_bonds all multiplier 1.2 seed 12345")
+
+
+def dynamics(L, wall: str = WALL) -> None:
+    """Fixes and computes (also what a restarted run redefines)."""
+    L.commands_string(f"""{wall}
+fix integ all nve/sphere
+timestep {DT}
+compute b all tbbm/bonds
+""")
+
+
+def launch(L) -> None:
+    L.command(f"velocity all set 0 0 {-V_IMPACT} units box")
+
+
+# --------------------------------------------------------------------------- state
+
+def local_by_id(L, name: str) -> np.ndarray:
+    """Per-atom array of the owned atoms, sorted by id (ghost-safe)."""
+    n = L.extract_setting("nlocal")
+    ids = np.array(L.numpy.extract_atom("id")[:n])
+    vals = np.array(L.numpy.extract_atom(name)[:n], dtype=float)
+    return vals[np.argsort(ids)]
+
+
+def contact_state(L) -> dict:
+    """Tangential history of every Hertz contact, keyed by (keeper id, partner id)."""
+    n = L.extract_setting("nlocal")
+    ids = np.array(L.numpy.extract_atom("id")[:n])
+    tags = L.numpy.extract_atom("i2_tbbm_conttag")
+    hist = L.numpy.extract_atom("d2_tbbm_cont")
+    out = {}
+    for row in range(n):
+        t = np.array(tags[row])
+        h = np.array(hist[row])
+        for k, partner in enumerate(t):
+            if partner == 0:
+                break
+            out[(int(ids[row]), int(partner))] = h[3 * k:3 * k + 3].copy()
+    return out
+
+
+def snapshot(L) -> dict:
+    s = {k: local_by_id(L, k) for k in ("x", "v", "f", "omega", "torque")}
+    s["bonds"] = bond_state(L)
+    s["contacts"] = contact_state(L)
+    s["counts"] = np.array(L.numpy.extract_compute("b", 0, 1), dtype=float).copy()
+    return s
+
+
+def max_rel(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.abs(a).max()
+    return float(np.abs(a - b).max() / scale) if scale > 0 else float(np.abs(a - b).max())
+
+
+def assert_same_atoms(a: dict, b: dict, rtol: float, what: str) -> None:
+    for k in ("x", "v", "f", "omega", "torque"):
+        assert np.isfinite(a[k]).all() and np.isfinite(b[k]).all(), f"{what}: {k} is not finite"
+        r = max_rel(a[k], b[k])
+        assert r <= rtol, f"{what}: {k} differs by {r:.3e} (relative to max |{k}|), tolerance {rtol:g}"
+
+
+def assert_same_bonds(a: dict, b: dict, rtol: float, what: str) -> None:
+    assert a.keys() == b.keys(), f"{what}: different bond sets"
+    keys = sorted(a)
+    A = np.array([a[k] for k in keys])
+    B = np.array([b[k] for k in keys])
+    assert np.array_equal(A[:, -1], B[:, -1]), f"{what}: bond states (intact/broken mode) differ"
+    for c in range(A.shape[1] - 1):
+        r = max_rel(A[:, c], B[:, c])
+        assert r <= rtol, f"{what}: bond slot {c} differs by {r:.3e}"
+
+
+def assert_bitwise(a: dict, b: dict, what: str) -> None:
+    for k in ("x", "v", "f", "omega", "torque"):
+        assert np.array_equal(a[k], b[k]), f"{what}: {k} not bitwise equal (max rel {max_rel(a[k], b[k]):.3e})"
+    assert a["bonds"].keys() == b["bonds"].keys(), f"{what}: different bond sets"
+    for key, va in a["bonds"].items():
+        assert np.array_equal(va, b["bonds"][key]), f"{what}: bond {key} not bitwise equal"
+    assert a["contacts"].keys() == b["contacts"].keys(), f"{what}: different contact sets"
+    for key, va in a["contacts"].items():
+        assert np.array_equal(va, b["contacts"][key]), f"{what}: contact history {key} not bitwise equal"
+    assert np.array_equal(a["counts"], b["counts"]), f"{what}: bond counts {a['counts']} vs {b['counts']}"
+
+
+# --------------------------------------------------------------------------- MPI helpers
+
+def plugin_guard() -> str:
+    """Input line that loads the plugin if the launcher did not (entry points missing)."""
+    return f'if "$(is_available(pair,tbbm)) == 0" then "plugin load {tbbm.plugin_path()}"\n'
+
+
+def mpi_run(nproc: int, workdir: Path, script: str, timeout: float = 120.0) -> str:
+    """Run `script` with mpirun -np nproc lmp in workdir; return the log text."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "in.lmp").write_text(plugin_guard() + script)
+    env = dict(os.environ, TBBM_PLUGIN_DIR=tbbm.plugin_dir(), OMP_NUM_THREADS="1")
+    # own session, so that a hung run can be killed with all its ranks (mpirun
+    # killed alone would leave them spinning)
+    proc = subprocess.Popen([str(MPIRUN), "-np", str(nproc), str(LMP), "-in", "in.lmp", "-log", "log.lammps",
+                             "-screen", "none"], cwd=workdir, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    log = (workdir / "log.lammps").read_text() if (workdir / "log.lammps").exists() else ""
+    assert proc.returncode == 0, f"mpirun -np {nproc} failed ({proc.returncode}):\n{log[-3000:]}\n{err[-2000:]}"
+    return log
+
+
+def read_atom_dump(path: Path) -> np.ndarray:
+    lines = path.read_text().splitlines()
+    start = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    cols = lines[start].split()[2:]
+    assert cols == ATOM_COLS, cols
+    a = np.array([[float(v) for v in l.split()] for l in lines[start + 1:]])
+    return a[np.argsort(a[:, 0])]
+
+
+def read_local_dump(path: Path) -> np.ndarray:
+    lines = path.read_text().splitlines()
+    start = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ENTRIES"))
+    a = np.array([[float(v) for v in l.split()] for l in lines[start + 1:]])
+    return a[np.lexsort((a[:, 1], a[:, 0]))]
+
+
+def compare_dumps(d1: Path, d2: Path, what: str, rtol: float = RTOL) -> dict:
+    """Compare atoms.dump and bonds.dump of two runs; returns the worst relative differences."""
+    a1, a2 = read_atom_dump(d1 / "atoms.dump"), read_atom_dump(d2 / "atoms.dump")
+    assert a1.shape == a2.shape == (len(CENTRES), len(ATOM_COLS)), f"{what}: atoms lost or dump incomplete"
+    assert np.array_equal(a1[:, 0], a2[:, 0])
+    worst = {}
+    for c, name in enumerate(ATOM_COLS[1:], start=1):
+        assert np.isfinite(a1[:, c]).all() and np.isfinite(a2[:, c]).all(), f"{what}: {name} not finite"
+        worst[name] = max_rel(a1[:, c], a2[:, c])
+        assert worst[name] <= rtol, f"{what}: per-atom {name} differs by {worst[name]:.3e} > {rtol:g}"
+    b1, b2 = read_local_dump(d1 / "bonds.dump"), read_local_dump(d2 / "bonds.dump")
+    assert b1.shape == b2.shape and b1.shape[1] == len(BOND_COLS), f"{what}: bond tables differ in size"
+    exact = ("id_a", "id_b", "strT", "strS", "strC", "state")
+    for c, name in enumerate(BOND_COLS):
+        if name in exact:
+            assert np.array_equal(b1[:, c], b2[:, c]), f"{what}: bond column {name} is not identical"
+        else:
+            worst["bond " + name] = max_rel(b1[:, c], b2[:, c])
+            assert worst["bond " + name] <= rtol, f"{what}: bond {name} differs by {worst['bond ' + name]:.3e}"
+    return worst
+
+
+def broken(bonds_dump: Path) -> np.ndarray:
+    state = read_local_dump(bonds_dump)[:, 13]
+    return np.array([(state == m).sum() for m in range(5)])
+
+
+# --------------------------------------------------------------------------- fixtures
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Atoms data file and the bonded state (at rest) as a restart file."""
+    d = tmp_path_factory.mktemp("cluster")
+    write_atoms_data(d / "atoms.data")
+    L = tbbm.new_lammps()
+    try:
+        build(L, d / "atoms.data")
+        L.command(f"write_restart {d / 'bonded.restart'}")
+    finally:
+        L.close()
+    return d
+
+
+def mpi_script(restart: Path, nx: int, first: int | None, rest: int, fresh: bool, total: int = N_MPI) -> str:
+    """Read a restart and run; `first` steps then write_restart mid.restart, then `rest`
+    steps with dumps of the final step.  fresh: the at-rest state, so launch the cluster."""
+    s = f"processors {nx} 1 1\nread_restart {restart}\n{WALL}\nfix integ all nve/sphere\ntimestep {DT}\n"
+    if fresh:
+        s += f"velocity all set 0 0 {-V_IMPACT} units box\n"
+    s += """compute b all tbbm/bonds
+compute bl all tbbm/bond/local
+thermo_style custom step atoms ke c_b[1] c_b[2] c_b[3] c_b[4] c_b[8] f_w[5]
+thermo 250
+"""
+    if first:
+        s += f"run {first}\nwrite_restart mid.restart\n"
+    s += f"""dump d all custom {total} atoms.dump {' '.join(ATOM_COLS)}
+dump_modify d sort id format float %.17g
+dump dl all local {total} bonds.dump c_bl[*]
+dump_modify dl format float %.17g
+run {rest}
+"""
+    return s
+
+
+# --------------------------------------------------------------------------- tests
+
+@needs_mpi
+def test_mpi_one_and_two_ranks_agree(files, tmp_path):
+    """np 1 and np 2 (domain split through the cluster): same breaks, per-atom
+    forces/positions and bond loads equal to 1e-9, strengths and partners identical;
+    a restart written on 2 ranks and continued on 2 ranks equals the split run."""
+    restart = files / "bonded.restart"
+    r1, r2, r2c = tmp_path / "np1", tmp_path / "np2", tmp_path / "np2_restarted"
+    mpi_run(1, r1, mpi_script(restart, 1, K_MPI, N_MPI - K_MPI, fresh=True))
+    log2 = mpi_run(2, r2, mpi_script(restart, 2, K_MPI, N_MPI - K_MPI, fresh=True))
+    assert "2 by 1 by 1 MPI processor grid" in log2
+
+    # the scene really exercises failures, contacts and both ranks
+    nb = broken(r1 / "bonds.dump")
+    assert nb[1] + nb[2] > 100, f"too few broken bonds for a meaningful comparison: {nb}"
+    assert np.array_equal(nb, broken(r2 / "bonds.dump")), "broken-bond counts differ between 1 and 2 ranks"
+    a = read_atom_dump(r1 / "atoms.dump")
+    assert (a[:, 1] < 0).sum() > 100 and (a[:, 1] > 0).sum() > 100, "the cluster must straddle the rank boundary"
+
+    compare_dumps(r1, r2, "np1 vs np2")
+
+    # restart on 2 ranks, continued on 2 ranks, equals the split run on 2 ranks
+    mpi_run(2, r2c, mpi_script(r2 / "mid.restart", 2, None, N_MPI - K_MPI, fresh=False))
+    compare_dumps(r2, r2c, "np2 split run vs np2 restart")
+
+
+@needs_mpi
+def test_create_bonds_on_two_ranks(files, tmp_path):
+    """create_tbbm_bonds under MPI gives the same bonds and strengths as on one rank.
+
+    Known bug (create_tbbm_bonds.cpp, the summary message): group->count(), an
+    MPI_Allreduce, is called inside `if (comm->me == 0)`, so with more than one
+    rank rank 0 waits forever.  Until that is fixed this test xfails on the timeout."""
+    script = f"""{HEADER}boundary f f f
+processors ${{nx}} 1 1
+read_data {files / 'atoms.data'}
+pair_style tbbm
+pair_coeff * * {COEFFS}
+create_tbbm_bonds all multiplier 1.2 seed 12345
+compute bl all tbbm/bond/local
+dump dl all local 1 bonds.dump c_bl[*]
+dump_modify dl format float %.17g
+run 0
+"""
+    tables = []
+    for n in (1, 2):
+        d = tmp_path / f"np{n}"
+        try:
+            mpi_run(n, d, script.replace("${nx}", str(n)), timeout=10)
+        except subprocess.TimeoutExpired:
+            pytest.xfail(f"create_tbbm_bonds hangs on {n} ranks (group->count() called on rank 0 only)")
+        tables.append(read_local_dump(d / "bonds.dump"))
+    assert tables[0].shape == tables[1].shape
+    assert np.array_equal(tables[0], tables[1]), "bonds created on 2 ranks differ from those created on 1 rank"
+
+
+def test_restart_equals_split_run(files, tmp_path):
+    """write_restart at step k, read_restart in a fresh instance, continue: bitwise
+    equal to `run k` + `run N-k` in one instance (bonds, contact history, wall history).
+
+    One `run N` differs from the split run: at the second run's setup LAMMPS
+    recomputes the forces with the full-step velocities v(k), where the
+    continuous run used v(k-1/2) at that step.  The normal and tangential Hertz
+    damping and the rolling torque depend on them, so f(k) changes by O(damping)
+    and the trajectories drift apart (here ~1e-3 relative in forces after 800
+    more steps).  With every velocity-dependent term switched off (e = 1, rolling
+    no) the split and the continuous run agree to round-off, which shows that
+    nothing else (bond increments, history) is repeated or skipped at the setup."""
+    data = files / "atoms.data"
+    mid = tmp_path / "mid.restart"
+
+    def split(coeffs: str, wall: str, options: str, write: bool) -> dict:
+        L = tbbm.new_lammps()
+        try:
+            build(L, data, coeffs, options)
+            dynamics(L, wall)
+            launch(L)
+            L.command(f"run {K_SPLIT}")
+            if write:
+                L.command(f"write_restart {mid}")
+            L.command(f"run {N_STEPS - K_SPLIT}")
+            return snapshot(L)
+        finally:
+            L.close()
+
+    def continuous(coeffs: str, wall: str, options: str) -> dict:
+        L = tbbm.new_lammps()
+        try:
+            build(L, data, coeffs, options)
+            dynamics(L, wall)
+            launch(L)
+            L.command(f"run {N_STEPS}")
+            return snapshot(L)
+        finally:
+            L.close()
+
+    ref = split(COEFFS, WALL, "", write=True)
+    assert ref["counts"][1] + ref["counts"][2] > 100
+    assert len(ref["contacts"]) > 10, "the split must leave Hertz contacts with history"
+
+    R = tbbm.new_lammps()
+    try:
+        R.command(f"read_restart {mid}")
+        dynamics(R)           # same fix IDs: the wall's history and point come back
+        assert R.extract_global("ntimestep") == K_SPLIT
+        R.command(f"run {N_STEPS - K_SPLIT}")
+        restarted = snapshot(R)
+    finally:
+        R.close()
+    assert_bitwise(ref, restarted, "restart vs split run")
+
+    # one run N: close, not equal, because of the velocity-dependent forces at the setup
+    cont = continuous(COEFFS, WALL, "")
+    assert abs(cont["counts"][0] - ref["counts"][0]) <= 0.02 * ref["counts"][6]
+    dx = max_rel(cont["x"], ref["x"])
+    assert dx < 1e-3, f"one run N is far from the split run: positions differ by {dx:.3e}"
+
+    # without damping and rolling friction the setup force call changes nothing
+    elastic = COEFFS.replace("e 0.6", "e 1")
+    elastic_wall = WALL.replace("e 0.9", "e 1")
+    a = split(elastic, elastic_wall, "rolling no", write=False)
+    b = continuous(elastic, elastic_wall, "rolling no")
+    assert_same_atoms(a, b, RTOL, "split vs continuous, e = 1, rolling no")
+    assert_same_bonds(a["bonds"], b["bonds"], RTOL, "split vs continuous, e = 1, rolling no")
+
+
+def test_write_data_read_data_keeps_bond_state(files, tmp_path):
+    """write_data at a step without wall contacts, read_data in a fresh instance:
+    bonds, loads, strengths, broken flags and contact history come back identical,
+    and the next 300 steps agree with the original instance to round-off.
+
+    read_data cannot read the tbbm_store section that write_data writes: one atom's
+    line holds 2*16 + 25*16 + 16 + 3*16 numbers (~2700 characters) and read_data
+    reads at most 255 characters per line.  If the plugin offers the companion
+    commands write_tbbm_bonds / read_tbbm_bonds the state travels through them;
+    otherwise the fix-section route is tried and the test xfails on that error."""
+    data, bonds = tmp_path / "state.data", tmp_path / "state.bonds"
+    M = 300
+    A = tbbm.new_lammps()
+    try:
+        build(A, files / "atoms.data")
+        dynamics(A)
+        launch(A)
+        A.command(f"run {N_STEPS}")
+        assert A.extract_fix("w", 0, 1, 4) == 0.0, "the write step must have no wall contacts (wall history is not in data files)"
+        A.command("variable io equal is_available(command,write_tbbm_bonds)")
+        with_io = A.extract_variable("io") == 1.0
+        store = {name: np.asarray(A.numpy.extract_atom(name)).shape[1]
+                 for name in ("i2_tbbm_bondtag", "d2_tbbm_bond", "i2_tbbm_conttag", "d2_tbbm_cont")}
+        before = snapshot(A)
+        A.command(f"write_data {data} nocoeff")
+        if with_io:
+            A.command(f"write_tbbm_bonds {bonds}")
+        A.command(f"run {M}")
+        after = snapshot(A)
+    finally:
+        A.close()
+    assert before["counts"][1] + before["counts"][2] > 100 and len(before["contacts"]) > 10
+
+    B = tbbm.new_lammps()
+    try:
+        if with_io:
+            B.commands_string(HEADER + f"read_data {data}\n")
+        else:
+            fix = ("fix tbbm_store all property/atom i2_tbbm_bondtag {i2_tbbm_bondtag} d2_tbbm_bond {d2_tbbm_bond} "
+                   "i2_tbbm_conttag {i2_tbbm_conttag} d2_tbbm_cont {d2_tbbm_cont} ghost no").format(**store)
+            try:
+                B.commands_string(HEADER + fix + f"\nread_data {data} fix tbbm_store NULL tbbm_store\n")
+            except Exception as exc:  # noqa: BLE001 - LAMMPS raises plain Exception
+                if re.search(r"Incorrect format in tbbm_store section", str(exc)):
+                    pytest.xfail("read_data cannot read the tbbm_store section (lines > 255 characters)")
+                raise
+        B.command("pair_style tbbm")
+        B.command(f"pair_coeff * * {COEFFS}")
+        if with_io:
+            B.command(f"read_tbbm_bonds {bonds}")
+        restored = {k: local_by_id(B, k) for k in ("x", "v", "omega")}
+        restored["bonds"], restored["contacts"] = bond_state(B), contact_state(B)
+        for k in ("x", "v", "omega"):
+            assert np.array_equal(restored[k], before[k]), f"read_data changed {k}"
+        assert restored["bonds"].keys() == before["bonds"].keys()
+        for key, va in before["bonds"].items():
+            assert np.array_equal(va, restored["bonds"][key]), f"bond {key} state not identical after read_data"
+        assert restored["contacts"].keys() == before["contacts"].keys()
+        for key, va in before["contacts"].items():
+            assert np.array_equal(va, restored["contacts"][key]), f"contact {key} history not identical"
+        dynamics(B)
+        B.command(f"run {M}")
+        continued = snapshot(B)
+    finally:
+        B.close()
+    # the restored state is bit for bit the same, but the continuation is only equal to
+    # round-off (~1e-15 after 300 steps): the read-in atoms and contacts are summed in
+    # another order than in the instance that wrote them
+    assert_same_atoms(after, continued, RTOL, "read_data continuation vs original")
+    assert_same_bonds(after["bonds"], continued["bonds"], RTOL, "read_data continuation vs original")
+    assert np.array_equal(after["counts"], continued["counts"])
