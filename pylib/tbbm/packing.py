@@ -522,8 +522,8 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
             f"{porosity:.4f}: random packing in this mould cannot be that dense; "
             "raise the porosity (or the mould diameter), or raise max_iterations"
         )
-    elapsed = time.perf_counter() - t0
     core = _core_porosity(positions, radii, dm, depth=2.0 * p.d_mean)
+    elapsed = time.perf_counter() - t0
     return Packing(
         positions=positions,
         radii=radii,
@@ -551,7 +551,7 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
     )
 
 
-def _core_porosity(positions, radii, mould_diameter, depth, n_samples=200_000, seed=0):
+def _core_porosity(positions, radii, mould_diameter, depth, n_samples=50_000, seed=0):
     """Porosity of the sphere of radius Rm - depth (away from the mould wall),
     by Monte Carlo sampling (for information: the wall layer is looser)."""
     rc = 0.5 * mould_diameter - depth
