@@ -14,7 +14,8 @@ with tangential history and wall contacts all cross the processor boundary.
 * restart: ``write_restart`` after k steps, ``read_restart`` in a fresh
   instance, continue; compared with ``run k`` + ``run N-k`` in one instance,
   and with one ``run N``.
-* write_data / read_data keeps the whole bond and contact state.
+* write_data / read_data (with the companion write_tbbm_bonds / read_tbbm_bonds
+  file) keeps the whole bond and contact state.
 
 Tolerance for "equal to round-off": per quantity, max |a - b| <= 1e-9 *
 max |a| over all atoms (or bonds).  Two rank counts add the force
@@ -31,7 +32,6 @@ up at 1e-4 or more.  Integer data (partners, states) and the bond strengths
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -438,11 +438,12 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
     bonds, loads, strengths, broken flags and contact history come back identical,
     and the next 300 steps agree with the original instance to round-off.
 
-    read_data cannot read the tbbm_store section that write_data writes: one atom's
-    line holds 2*16 + 25*16 + 16 + 3*16 numbers (~2700 characters) and read_data
-    reads at most 255 characters per line.  If the plugin offers the companion
-    commands write_tbbm_bonds / read_tbbm_bonds the state travels through them;
-    otherwise the fix-section route is tried and the test xfails on that error."""
+    The bond and contact state cannot travel inside the data file: one atom's
+    tbbm_store line would hold 2*16 + 25*16 + 16 + 3*16 numbers (~2700
+    characters) and read_data reads at most 255 characters per line.  So the
+    pair leaves that section out of write_data, and the state travels in the
+    companion file of write_tbbm_bonds / read_tbbm_bonds.  (Without those
+    commands the test xfails.)"""
     data, bonds = tmp_path / "state.data", tmp_path / "state.bonds"
     M = 300
     A = tbbm.new_lammps()
@@ -453,13 +454,12 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         A.command(f"run {N_STEPS}")
         assert A.extract_fix("w", 0, 1, 4) == 0.0, "the write step must have no wall contacts (wall history is not in data files)"
         A.command("variable io equal is_available(command,write_tbbm_bonds)")
-        with_io = A.extract_variable("io") == 1.0
-        store = {name: np.asarray(A.numpy.extract_atom(name)).shape[1]
-                 for name in ("i2_tbbm_bondtag", "d2_tbbm_bond", "i2_tbbm_conttag", "d2_tbbm_cont")}
+        if A.extract_variable("io") != 1.0:
+            pytest.xfail("no write_tbbm_bonds: write_data's tbbm_store section cannot be read back by read_data "
+                         "(lines > 255 characters)")
         before = snapshot(A)
         A.command(f"write_data {data} nocoeff")
-        if with_io:
-            A.command(f"write_tbbm_bonds {bonds}")
+        A.command(f"write_tbbm_bonds {bonds}")
         A.command(f"run {M}")
         after = snapshot(A)
     finally:
@@ -468,21 +468,10 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
 
     B = tbbm.new_lammps()
     try:
-        if with_io:
-            B.commands_string(HEADER + f"read_data {data}\n")
-        else:
-            fix = ("fix tbbm_store all property/atom i2_tbbm_bondtag {i2_tbbm_bondtag} d2_tbbm_bond {d2_tbbm_bond} "
-                   "i2_tbbm_conttag {i2_tbbm_conttag} d2_tbbm_cont {d2_tbbm_cont} ghost no").format(**store)
-            try:
-                B.commands_string(HEADER + fix + f"\nread_data {data} fix tbbm_store NULL tbbm_store\n")
-            except Exception as exc:  # noqa: BLE001 - LAMMPS raises plain Exception
-                if re.search(r"Incorrect format in tbbm_store section", str(exc)):
-                    pytest.xfail("read_data cannot read the tbbm_store section (lines > 255 characters)")
-                raise
+        B.commands_string(HEADER + f"read_data {data}\n")
         B.command("pair_style tbbm")
         B.command(f"pair_coeff * * {COEFFS}")
-        if with_io:
-            B.command(f"read_tbbm_bonds {bonds}")
+        B.command(f"read_tbbm_bonds {bonds}")
         restored = {k: local_by_id(B, k) for k in ("x", "v", "omega")}
         restored["bonds"], restored["contacts"] = bond_state(B), contact_state(B)
         for k in ("x", "v", "omega"):
