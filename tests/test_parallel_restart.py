@@ -488,8 +488,8 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
     finally:
         B.close()
     # the restored state is bit for bit the same, but the continuation is only equal to
-    # round-off (~1e-15 after 300 steps): the read-in atoms and contacts are summed in
-    # another order than in the instance that wrote them
+    # round-off (1e-14 in positions, 1e-11 in torques after 300 steps): the read-in atoms
+    # and contacts are summed in another order than in the instance that wrote them
     assert_same_atoms(after, continued, RTOL, "read_data continuation vs original")
     assert_same_bonds(after["bonds"], continued["bonds"], RTOL, "read_data continuation vs original")
     assert np.array_equal(after["counts"], continued["counts"])
