@@ -355,8 +355,10 @@ run 0
     for n in (1, 2):
         d = tmp_path / f"np{n}"
         try:
-            mpi_run(n, d, script.replace("${nx}", str(n)), timeout=10)
+            mpi_run(n, d, script.replace("${nx}", str(n)), timeout=60 if n == 1 else 15)
         except subprocess.TimeoutExpired:
+            if n == 1:
+                raise
             pytest.xfail(f"create_tbbm_bonds hangs on {n} ranks (group->count() called on rank 0 only)")
         tables.append(read_local_dump(d / "bonds.dump"))
     assert tables[0].shape == tables[1].shape
