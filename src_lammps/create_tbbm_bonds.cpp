@@ -204,11 +204,11 @@ void CreateTBBMBonds::command(int narg, char **arg)
 
   bigint total;
   MPI_Allreduce(&created, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  const bigint ngroup = single ? 2 : group->count(igroup);    // collective: outside the rank-0 block
   if (comm->me == 0) {
     if (single)
       utils::logmesg(lmp, "create_tbbm_bonds: created {} bond between atoms {} and {}\n", total, id1, id2);
     else {
-      const bigint ngroup = group->count(igroup);
       utils::logmesg(lmp,
                      "create_tbbm_bonds: created {} bonds in group {} ({} atoms): {:.3f} bonds per particle "
                      "(contact radius multiplier {}, bond radius from {} radii, seed {})\n",

@@ -715,6 +715,13 @@ void PairTBBM::compute_bonds(bool increment)
           continue;
         }
       } else {
+        // run setup: no increments, but the axial force is a function of the
+        // current length (atoms may have been moved by set or displace_atoms)
+        const double L = std::sqrt(dot3(d, d));
+        if (L > 0.0) {
+          s[slot::LPREV] = L;
+          s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
+        }
         beam_particle_loads(s, fa, ta, tb);
       }
 

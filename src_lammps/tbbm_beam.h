@@ -113,6 +113,7 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
                         const BeamOptions &opt)
 {
   const double L = std::sqrt(dot3(d, d));
+  if (!(L > 0.0)) return false;    // coincident centres (or NaN): treated as a flip
   const double invL = 1.0 / L;
   double x[3];
   scale3(invL, d, x);
@@ -131,7 +132,7 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   double k[3];
   cross3(x1, x, k);
   const double cs = dot3(x1, x);
-  if (cs <= 0.0) return false;
+  if (!(cs > 0.0)) return false;
   const double sn2 = dot3(k, k);
   double per_sine, inv_1pc;
   if (sn2 < 1e-8 * cs * cs) {
@@ -158,7 +159,9 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   double z[3];
   cross3(x, y, z);
 
-  // 4. deformational rotations of both ends, resolved in the new frame
+  // 4. deformational rotations of both ends, resolved in the new frame (Option B;
+  //    resolving them in the mid-step frame was tried: it helps fast-tumbling
+  //    clusters but makes the energy of a vibrating pair grow faster)
   double pa[3], pb[3];
   for (int c = 0; c < 3; c++) {
     const double h = 0.5 * (wa[c] - wb[c]) * dt;
@@ -246,6 +249,7 @@ inline int beam_failure(const double *s, const BeamStress &st)
 {
   if (st.tension < s[slot::STR_T] && st.shear < s[slot::STR_S] && st.compression < s[slot::STR_C])
     return INTACT;
+  if (st.tension != st.tension || st.shear != st.shear) return BROKEN_FLIP;    // NaN: degenerate bond
   const double bt = st.tension / s[slot::STR_T];
   const double bs = st.shear / s[slot::STR_S];
   const double bc = st.compression / s[slot::STR_C];

@@ -75,7 +75,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double t2 = sn2 * inv_c * inv_c;
     const double per_sine = (1.0 - t2 * (1.0 / 3.0 - 0.2 * t2)) * inv_c;
     const double inv_1pc = 0.5 * (1.0 + 0.5 * e + 0.25 * e * e);
-    b.redo[l] = (a2 >= 1e-8) | (sn2 >= 1e-8 * cs * cs) | (cs <= 0.5);
+    // written so that NaN (coincident centres) also goes to the scalar path
+    b.redo[l] = !(a2 < 1e-8) | !(sn2 < 1e-8 * cs * cs) | !(cs > 0.5) | !(L > 0.0);
     const double c0 = per_sine * k0, c1 = per_sine * k1, c2 = per_sine * k2;
 
     // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation
@@ -92,7 +93,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     y2 *= nrm;
     const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
 
-    // deformational rotations of both ends in the new frame
+    // deformational rotations of both ends, resolved in the new frame
     const double h0 = 0.5 * (b.wa[0][l] - b.wb[0][l]) * dt;
     const double h1 = 0.5 * (b.wa[1][l] - b.wb[1][l]) * dt;
     const double h2 = 0.5 * (b.wa[2][l] - b.wb[2][l]) * dt;

@@ -61,9 +61,10 @@ def pair(L, options: str = "", coeffs: str = PAPER_COEFFS) -> None:
 
 
 def by_id(L, name: str) -> np.ndarray:
-    """Per-atom array (float64 copy) ordered by atom id (single rank)."""
-    ids = L.numpy.extract_atom("id").copy()
-    vals = np.array(L.numpy.extract_atom(name), dtype=float, copy=True)
+    """Per-atom array (float64 copy) of the local atoms ordered by atom id (single rank)."""
+    n = L.extract_setting("nlocal")
+    ids = np.array(L.numpy.extract_atom("id")[:n])
+    vals = np.array(L.numpy.extract_atom(name)[:n], dtype=float)
     order = np.argsort(ids)
     return vals[order]
 

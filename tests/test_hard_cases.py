@@ -343,9 +343,11 @@ def test_tumbling_triplet_objective(tumbling_triplet):
     assert steps.sum() > 180.0 * TURNS
 
 
-@pytest.mark.xfail(strict=False, reason="energy runaway of a tumbling bonded triplet (x9 over 100 turns at 10 % "
-                   "of the critical step): beam_update resolves the rotation increments in the end-of-step frame, "
-                   "a first-order, circulatory error; see the report")
+@pytest.mark.xfail(strict=True, reason="open: energy of a bonded triplet tumbling at 1e4 rad/s (3.6e-3 rad "
+                   "per step) grows x9 over 100 turns; the increments are resolved in the end-of-step frame "
+                   "(Option B).  Resolving them in the mid-step frame cures this case but makes a vibrating "
+                   "free pair's energy grow faster (0.1 dt_crit: 0.21 % -> 0.53 % over 200k steps, against "
+                   "0.20 % -> 0.29 %), so it was not adopted")
 def test_tumbling_triplet_energy_bounded(tumbling_triplet):
     """No dissipation: E must stay within 1 % over 100 turns (at half the step the
     drift halves, so a converging scheme, but it grows exponentially in time)."""
@@ -644,9 +646,6 @@ run 10
         assert np.isfinite(local_by_id(lmp, k)).all()
 
 
-@pytest.mark.xfail(strict=False, reason="bonded atoms at the same position: L = 0 gives a NaN axis; the batch kernel's "
-                   "redo/failure tests are false for NaN, so the bond stays intact and its NaN loads reach the atoms "
-                   "(the scalar beam_update would call it a compression failure and store NaN); see the report")
 @pytest.mark.parametrize("options", ["", "contacts no"])
 def test_coincident_bonded_atoms_error_or_break_without_nan(lmp, options):
     """Both ends of a bond moved onto one point (L = 0): either a deliberate error

@@ -336,10 +336,8 @@ def test_mpi_one_and_two_ranks_agree(files, tmp_path):
 @needs_mpi
 def test_create_bonds_on_two_ranks(files, tmp_path):
     """create_tbbm_bonds under MPI gives the same bonds and strengths as on one rank.
-
-    Known bug (create_tbbm_bonds.cpp, the summary message): group->count(), an
-    MPI_Allreduce, is called inside `if (comm->me == 0)`, so with more than one
-    rank rank 0 waits forever.  Until that is fixed this test xfails on the timeout."""
+    (A collective call once sat inside a rank-0 block and hung 2 ranks: the 2-rank
+    run has a timeout so that such a hang fails the test instead of the suite.)"""
     script = f"""{HEADER}boundary f f f
 processors ${{nx}} 1 1
 read_data {files / 'atoms.data'}
@@ -354,12 +352,7 @@ run 0
     tables = []
     for n in (1, 2):
         d = tmp_path / f"np{n}"
-        try:
-            mpi_run(n, d, script.replace("${nx}", str(n)), timeout=60 if n == 1 else 15)
-        except subprocess.TimeoutExpired:
-            if n == 1:
-                raise
-            pytest.xfail(f"create_tbbm_bonds hangs on {n} ranks (group->count() called on rank 0 only)")
+        mpi_run(n, d, script.replace("${nx}", str(n)), timeout=60)
         tables.append(read_local_dump(d / "bonds.dump"))
     assert tables[0].shape == tables[1].shape
     assert np.array_equal(tables[0], tables[1]), "bonds created on 2 ranks differ from those created on 1 rank"
@@ -444,8 +437,7 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
     tbbm_store line would hold 2*16 + 25*16 + 16 + 3*16 numbers (~2700
     characters) and read_data reads at most 255 characters per line.  So the
     pair leaves that section out of write_data, and the state travels in the
-    companion file of write_tbbm_bonds / read_tbbm_bonds.  (Without those
-    commands the test xfails.)"""
+    companion file of write_tbbm_bonds / read_tbbm_bonds."""
     data, bonds = tmp_path / "state.data", tmp_path / "state.bonds"
     M = 300
     A = tbbm.new_lammps()
@@ -455,10 +447,6 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         launch(A)
         A.command(f"run {N_STEPS}")
         assert A.extract_fix("w", 0, 1, 4) == 0.0, "the write step must have no wall contacts (wall history is not in data files)"
-        A.command("variable io equal is_available(command,write_tbbm_bonds)")
-        if A.extract_variable("io") != 1.0:
-            pytest.xfail("no write_tbbm_bonds: write_data's tbbm_store section cannot be read back by read_data "
-                         "(lines > 255 characters)")
         before = snapshot(A)
         A.command(f"write_data {data} nocoeff")
         A.command(f"write_tbbm_bonds {bonds}")
