@@ -667,6 +667,8 @@ void PairTBBM::compute_bonds(bool increment)
     }
   }
 
+  // flat views of the contiguous per-atom arrays (one load less per access)
+  const double *xf = x[0], *wf = omega[0];
   const int nb = (int) list_i.size();
   BeamBatch batch;
   double fa[3], ta[3], tb[3], d[3];
@@ -675,12 +677,12 @@ void PairTBBM::compute_bonds(bool increment)
     if (increment) {
       for (int l = 0; l < BATCH; l++) {
         const int m = start + (l < n ? l : 0);    // pad with a valid bond
-        const int i = list_i[m], j = list_j[m];
+        const int i3 = 3 * list_i[m], j3 = 3 * list_j[m];
         const double *s = list_s[m];
         for (int c = 0; c < 3; c++) {
-          batch.d[c][l] = x[j][c] - x[i][c];
-          batch.wa[c][l] = omega[i][c];
-          batch.wb[c][l] = omega[j][c];
+          batch.d[c][l] = xf[j3 + c] - xf[i3 + c];
+          batch.wa[c][l] = wf[i3 + c];
+          batch.wb[c][l] = wf[j3 + c];
         }
         for (int v = 0; v < slot::NVALUES; v++) batch.s[v][l] = s[v];
       }
@@ -776,6 +778,7 @@ void PairTBBM::compute_contacts(bool increment)
 
   std::vector<tagint> old_tag(maxcontact);
   std::vector<double> old_xi(3 * maxcontact);
+  const double *xf = x[0];
 
   const int inum = list->inum;
   const int *ilist = list->ilist, *numneigh = list->numneigh;
@@ -796,13 +799,17 @@ void PairTBBM::compute_contacts(bool increment)
 
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
+    const double *xi = xf + 3 * i;
+    const double radi = radius[i];
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      if (tag[j] <= tag[i]) continue;
-      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+      // distance first: most neighbours are apart, so this branch predicts well
+      const double *xj = xf + 3 * j;
+      double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
       const double rsq = dot3(d, d);
-      const double radsum = radius[i] + radius[j];
+      const double radsum = radi + radius[j];
       if (rsq >= radsum * radsum) continue;
+      if (tag[j] <= tag[i]) continue;
       bool bonded = false;
       for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
         if (ib[i][2 * k] == tag[j] && ib[i][2 * k + 1] == INTACT) {
