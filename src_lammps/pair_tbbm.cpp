@@ -401,13 +401,6 @@ void PairTBBM::ensure_storage()
   }
 }
 
-/* ---------------------------------------------------------------------- */
-
-int PairTBBM::find_atom(tagint id) const
-{
-  if (id <= 0 || id > atom->map_tag_max) return -1;
-  return atom->map(id);
-}
 
 /* ---------------------------------------------------------------------- */
 
@@ -671,29 +664,31 @@ void PairTBBM::compute_bonds(bool increment)
   const double *xf = x[0], *wf = omega[0];
   const int nb = (int) list_i.size();
   BeamBatch batch;
+  batch.base = nlocal ? db[0] : nullptr;    // the bond storage is one block (memory->create)
+  batch.x = xf;
+  batch.omega = wf;
   double fa[3], ta[3], tb[3], d[3];
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
       for (int l = 0; l < BATCH; l++) {
         const int m = start + (l < n ? l : 0);    // pad with a valid bond
-        const int i3 = 3 * list_i[m], j3 = 3 * list_j[m];
-        const double *s = list_s[m];
-        for (int c = 0; c < 3; c++) {
-          batch.d[c][l] = xf[j3 + c] - xf[i3 + c];
-          batch.wa[c][l] = wf[i3 + c];
-          batch.wb[c][l] = wf[j3 + c];
-        }
-        for (int v = 0; v < slot::NVALUES; v++) batch.s[v][l] = s[v];
+        batch.ia[l] = 3L * list_i[m];
+        batch.ja[l] = 3L * list_j[m];
+        batch.off[l] = (long) (list_s[m] - db[0]);
       }
       beam_step_batch(batch, dt, beam_opt, shear_fac);
+      // write back the state that changed (LPREV .. MB); lanes to redo keep their old state
+      for (int l = 0; l < n; l++)
+        if (!batch.redo[l])
+          for (int v = slot::LPREV; v < slot::RB; v++) list_s[start + l][v] = batch.s[v][l];
     }
 
     for (int l = 0; l < n; l++) {
       const int m = start + l;
       const int i = list_i[m], j = list_j[m];
       double *s = list_s[m];
-      for (int c = 0; c < 3; c++) d[c] = x[j][c] - x[i][c];
+      for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
       if (increment) {
         int mode;
         if (batch.redo[l]) {
@@ -703,7 +698,6 @@ void PairTBBM::compute_bonds(bool increment)
             mode = beam_failure(s, beam_stress(s, shear_fac));
           if (mode == INTACT) beam_particle_loads(s, fa, ta, tb);
         } else {
-          for (int v = 0; v < slot::NVALUES; v++) s[v] = batch.s[v][l];
           mode = batch.mode[l];
           for (int c = 0; c < 3; c++) {
             fa[c] = batch.fa[c][l];

@@ -7,6 +7,7 @@
 #ifndef TBBM_PAIR_TBBM_H
 #define TBBM_PAIR_TBBM_H
 
+#include "atom.h"
 #include "pair.h"
 
 #include "tbbm_beam.h"
@@ -54,7 +55,7 @@ class PairTBBM : public Pair {
   int contact_xi_index() const { return idx_dcontact; }
   void ensure_storage();
   // local index of an atom id (-1 if absent); safe for ids above the map's range
-  int find_atom(tagint id) const;
+  int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
   // bond coefficients of a type pair; false if none were given
   bool bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const;
   void draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared, double &sc,

@@ -16,9 +16,15 @@ namespace tbbm {
 constexpr int BATCH = 8;
 
 struct BeamBatch {
-  // inputs: centre vector and half-step angular velocities
-  double d[3][BATCH], wa[3][BATCH], wb[3][BATCH];
-  // bond state, in and out (tbbm::slot order, one array per slot)
+  // inputs: positions and half-step angular velocities (3 per atom, contiguous)
+  // and, per lane, the offsets 3 i and 3 j of the bond's two atoms
+  const double *x, *omega;
+  long ia[BATCH], ja[BATCH];
+  // bond state in: lane l's tbbm::slot values start at base + off[l] (read with
+  // gathers, so no transposition pass); out: the updated state, one array per
+  // slot (only LPREV .. MB change)
+  const double *base;
+  long off[BATCH];
   double s[slot::NVALUES][BATCH];
   // outputs: loads on particle a (force, torque) and b (torque), failure mode,
   // flag for lanes the scalar code must redo
@@ -38,21 +44,24 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 #pragma GCC ivdep
 #endif
   for (int l = 0; l < BATCH; l++) {
-    const double dx = b.d[0][l], dy = b.d[1][l], dz = b.d[2][l];
+    const long ia = b.ia[l], ja = b.ja[l];
+    const double dx = b.x[ja] - b.x[ia], dy = b.x[ja + 1] - b.x[ia + 1], dz = b.x[ja + 2] - b.x[ia + 2];
+    const double wa0 = b.omega[ia], wa1 = b.omega[ia + 1], wa2 = b.omega[ia + 2];
+    const double wb0 = b.omega[ja], wb1 = b.omega[ja + 1], wb2 = b.omega[ja + 2];
     const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double invL = 1.0 / L;
     const double x0 = dx * invL, x1c = dy * invL, x2 = dz * invL;
 
     // mean spin, Rodrigues by series (valid for |spin| < 1e-4)
-    const double p0 = 0.5 * (b.wa[0][l] + b.wb[0][l]) * dt;
-    const double p1 = 0.5 * (b.wa[1][l] + b.wb[1][l]) * dt;
-    const double p2 = 0.5 * (b.wa[2][l] + b.wb[2][l]) * dt;
+    const double p0 = 0.5 * (wa0 + wb0) * dt;
+    const double p1 = 0.5 * (wa1 + wb1) * dt;
+    const double p2 = 0.5 * (wa2 + wb2) * dt;
     const double a2 = p0 * p0 + p1 * p1 + p2 * p2;
     const double s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
     const double s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
 
-    const double ox0 = b.s[slot::X][l], ox1 = b.s[slot::X + 1][l], ox2 = b.s[slot::X + 2][l];
-    const double oy0 = b.s[slot::Y][l], oy1 = b.s[slot::Y + 1][l], oy2 = b.s[slot::Y + 2][l];
+    const double ox0 = b.base[b.off[l] + slot::X], ox1 = b.base[b.off[l] + slot::X + 1], ox2 = b.base[b.off[l] + slot::X + 2];
+    const double oy0 = b.base[b.off[l] + slot::Y], oy1 = b.base[b.off[l] + slot::Y + 1], oy2 = b.base[b.off[l] + slot::Y + 2];
     // x1 = R(spin) xprev
     double tv0 = p1 * ox2 - p2 * ox1, tv1 = p2 * ox0 - p0 * ox2, tv2 = p0 * ox1 - p1 * ox0;
     double tt0 = p1 * tv2 - p2 * tv1, tt1 = p2 * tv0 - p0 * tv2, tt2 = p0 * tv1 - p1 * tv0;
@@ -94,24 +103,24 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
 
     // deformational rotations of both ends, resolved in the new frame
-    const double h0 = 0.5 * (b.wa[0][l] - b.wb[0][l]) * dt;
-    const double h1 = 0.5 * (b.wa[1][l] - b.wb[1][l]) * dt;
-    const double h2 = 0.5 * (b.wa[2][l] - b.wb[2][l]) * dt;
+    const double h0 = 0.5 * (wa0 - wb0) * dt;
+    const double h1 = 0.5 * (wa1 - wb1) * dt;
+    const double h2 = 0.5 * (wa2 - wb2) * dt;
     const double pa0 = h0 - c0, pa1 = h1 - c1, pa2 = h2 - c2;
     const double pb0 = -h0 - c0, pb1 = -h1 - c1, pb2 = -h2 - c2;
     const double pax = pa0 * x0 + pa1 * x1c + pa2 * x2, pbx = pb0 * x0 + pb1 * x1c + pb2 * x2;
     const double pay = pa0 * y0 + pa1 * y1 + pa2 * y2, pby = pb0 * y0 + pb1 * y1 + pb2 * y2;
     const double paz = pa0 * z0 + pa1 * z1 + pa2 * z2, pbz = pb0 * z0 + pb1 * z1 + pb2 * z2;
 
-    const double n = b.s[slot::KA][l] * (L - b.s[slot::L0][l]);
-    const double dmt = twist_on * b.s[slot::KT][l] * (pax - pbx);
-    const double k4 = bend_on * b.s[slot::K4][l], k2b = bend_on * b.s[slot::K2][l];
-    const double max_ = b.s[slot::MA][l] + dmt;
-    const double mbx = b.s[slot::MB][l] - dmt;
-    const double may = b.s[slot::MA + 1][l] + k4 * pay + k2b * pby;
-    const double maz = b.s[slot::MA + 2][l] + k4 * paz + k2b * pbz;
-    const double mby = b.s[slot::MB + 1][l] + k2b * pay + k4 * pby;
-    const double mbz = b.s[slot::MB + 2][l] + k2b * paz + k4 * pbz;
+    const double n = b.base[b.off[l] + slot::KA] * (L - b.base[b.off[l] + slot::L0]);
+    const double dmt = twist_on * b.base[b.off[l] + slot::KT] * (pax - pbx);
+    const double k4 = bend_on * b.base[b.off[l] + slot::K4], k2b = bend_on * b.base[b.off[l] + slot::K2];
+    const double max_ = b.base[b.off[l] + slot::MA] + dmt;
+    const double mbx = b.base[b.off[l] + slot::MB] - dmt;
+    const double may = b.base[b.off[l] + slot::MA + 1] + k4 * pay + k2b * pby;
+    const double maz = b.base[b.off[l] + slot::MA + 2] + k4 * paz + k2b * pbz;
+    const double mby = b.base[b.off[l] + slot::MB + 1] + k2b * pay + k4 * pby;
+    const double mbz = b.base[b.off[l] + slot::MB + 2] + k2b * paz + k4 * pbz;
 
     b.s[slot::LPREV][l] = L;
     b.s[slot::X][l] = x0;
@@ -130,16 +139,16 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 
     // stresses (section 5) and the failure decision (mode of the largest ratio)
     const double ma2 = may * may + maz * maz, mb2 = mby * mby + mbz * mbz;
-    const double bend = b.s[slot::RB_I][l] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
-    const double axial = n * b.s[slot::INV_A][l];
+    const double bend = b.base[b.off[l] + slot::RB_I] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
+    const double axial = n * b.base[b.off[l] + slot::INV_A];
     const double sy = may + mby, sz = maz + mbz;
     const double q = std::sqrt(sy * sy + sz * sz) * invL;
     const double tension = axial + bend > 0.0 ? axial + bend : 0.0;
     const double compression = bend - axial > 0.0 ? bend - axial : 0.0;
-    const double shear = 0.5 * std::fabs(max_) * b.s[slot::RB_I][l] + shear_factor * q * b.s[slot::INV_A][l];
-    const double bt = tension / b.s[slot::STR_T][l];
-    const double bs = shear / b.s[slot::STR_S][l];
-    const double bc = compression / b.s[slot::STR_C][l];
+    const double shear = 0.5 * std::fabs(max_) * b.base[b.off[l] + slot::RB_I] + shear_factor * q * b.base[b.off[l] + slot::INV_A];
+    const double bt = tension / b.base[b.off[l] + slot::STR_T];
+    const double bs = shear / b.base[b.off[l] + slot::STR_S];
+    const double bc = compression / b.base[b.off[l] + slot::STR_C];
     const int broken = (bt >= 1.0) | (bs >= 1.0) | (bc >= 1.0);
     const int which = (bt >= bs && bt >= bc) ? BROKEN_TENSION : (bs >= bc ? BROKEN_SHEAR : BROKEN_COMPRESSION);
     b.mode[l] = broken ? which : INTACT;

@@ -264,6 +264,7 @@ int main()
   {
     BeamBatch b;
     std::vector<std::vector<double>> ref(BATCH, std::vector<double>(slot::NVALUES));
+    std::vector<double> xs(6 * BATCH), ws(6 * BATCH);    // atoms 2l (end a) and 2l+1 (end b)
     const double dt = 1e-7;
     for (int l = 0; l < BATCH; l++) {
       double d[3] = {1.5e-3, 0.0, 0.0};
@@ -272,16 +273,27 @@ int main()
       double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
       double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
       for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt, BeamOptions());
-      for (int v = 0; v < slot::NVALUES; v++) b.s[v][l] = ref[l][v];
       double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
       for (int c = 0; c < 3; c++) {
-        b.d[c][l] = dnext[c];
-        b.wa[c][l] = wa[c] * (1 + 0.1 * l);
-        b.wb[c][l] = wb[c];
+        xs[6 * l + c] = 1e-3 * l;    // end a somewhere, end b at a + dnext
+        xs[6 * l + 3 + c] = 1e-3 * l + dnext[c];
+        ws[6 * l + c] = wa[c] * (1 + 0.1 * l);
+        ws[6 * l + 3 + c] = wb[c];
       }
+      b.ia[l] = 6L * l;
+      b.ja[l] = 6L * l + 3;
+      b.off[l] = (long) l * slot::NVALUES;
     }
-    b.wa[0][BATCH - 1] = 2e3 / dt;    // last lane: a rotation far outside the series regime
+    ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
+    std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads one contiguous block
+    for (int l = 0; l < BATCH; l++)
+      for (int v = 0; v < slot::NVALUES; v++) packed[l * slot::NVALUES + v] = ref[l][v];
+    b.base = packed.data();
+    b.x = xs.data();
+    b.omega = ws.data();
+    const std::vector<double> before = packed;    // the batch must leave its input untouched
     beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
+    check(before == packed, "batch step does not write its input", 0, 0);
     // differences relative to the scale of each quantity (unit vectors: 1; moments and torques: the
     // largest one; axial force and force: k_a L0, since N = k_a (L - L0) inherits the absolute
     // round-off of L, which FMA contraction changes between the scalar and the vector code)
@@ -293,12 +305,16 @@ int main()
     };
     for (int l = 0; l < BATCH - 1; l++) {
       check(b.redo[l] == 0, "batch lane within the small-rotation regime is not redone", b.redo[l], 0);
-      double d[3] = {b.d[0][l], b.d[1][l], b.d[2][l]}, wa[3] = {b.wa[0][l], b.wa[1][l], b.wa[2][l]},
-             wb[3] = {b.wb[0][l], b.wb[1][l], b.wb[2][l]};
+      double d[3], wa[3], wb[3];
+      for (int c = 0; c < 3; c++) {
+        d[c] = xs[6 * l + 3 + c] - xs[6 * l + c];
+        wa[c] = ws[6 * l + c];
+        wb[c] = ws[6 * l + 3 + c];
+      }
       beam_update(ref[l].data(), d, wa, wb, dt, BeamOptions());
       const double *r = ref[l].data();
       const double mscale = std::fmax(scale_of(r + slot::MA, 3), scale_of(r + slot::MB, 3));
-      for (int v = 0; v < slot::NVALUES; v++) {
+      for (int v = slot::LPREV; v < slot::RB; v++) {    // the slots a step changes
         double sc = std::fabs(r[v]);
         if (v >= slot::X && v < slot::N) sc = 1.0;
         if (v >= slot::MA && v < slot::RB) sc = mscale;
@@ -313,8 +329,8 @@ int main()
         worst = std::fmax(worst, std::fabs(b.ta[c][l] - ta[c]) / tscale);
         worst = std::fmax(worst, std::fabs(b.tb[c][l] - tb[c]) / tscale);
       }
-      check(b.mode[l] == beam_failure(ref[l].data(), beam_stress(ref[l].data(), 4.0 / 3.0)),
-            "batch failure mode equals scalar", b.mode[l], 0);
+      check(b.mode[l] == beam_failure(r, beam_stress(r, 4.0 / 3.0)), "batch failure mode equals scalar",
+            b.mode[l], 0);
     }
     close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);
     check(b.redo[BATCH - 1] == 1, "batch flags a large rotation for the scalar path", b.redo[BATCH - 1], 1);
