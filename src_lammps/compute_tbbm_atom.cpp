@@ -33,8 +33,7 @@ ComputeTBBMAtom::~ComputeTBBMAtom() { memory->destroy(values); }
 
 void ComputeTBBMAtom::init()
 {
-  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!pair) error->all(FLERR, "compute tbbm/atom requires pair_style tbbm");
+  pair = PairTBBM::require(lmp, "compute tbbm/atom");
   pair->ensure_storage();
 }
 

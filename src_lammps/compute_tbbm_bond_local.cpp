@@ -38,8 +38,7 @@ ComputeTBBMBondLocal::~ComputeTBBMBondLocal() { memory->destroy(rows); }
 
 void ComputeTBBMBondLocal::init()
 {
-  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!pair) error->all(FLERR, "compute tbbm/bond/local requires pair_style tbbm");
+  pair = PairTBBM::require(lmp, "compute tbbm/bond/local");
   pair->ensure_storage();
 }
 

@@ -48,8 +48,7 @@ ComputeTBBMBonds::~ComputeTBBMBonds() { delete[] vector; }
 
 void ComputeTBBMBonds::init()
 {
-  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!pair) error->all(FLERR, "compute tbbm/bonds requires pair_style tbbm");
+  pair = PairTBBM::require(lmp, "compute tbbm/bonds");
   pair->ensure_storage();
 }
 

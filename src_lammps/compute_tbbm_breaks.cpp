@@ -32,8 +32,7 @@ ComputeTBBMBreaks::~ComputeTBBMBreaks() { memory->destroy(rows); }
 
 void ComputeTBBMBreaks::init()
 {
-  auto p = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!p) error->all(FLERR, "compute tbbm/breaks requires pair_style tbbm");
+  PairTBBM *p = PairTBBM::require(lmp, "compute tbbm/breaks");
   if (p != pair) cursor = p->breaks.size();    // report failures from now on
   pair = p;
 }

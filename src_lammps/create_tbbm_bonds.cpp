@@ -33,8 +33,7 @@ void CreateTBBMBonds::command(int narg, char **arg)
 {
   if (narg < 1) error->all(FLERR, "create_tbbm_bonds: expected group-ID or 'single ID1 ID2', then keywords");
   if (domain->box_exist == 0) error->all(FLERR, "create_tbbm_bonds: the simulation box is not defined yet");
-  pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!pair) error->all(FLERR, "create_tbbm_bonds requires pair_style tbbm to be defined first");
+  pair = PairTBBM::require(lmp, "create_tbbm_bonds");
 
   const bool single = strcmp(arg[0], "single") == 0;
   int iarg = 1;

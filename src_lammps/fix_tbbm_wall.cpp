@@ -123,8 +123,7 @@ int FixTBBMWall::setmask() { return POST_FORCE; }
 
 void FixTBBMWall::init()
 {
-  auto pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
-  if (!pair) error->all(FLERR, "fix tbbm/wall requires pair_style tbbm (for the particle materials)");
+  PairTBBM *pair = PairTBBM::require(lmp, "fix tbbm/wall");
   const int n = atom->ntypes;
   law.assign(n + 1, ContactLaw());
   for (int t = 1; t <= n; t++) {

@@ -404,6 +404,15 @@ void PairTBBM::ensure_storage()
 
 /* ---------------------------------------------------------------------- */
 
+PairTBBM *PairTBBM::require(LAMMPS *lmp, const char *who)
+{
+  auto pair = dynamic_cast<PairTBBM *>(lmp->force->pair_match("tbbm", 1));
+  if (!pair) lmp->error->all(FLERR, "{} requires pair_style tbbm", who);
+  return pair;
+}
+
+/* ---------------------------------------------------------------------- */
+
 void PairTBBM::bond_arrays(int **&ib, double **&db)
 {
   ib = atom->iarray[idx_ibond];

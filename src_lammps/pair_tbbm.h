@@ -44,6 +44,8 @@ class PairTBBM : public Pair {
   double memory_usage() override;
 
   // ---- interface for the other tbbm styles ----
+  // the active pair style tbbm; an error naming `who` if there is none
+  static PairTBBM *require(class LAMMPS *lmp, const char *who);
   static constexpr const char *STORE_ID = "tbbm_store";
   int max_bonds() const { return maxbond; }
   int max_contacts() const { return maxcontact; }

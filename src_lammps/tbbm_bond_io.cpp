@@ -33,13 +33,6 @@ using namespace tbbm;
 
 namespace {
 
-PairTBBM *tbbm_pair(LAMMPS *lmp, const char *cmd)
-{
-  auto pair = dynamic_cast<PairTBBM *>(lmp->force->pair_match("tbbm", 1));
-  if (!pair) lmp->error->all(FLERR, "{} requires pair_style tbbm", cmd);
-  return pair;
-}
-
 // gather variable-length records of doubles on rank 0
 std::vector<double> gather(LAMMPS *lmp, const std::vector<double> &mine)
 {
@@ -83,7 +76,7 @@ void sort_records(std::vector<double> &v, int w)
 void WriteTBBMBonds::command(int narg, char **arg)
 {
   if (narg != 1) error->all(FLERR, "write_tbbm_bonds: expected one file name");
-  PairTBBM *pair = tbbm_pair(lmp, "write_tbbm_bonds");
+  PairTBBM *pair = PairTBBM::require(lmp, "write_tbbm_bonds");
   lmp->init();
   int **ib, **ic = atom->iarray[pair->contact_tag_index()];
   double **db, **dc = atom->darray[pair->contact_xi_index()];
@@ -145,7 +138,7 @@ void WriteTBBMBonds::command(int narg, char **arg)
 void ReadTBBMBonds::command(int narg, char **arg)
 {
   if (narg != 1) error->all(FLERR, "read_tbbm_bonds: expected one file name");
-  PairTBBM *pair = tbbm_pair(lmp, "read_tbbm_bonds");
+  PairTBBM *pair = PairTBBM::require(lmp, "read_tbbm_bonds");
   lmp->init();
   const int wb = 3 + slot::NVALUES, wc = 5;
 

@@ -379,7 +379,7 @@ def test_single_bond_control(lmp):
 def test_create_bonds_without_pair_style(lmp):
     scenes.box(lmp)
     scenes.spheres(lmp, TWO, DIAM)
-    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm to be defined first")):
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm")):
         lmp.command("create_tbbm_bonds all")
 
 
@@ -388,7 +388,7 @@ def test_create_bonds_with_other_pair_style(lmp):
     scenes.spheres(lmp, TWO, DIAM)
     lmp.command("pair_style zero 0.01")
     lmp.command("pair_coeff * *")
-    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm to be defined first")):
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds requires pair_style tbbm")):
         lmp.command("create_tbbm_bonds all")
 
 

@@ -384,11 +384,11 @@ def test_doublet_bending_and_twist_failure(lmp, kind):
     if kind == "bending":
         L.command(f"set atom 1 omega 0 {w} 0")
         L.command(f"set atom 2 omega 0 {-w} 0")
-        rel_expected, mode, col, moment = 0.034074, 1, 6, 6.9445e-4
+        rel_expected, mode, moment = 0.034074, 1, 6.9445e-4
     else:
         L.command(f"set atom 1 omega {w} 0 0")
         L.command(f"set atom 2 omega {-w} 0 0")
-        rel_expected, mode, col, moment = 0.041481, 2, 5, 6.0387e-4
+        rel_expected, mode, moment = 0.041481, 2, 6.0387e-4
     L.command(f"timestep {dt}")
     L.command("run 300000")
     row = break_row(L)

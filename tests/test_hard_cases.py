@@ -17,17 +17,13 @@ mechanical energy: "E <= E0" is still the test of no spurious energy.
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import tbbm
+from mpi_runner import mpi_run, needs_mpi
 from scenes import PAPER_COEFFS, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
@@ -39,10 +35,6 @@ BEAM = beam_constants(3e9, 0.4, 0.45 * R, L0)
 STRONG = PAPER_COEFFS.replace("sigma_c 300e6 sigma_t 23e6 sigma_s 10e6",
                               "sigma_c 300e12 sigma_t 23e12 sigma_s 10e12")   # never fails
 
-BIN = Path(sys.executable).parent
-MPIRUN = BIN / "mpirun" if (BIN / "mpirun").exists() else shutil.which("mpirun")
-LMP = BIN / "lmp" if (BIN / "lmp").exists() else shutil.which("lmp")
-needs_mpi = pytest.mark.skipif(not (MPIRUN and LMP), reason="needs mpirun and the lmp launcher next to python")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -132,25 +124,8 @@ def omega_max() -> float:
     return math.sqrt(w2.max())
 
 
-def plugin_guard() -> str:
-    return f'if "$(is_available(pair,tbbm)) == 0" then "plugin load {tbbm.plugin_path()}"\n'
 
 
-def mpi_run(nproc: int, workdir: Path, script: str, timeout: float = 120.0) -> None:
-    workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "in.lmp").write_text(plugin_guard() + script)
-    env = dict(os.environ, TBBM_PLUGIN_DIR=tbbm.plugin_dir(), OMP_NUM_THREADS="1")
-    proc = subprocess.Popen([str(MPIRUN), "-np", str(nproc), str(LMP), "-in", "in.lmp", "-log", "log.lammps",
-                             "-screen", "none"], cwd=workdir, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        _, err = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)    # mpirun and its ranks
-        proc.communicate()
-        raise
-    log = (workdir / "log.lammps").read_text() if (workdir / "log.lammps").exists() else ""
-    assert proc.returncode == 0, f"mpirun -np {nproc} failed:\n{log[-3000:]}\n{err[-2000:]}"
 
 
 def read_atom_dump(path: Path) -> tuple[list[str], np.ndarray]:
