@@ -229,7 +229,8 @@ void PairTBBM::settings(int narg, char **arg)
     }
     iarg += 2;
   }
-  if (!allocated) allocate();
+  // per-type arrays need the number of atom types, known once the box exists
+  if (!allocated && domain->box_exist) allocate();
 }
 
 /* ----------------------------------------------------------------------

@@ -727,3 +727,24 @@ def test_compute_without_pair_style(lmp, style):
     lmp.command(f"compute c all {style}")
     with pytest.raises(Exception, match=msg(f"compute {style} requires pair_style tbbm")):
         lmp.command("run 0")
+
+
+def test_pair_style_before_the_box(lmp):
+    """pair_style may come before the box (as in `L.command('pair_style tbbm')`); its per-type
+    arrays are sized when the box exists, so two types given later are stored and used."""
+    lmp.command("pair_style tbbm")
+    lmp.commands_string(scenes.HEADER + """
+region b block -0.01 0.01 -0.01 0.01 -0.01 0.01
+create_box 2 b
+create_atoms 1 single 0 0 0
+create_atoms 2 single 0.0014 0 0
+set type * diameter 0.0015 density 2650
+pair_coeff 1 1 G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045
+pair_coeff 2 2 G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045
+""")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: pair_coeff 1 2 is missing contact coefficient(s): e mu_s mu_r")):
+        lmp.command("run 0")
+    lmp.command("pair_coeff 1 2 e 0.7 mu_s 0.3 mu_r 0.045")
+    lmp.command("run 0")
+    f = scenes.by_id(lmp, "f")
+    assert f[0, 0] < 0 < f[1, 0]    # the overlapping pair repels
