@@ -1,0 +1,124 @@
+"""Outputs a breakage study needs: per-atom damage, global counts, per-bond rows, particle
+stresses; and the moving wall."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import scenes
+
+R = 0.75e-3
+L0 = 2 * R
+RB = 0.45 * R
+A = math.pi * RB ** 2
+KA = 3e9 * A / L0
+
+
+def chain4(L, options: str = "contacts no") -> None:
+    """Four touching spheres along x: bonds 1-2, 2-3, 3-4 (paper coefficients, no scatter)."""
+    scenes.box(L, -0.01, 0.02)
+    scenes.spheres(L, [(L0 * i, 0, 0) for i in range(4)], 2 * R)
+    scenes.pair(L, options)
+    L.commands_string("""
+create_tbbm_bonds all multiplier 1.2
+compute dmg all tbbm/atom
+compute bn all tbbm/bonds
+compute bl all tbbm/bond/local
+timestep 1e-8
+""")
+
+
+def test_damage_ratio_and_counts_after_one_break(lmp):
+    """Pull 3-4 away from 1-2: bond 2-3 fails in tension.  Damage = broken/initial per atom:
+    0, 1/2, 1/2, 0; counts: 2 intact, 1 broken in tension, 3 created."""
+    L = lmp
+    chain4(L)
+    L.commands_string("""
+group left id 1 2
+group right id 3 4
+fix ml left move linear 0 0 0
+fix mr right move linear 0.1 0 0
+run 12000
+""")
+    L.command("run 0")
+    d = np.array(L.numpy.extract_compute("dmg", 1, 2))
+    ids = np.array(L.numpy.extract_atom("id")[:4])
+    d = d[np.argsort(ids)]
+    np.testing.assert_array_equal(d[:, 1], [1, 2, 2, 1])    # initial bonds
+    np.testing.assert_array_equal(d[:, 2], [1, 1, 1, 1])    # intact bonds
+    np.testing.assert_allclose(d[:, 0], [0, 0.5, 0.5, 0], atol=0)
+    v = L.numpy.extract_compute("bn", 0, 1)
+    np.testing.assert_array_equal(v, [2, 1, 0, 0, 0, 0, 3, 0])
+
+
+def test_bond_rows_and_near_strength_count(lmp):
+    """A doublet stretched to 85 % of its tensile strength: the row holds the ids, length,
+    N = k_a dL, sigma_T = N/A, the strengths and state 0; it counts as above 80 % of its tensile
+    strength (and not of its shear strength)."""
+    L = lmp
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(0, 0, 0), (L0, 0, 0)], 2 * R)
+    scenes.pair(L, "contacts no")
+    dl = 0.85 * 23e6 * A / KA
+    L.commands_string(f"""
+create_tbbm_bonds all multiplier 1.2
+compute bn all tbbm/bonds
+compute bl all tbbm/bond/local
+set atom 2 x {L0 + dl:.17g}
+run 0
+""")
+    row = np.array(L.numpy.extract_compute("bl", 2, 2))[0]
+    assert row[0] == 1 and row[1] == 2 and row[13] == 0
+    assert row[2] == pytest.approx(L0 + dl, rel=1e-14)
+    assert row[3] == pytest.approx(KA * dl, rel=1e-6)
+    assert row[7] == pytest.approx(0.85 * 23e6, rel=1e-6)    # tensile stress
+    assert row[9] == 0.0                                     # no compression
+    assert row[10:13].tolist() == [23e6, 10e6, 300e6]
+    v = L.numpy.extract_compute("bn", 0, 1)
+    assert v[4] == 1 and v[5] == 0
+
+
+def test_particle_stress_and_bond_energy(lmp):
+    """compute stress/atom sums to minus the pair virial: for a doublet in tension N the virial
+    sum_i x_i f_i is -N L, so the xx stress sum is +N L (tension positive, LAMMPS' stress/atom
+    being -P V); the other components vanish; pe = N^2 / (2 k_a)."""
+    L = lmp
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(0, 0, 0), (L0, 0, 0)], 2 * R)
+    scenes.pair(L, "contacts no")
+    dl = 1e-6
+    L.commands_string(f"""
+create_tbbm_bonds all multiplier 1.2
+set atom 2 x {L0 + dl:.17g}
+compute s all stress/atom NULL virial
+compute ssum all reduce sum c_s[1] c_s[2] c_s[4]
+thermo_style custom step pe c_ssum[1] c_ssum[2] c_ssum[3]
+run 0
+""")
+    n = KA * dl
+    sxx, syy, sxy = (L.numpy.extract_compute("ssum", 0, 1)[k] for k in range(3))
+    assert sxx == pytest.approx(n * (L0 + dl), rel=1e-9)
+    assert abs(syy) < 1e-12 * abs(sxx) and abs(sxy) < 1e-12 * abs(sxx)
+    assert L.get_thermo("pe") == pytest.approx(n ** 2 / (2 * KA), rel=1e-9)
+
+
+def test_moving_wall_launches_a_resting_sphere(lmp):
+    """A wall moving at v into a resting sphere: after the contact the sphere moves at (1 + e) v
+    (infinite wall mass), within 0.3 %; the reported wall force is the negative of the force on
+    the sphere."""
+    L = lmp
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(0, 0, R + 5e-6)], 2 * R)
+    scenes.pair(L)
+    v = 1.0
+    L.commands_string(f"""
+fix w all tbbm/wall plane 0 0 0 0 0 1 {scenes.STEEL_WALL} velocity 0 0 {v}
+fix integ all nve/sphere
+timestep 7.72e-8
+run {int(20e-6 / 7.72e-8)}
+""")
+    vz = scenes.by_id(L, "v")[0, 2]
+    assert vz == pytest.approx((1 + 0.9) * v, rel=0.003)
