@@ -87,3 +87,36 @@ def test_radius_contact_variant(lmp):
     assert s[SLOT["KA"]] == pytest.approx(c["ka"], rel=1e-14)
     assert s[SLOT["K4"]] == pytest.approx(c["k4"], rel=1e-14)
     assert s[SLOT["K2"]] == pytest.approx(c["k2"], rel=1e-14)
+
+
+def test_time_step_check_uses_the_actual_particles_and_bonds(tmp_path):
+    """The printed critical steps equal eq 18 (Rayleigh, smallest particle) and eq 19-20 with the
+    lambda^2 correction (2 sqrt(m_min / k_a) over the actual bonds), computed here with numpy."""
+    import re
+
+    import tbbm
+
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    load_agglomerate(L)
+    L.command("create_tbbm_bonds all multiplier 1.2 seed 5")
+    L.command("timestep 7.72e-8")
+    L.command("run 0")
+    st = scenes.bond_state(L)
+    L.close()
+    text = log.read_text()
+    m = re.search(r"Rayleigh ([0-9.e+-]+) s, bond axial ([0-9.e+-]+) s, bond rotational ([0-9.e+-]+) s; "
+                  r"critical ([0-9.e+-]+) s", text)
+    assert m, text[-2000:]
+    rayleigh, axial, rot, crit = (float(g) for g in m.groups())
+    data = lammps_data.read_data(DATA)
+    r = data.radii
+    G, nu = 26e9, 0.2
+    t_r = (math.pi * r * math.sqrt(2650 / G) / (0.1631 * nu + 0.8766)).min()
+    assert rayleigh == pytest.approx(t_r, rel=1e-3)        # printed with 4 digits
+    assert rayleigh == pytest.approx(7.722e-7, rel=2e-3)   # the paper's R_min = 0.70 mm
+    mass = dict(zip(data.ids.astype(int), 2650 * 4 / 3 * math.pi * r ** 3))
+    t_b = min(2 * math.sqrt(min(mass[a], mass[b]) / s[SLOT["KA"]]) for (a, b), s in st.items())
+    assert axial == pytest.approx(t_b, rel=1e-3)
+    assert crit == pytest.approx(min(rayleigh, axial, rot), rel=1e-12)
+    assert "above 10% of the critical step" not in text
