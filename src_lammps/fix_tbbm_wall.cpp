@@ -100,6 +100,7 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
   extvector = 1;
   restart_global = 1;
   restart_peratom = 1;
+  create_attribute = 1;    // atoms created later start without wall history
 
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -228,6 +229,8 @@ void FixTBBMWall::copy_arrays(int i, int j, int /*delflag*/)
 {
   for (int c = 0; c < 3; c++) history[j][c] = history[i][c];
 }
+
+void FixTBBMWall::set_arrays(int i) { history[i][0] = history[i][1] = history[i][2] = 0.0; }
 
 int FixTBBMWall::pack_exchange(int i, double *buf)
 {
