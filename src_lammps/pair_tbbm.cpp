@@ -463,7 +463,9 @@ void PairTBBM::init_style()
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
 
   ensure_storage();
-  neighbor->add_request(this, NeighConst::REQ_FULL | NeighConst::REQ_SIZE);
+  // half list as with newton off: pairs with a ghost appear on both ranks, and
+  // the rank of the lower-tag atom takes them (see compute_contacts)
+  neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_NEWTON_OFF);
 
   // largest radius per type sets the contact cutoff
   const int ntypes = atom->ntypes;
@@ -763,13 +765,15 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode, const BeamS
 }
 
 /* ----------------------------------------------------------------------
-   contacts: full neighbor list, each pair taken by its lower-tag atom,
-   which keeps the tangential history keyed by the partner's tag
+   contacts: half neighbor list built as with newton off, so a pair with a
+   ghost is listed on both ranks; the rank owning the lower-tag atom
+   ("keeper") takes it and keeps the tangential history keyed by the
+   partner's tag
 ------------------------------------------------------------------------- */
 
 void PairTBBM::compute_contacts(bool increment)
 {
-  double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
   double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
   int *type = atom->type;
@@ -779,10 +783,23 @@ void PairTBBM::compute_contacts(bool increment)
   int **ib, **ic = atom->iarray[idx_icontact];
   double **db, **dc = atom->darray[idx_dcontact];
   bond_arrays(ib, db);
+  const double *xf = atom->x[0];
 
-  std::vector<tagint> old_tag(maxcontact);
-  std::vector<double> old_xi(3 * maxcontact);
-  const double *xf = x[0];
+  // take the old contact lists aside; the new ones are rebuilt from this step's contacts
+  old_count.assign(nlocal, 0);
+  new_count.assign(nlocal, 0);
+  old_tag.resize((size_t) nlocal * maxcontact);
+  old_xi.resize((size_t) nlocal * 3 * maxcontact);
+  for (int i = 0; i < nlocal; i++) {
+    int n = 0;
+    while (n < maxcontact && ic[i][n]) {
+      old_tag[(size_t) i * maxcontact + n] = ic[i][n];
+      for (int c = 0; c < 3; c++) old_xi[((size_t) i * maxcontact + n) * 3 + c] = dc[i][3 * n + c];
+      ic[i][n] = 0;
+      n++;
+    }
+    old_count[i] = n;
+  }
 
   const int inum = list->inum;
   const int *ilist = list->ilist, *numneigh = list->numneigh;
@@ -790,17 +807,6 @@ void PairTBBM::compute_contacts(bool increment)
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    if (i >= nlocal) continue;
-    // take the old contact list aside, rebuild it from the current contacts
-    int nold = 0;
-    while (nold < maxcontact && ic[i][nold]) {
-      old_tag[nold] = ic[i][nold];
-      for (int c = 0; c < 3; c++) old_xi[3 * nold + c] = dc[i][3 * nold + c];
-      nold++;
-    }
-    for (int m = 0; m < nold; m++) ic[i][m] = 0;
-    int nnew = 0;
-
     const int *jlist = firstneigh[i];
     const int jnum = numneigh[i];
     const double *xi = xf + 3 * i;
@@ -809,50 +815,56 @@ void PairTBBM::compute_contacts(bool increment)
       const int j = jlist[jj] & NEIGHMASK;
       // distance first: most neighbours are apart, so this branch predicts well
       const double *xj = xf + 3 * j;
-      double d[3] = {xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
-      const double rsq = dot3(d, d);
+      const double rsq = (xj[0] - xi[0]) * (xj[0] - xi[0]) + (xj[1] - xi[1]) * (xj[1] - xi[1]) +
+          (xj[2] - xi[2]) * (xj[2] - xi[2]);
       const double radsum = radi + radius[j];
       if (rsq >= radsum * radsum) continue;
-      if (tag[j] <= tag[i]) continue;
+      // a = keeper (lower tag), b = partner; a ghost keeper's owner takes the pair
+      const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
+      if (a >= nlocal || tag[a] == tag[b]) continue;
       bool bonded = false;
-      for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
-        if (ib[i][2 * k] == tag[j] && ib[i][2 * k + 1] == INTACT) {
+      for (int k = 0; k < maxbond && ib[a][2 * k]; k++)
+        if (ib[a][2 * k] == tag[b] && ib[a][2 * k + 1] == INTACT) {
           bonded = true;
           break;
         }
       if (bonded) continue;
       const double r = std::sqrt(rsq);
-      if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[i], tag[j]);
+      if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
+      double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
       double n[3];
       scale3(1.0 / r, d, n);
 
-      if (nnew == maxcontact)
+      const int slot_new = new_count[a];
+      if (slot_new == maxcontact)
         error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
-                   tag[i], maxcontact);
-      double *xi = dc[i] + 3 * nnew;
-      xi[0] = xi[1] = xi[2] = 0.0;
-      for (int m = 0; m < nold; m++)
-        if (old_tag[m] == tag[j]) {
-          for (int c = 0; c < 3; c++) xi[c] = old_xi[3 * m + c];
+                   tag[a], maxcontact);
+      double *hist = dc[a] + 3 * slot_new;
+      hist[0] = hist[1] = hist[2] = 0.0;
+      const size_t base = (size_t) a * maxcontact;
+      for (int m = 0; m < old_count[a]; m++)
+        if (old_tag[base + m] == tag[b]) {
+          for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + m) * 3 + c];
           break;
         }
-      ic[i][nnew++] = tag[j];
+      ic[a][slot_new] = tag[b];
+      new_count[a] = slot_new + 1;
 
-      const double Ri = radius[i], Rj = radius[j];
-      const double mi = rmass[i], mj = rmass[j];
-      ContactBody a{v[i], omega[i], Ri, 0.4 * mi * Ri * Ri};
-      ContactBody b{v[j], omega[j], Rj, 0.4 * mj * Rj * Rj};
+      const double Ra = radius[a], Rb = radius[b];
+      const double ma = rmass[a], mb = rmass[b];
+      ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
+      ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
       ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
-      hertz_mindlin(law[type[i] * ntp + type[j]], n, radsum - r, Ri * Rj / radsum, mi * mj / (mi + mj), a, b, dt,
-                    increment, xi, res);
+      hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
+                    increment, hist, res);
       for (int c = 0; c < 3; c++) {
-        f[i][c] += res.fa[c];
-        f[j][c] -= res.fa[c];
-        torque[i][c] += res.ta[c];
-        torque[j][c] += res.tb[c];
+        f[a][c] += res.fa[c];
+        f[b][c] -= res.fa[c];
+        torque[a][c] += res.ta[c];
+        torque[b][c] += res.tb[c];
       }
       if (evflag)
-        ev_tally_xyz(i, j, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
+        ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
     }
   }
 }

@@ -91,6 +91,10 @@ class PairTBBM : public Pair {
   int idx_ibond, idx_dbond, idx_icontact, idx_dcontact;
   bool setup_pending;
   bigint setup_step, last_step;
+  // compute_contacts' copy of the previous contact lists, per local atom
+  std::vector<int> old_count, new_count;
+  std::vector<tagint> old_tag;
+  std::vector<double> old_xi;
 
   // compute-time list of the intact bonds kept by local atoms
   std::vector<int> list_i, list_j;
