@@ -24,7 +24,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import PAPER_COEFFS, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
+from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
 RHO = 2650.0
@@ -38,13 +38,6 @@ STRONG = PAPER_COEFFS.replace("sigma_c 300e6 sigma_t 23e6 sigma_s 10e6",
 
 
 # --------------------------------------------------------------------------- helpers
-
-def local_by_id(L, name: str) -> np.ndarray:
-    """Per-atom array of the owned atoms sorted by id (scenes.by_id also picks up ghosts)."""
-    n = L.extract_setting("nlocal")
-    ids = np.array(L.numpy.extract_atom("id")[:n])
-    vals = np.array(L.numpy.extract_atom(name)[:n], dtype=float)
-    return vals[np.argsort(ids)]
 
 
 def energy_probe(L, every: int, extra: dict | None = None) -> list[str]:

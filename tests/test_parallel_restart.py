@@ -38,7 +38,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import PAPER_COEFFS, STEEL_WALL, bond_state
+from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state
 
 COEFFS = PAPER_COEFFS.replace("cov 0", "cov 0.1")
 DT = 7.7e-8           # 9.97 % of the Rayleigh step of the 0.70 mm spheres
@@ -120,13 +120,6 @@ def launch(L) -> None:
 
 
 # --------------------------------------------------------------------------- state
-
-def local_by_id(L, name: str) -> np.ndarray:
-    """Per-atom array of the owned atoms, sorted by id (ghost-safe)."""
-    n = L.extract_setting("nlocal")
-    ids = np.array(L.numpy.extract_atom("id")[:n])
-    vals = np.array(L.numpy.extract_atom(name)[:n], dtype=float)
-    return vals[np.argsort(ids)]
 
 
 def contact_state(L) -> dict:
