@@ -315,7 +315,8 @@ def test_tumbling_triplet_objective(tumbling_triplet):
                    "per step) grows x9 over 100 turns; the increments are resolved in the end-of-step frame "
                    "(Option B).  Resolving them in the mid-step frame cures this case but makes a vibrating "
                    "free pair's energy grow faster (0.1 dt_crit: 0.21 % -> 0.53 % over 200k steps, against "
-                   "0.20 % -> 0.29 %), so it was not adopted")
+                   "0.20 % -> 0.29 %), and diverges at 0.9 dt_crit; rotating the increments by half the mean spin "
+                   "(a mid-spin frame) also cures it and also diverges at 0.9 dt_crit, so neither was adopted")
 def test_tumbling_triplet_energy_bounded(tumbling_triplet):
     """No dissipation: E must stay within 1 % over 100 turns (at half the step the
     drift halves, so a converging scheme, but it grows exponentially in time)."""
