@@ -57,6 +57,57 @@ def _info(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _impact_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=None, help="run folder (default runs/impact-<date-time>); must not hold a run")
+    p.add_argument("--quick", action="store_true",
+                   help="a small agglomerate (400 particles, porosity 0.45) for 0.2 ms: a first look in seconds")
+    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
+    p.add_argument("--velocity", type=float, default=4.0, help="impact speed, m/s (> 0; default 4)")
+    p.add_argument("--angle", type=float, default=0.0, help="angle from the plane's normal, degrees [0, 90)")
+    p.add_argument("--duration", type=float, default=None, help="simulated time after first contact, s")
+    p.add_argument("--seed", type=int, default=12345, help="packing and bond-strength seed (> 0)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+@subcommand("impact", "run an agglomerate impact on a steel plane (the paper's case by default)", _impact_args)
+def _impact(args: argparse.Namespace) -> int:
+    import time as _time  # noqa: PLC0415
+
+    from . import packing as pk  # noqa: PLC0415
+    from .run import run_impact  # noqa: PLC0415
+    from .scenarios import BondParams, ImpactScenario  # noqa: PLC0415
+
+    if args.nprocs < 1:
+        print(f"tbbm impact: --np must be >= 1, got {args.nprocs}", file=sys.stderr)
+        return 2
+    if args.seed <= 0:
+        print(f"tbbm impact: --seed must be a positive integer, got {args.seed}", file=sys.stderr)
+        return 2
+    try:
+        params = (pk.PackingParams(n_particles=400, porosity=0.45, seed=args.seed) if args.quick
+                  else pk.PackingParams(seed=args.seed))
+        duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
+        scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
+                                  bonds=BondParams(seed=args.seed))
+    except ValueError as exc:
+        print(f"tbbm impact: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or os.path.join("runs", _time.strftime("impact-%Y%m%d-%H%M%S"))
+    if os.path.exists(os.path.join(out, "in.impact")):
+        print(f"tbbm impact: {out} already holds a run; choose another --out folder", file=sys.stderr)
+        return 1
+    print(f"tbbm impact: packing {params.n_particles or pk.DEFAULT_N} particles ...", flush=True)
+    packing = pk.pack(params)
+    print(f"  {packing.summary()}")
+    try:
+        folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress)
+    except (FileExistsError, RuntimeError) as exc:
+        print(f"tbbm impact: {exc}", file=sys.stderr)
+        return 1
+    print(f"tbbm impact: done; input, parameters, log and dumps in {folder}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tbbm", description="Timoshenko beam bond model for LAMMPS: helper commands"

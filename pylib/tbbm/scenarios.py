@@ -1,0 +1,194 @@
+"""Scenarios: dataclasses of parameters (defaults = the paper's Tables 3-5) that
+render plain LAMMPS inputs for the tbbm styles.
+
+So far: the agglomerate impact on a plane (normal or oblique).  The input it
+renders runs with ``lmp -in`` alone, next to its data file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .packing import Packing, bond_pairs
+
+
+@dataclass
+class ContactMaterial:
+    """Elastic material and contact coefficients (SI)."""
+
+    G: float          # shear modulus, Pa
+    nu: float         # Poisson's ratio
+    e: float          # restitution coefficient
+    mu_s: float       # static friction
+    mu_r: float       # rolling friction
+
+    def __post_init__(self) -> None:
+        if not self.G > 0:
+            raise ValueError(f"ContactMaterial: G must be > 0 Pa, got {self.G}")
+        if not -1 < self.nu < 0.5:
+            raise ValueError(f"ContactMaterial: nu must be in (-1, 0.5), got {self.nu}")
+        if not 0 < self.e <= 1:
+            raise ValueError(f"ContactMaterial: e must be in (0, 1], got {self.e}")
+        if self.mu_s < 0 or self.mu_r < 0:
+            raise ValueError(f"ContactMaterial: mu_s and mu_r must be >= 0, got {self.mu_s}, {self.mu_r}")
+
+    def keywords(self) -> str:
+        return f"G {self.G:.17g} nu {self.nu:.17g} e {self.e:.17g} mu_s {self.mu_s:.17g} mu_r {self.mu_r:.17g}"
+
+
+def glass() -> ContactMaterial:
+    return ContactMaterial(G=26e9, nu=0.2, e=0.6, mu_s=0.1, mu_r=0.045)
+
+
+def steel() -> ContactMaterial:
+    return ContactMaterial(G=81e9, nu=0.3, e=0.9, mu_s=0.5, mu_r=0.045)
+
+
+@dataclass
+class BondParams:
+    """Binder bonds (Table 4): beam modulus, Poisson, radius factor, strengths and scatter."""
+
+    E: float = 3e9
+    nu: float = 0.4
+    lam: float = 0.45
+    sigma_c: float = 300e6
+    sigma_t: float = 23e6
+    sigma_s: float = 10e6
+    cov: float = 0.1
+    multiplier: float = 1.2
+    seed: int = 12345
+
+    def __post_init__(self) -> None:
+        for name in ("E", "lam", "sigma_c", "sigma_t", "sigma_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"BondParams: {name} must be > 0, got {getattr(self, name)}")
+        if not -1 < self.nu < 0.5:
+            raise ValueError(f"BondParams: nu must be in (-1, 0.5), got {self.nu}")
+        if self.cov < 0:
+            raise ValueError(f"BondParams: cov must be >= 0, got {self.cov}")
+        if not 1 <= self.multiplier <= 3:
+            raise ValueError(f"BondParams: multiplier must be in [1, 3], got {self.multiplier}")
+
+    def keywords(self) -> str:
+        return (f"bond_E {self.E:.17g} bond_nu {self.nu:.17g} lambda {self.lam:.17g} "
+                f"sigma_c {self.sigma_c:.17g} sigma_t {self.sigma_t:.17g} sigma_s {self.sigma_s:.17g} "
+                f"cov {self.cov:.17g}")
+
+
+def critical_step(packing: Packing, density: float, particle: ContactMaterial, bonds: BondParams) -> float:
+    """min(Rayleigh, bond) critical step (eqs 18-21, lambda^2 form) of a packing, as the pair
+    style's own check computes it (the rotational bond estimate is not included)."""
+    r = packing.radii
+    rayleigh = float((math.pi * r * math.sqrt(density / particle.G) / (0.1631 * particle.nu + 0.8766)).min())
+    pairs = bond_pairs(packing, bonds.multiplier)
+    if len(pairs) == 0:
+        return rayleigh
+    i, j = pairs[:, 0], pairs[:, 1]
+    l0 = np.linalg.norm(packing.positions[i] - packing.positions[j], axis=1)
+    rb = bonds.lam * np.minimum(r[i], r[j])
+    ka = bonds.E * math.pi * rb ** 2 / l0
+    m = density * 4.0 / 3.0 * math.pi * np.minimum(r[i], r[j]) ** 3
+    return min(rayleigh, float((2.0 * np.sqrt(m / ka)).min()))
+
+
+@dataclass
+class ImpactScenario:
+    """A bonded agglomerate hitting a steel plane (the paper's case by default).
+
+    ``angle`` is the impact angle from the plane's normal (0 = normal impact).  Time
+    zero is first contact: the agglomerate starts ``gap`` above the plane, so the run
+    lasts gap / v_n + ``duration``.
+    """
+
+    velocity: float = 4.0
+    angle: float = 0.0
+    duration: float = 4e-3
+    gap: float = 10e-6
+    density: float = 2650.0
+    gravity: float = 9.81
+    particle: ContactMaterial = field(default_factory=glass)
+    wall: ContactMaterial = field(default_factory=steel)
+    bonds: BondParams = field(default_factory=BondParams)
+    dt_fraction: float = 0.1
+    dump_every: float = 0.1e-3      # simulated seconds between atom dumps
+    thermo_every: int = 200
+
+    def __post_init__(self) -> None:
+        if not self.velocity > 0:
+            raise ValueError(f"ImpactScenario: velocity must be > 0 m/s, got {self.velocity}")
+        if not 0 <= self.angle < 90:
+            raise ValueError(f"ImpactScenario: angle must be in [0, 90) degrees, got {self.angle}")
+        if not self.duration > 0 or not self.gap >= 0:
+            raise ValueError("ImpactScenario: duration must be > 0 s and gap >= 0 m")
+        if not 0 < self.dt_fraction <= 1:
+            raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    def timestep(self, packing: Packing) -> float:
+        return self.dt_fraction * critical_step(packing, self.density, self.particle, self.bonds)
+
+    def steps(self, dt: float) -> int:
+        """Steps from the start to `duration` after first contact."""
+        vn = self.velocity * math.cos(math.radians(self.angle))
+        return int(math.ceil((self.gap / vn + self.duration) / dt))
+
+    def place(self, packing: Packing) -> np.ndarray:
+        """Positions with the agglomerate centred in x, y and its lowest point `gap` above z = 0."""
+        x = packing.positions - packing.positions.mean(axis=0)
+        x[:, 2] += self.gap - (x[:, 2] - packing.radii).min()
+        return x
+
+    def render(self, data_file: str, dt: float) -> str:
+        """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
+        with time step `dt` (normally `timestep(packing)`)."""
+        vn = self.velocity * math.cos(math.radians(self.angle))
+        vt = self.velocity * math.sin(math.radians(self.angle))
+        dump_steps = max(1, int(round(self.dump_every / dt)))
+        t0 = self.gap / vn
+        return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
+# v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
+units       si
+atom_style  sphere
+atom_modify map array
+comm_modify vel yes
+newton      on
+boundary    m m m
+neighbor    0.2e-3 bin
+
+read_data   {data_file}
+
+pair_style  tbbm
+pair_coeff  * * {self.particle.keywords()} &
+            {self.bonds.keywords()}
+create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
+
+fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
+fix grav all gravity {self.gravity:.17g} vector 0 0 -1
+fix integ all nve/sphere
+
+compute bonds all tbbm/bonds
+compute dmg all tbbm/atom
+compute rot all erotate/sphere
+compute breaks all tbbm/breaks
+variable t equal time-{t0:.17g}
+
+velocity all set {vt:.17g} 0 {-vn:.17g}
+timestep {dt:.17g}
+
+thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
+thermo_modify norm no format float %.10g
+thermo {self.thermo_every}
+
+dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3]
+dump_modify atoms sort id format float %.17g
+dump brk all local {dump_steps} breaks.dump c_breaks[*]
+dump_modify brk format float %.17g
+
+run {self.steps(dt)}
+"""

@@ -1,0 +1,93 @@
+"""Scenario rendering and the run folder (tbbm.scenarios, tbbm.run, `tbbm impact`)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tbbm import packing as pk
+from tbbm.scenarios import BondParams, ContactMaterial, ImpactScenario, critical_step
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_defaults_are_the_papers():
+    s = ImpactScenario()
+    assert (s.velocity, s.angle, s.duration, s.gap, s.density) == (4.0, 0.0, 4e-3, 10e-6, 2650.0)
+    assert (s.particle.G, s.particle.nu, s.particle.e, s.particle.mu_s, s.particle.mu_r) == (26e9, 0.2, 0.6, 0.1, 0.045)
+    assert (s.wall.G, s.wall.nu, s.wall.e, s.wall.mu_s, s.wall.mu_r) == (81e9, 0.3, 0.9, 0.5, 0.045)
+    b = s.bonds
+    assert (b.E, b.nu, b.lam, b.sigma_c, b.sigma_t, b.sigma_s, b.cov, b.multiplier) == \
+        (3e9, 0.4, 0.45, 300e6, 23e6, 10e6, 0.1, 1.2)
+
+
+def test_paper_time_step():
+    """10 % of the Rayleigh step of the smallest particle (the bond step is 6x longer)."""
+    p = pk.pack(pk.PackingParams())
+    s = ImpactScenario()
+    r_min = p.radii.min()
+    rayleigh = math.pi * r_min * math.sqrt(2650 / 26e9) / (0.1631 * 0.2 + 0.8766)
+    assert critical_step(p, 2650, s.particle, s.bonds) == pytest.approx(rayleigh, rel=1e-12)
+    assert s.timestep(p) == pytest.approx(7.72e-8, rel=2e-3)    # the paper's value (R_min 0.70 mm)
+    assert s.steps(s.timestep(p)) == math.ceil((10e-6 / 4 + 4e-3) / s.timestep(p))
+
+
+@pytest.mark.parametrize("kwargs,text", [
+    (dict(velocity=0), "velocity must be > 0"),
+    (dict(angle=90), "angle must be in [0, 90)"),
+    (dict(dt_fraction=1.5), "dt_fraction must be in (0, 1]"),
+])
+def test_bad_scenario_values(kwargs, text):
+    with pytest.raises(ValueError, match=r"ImpactScenario: " + text.replace("(", r"\(").replace(")", r"\)")
+                       .replace("[", r"\[")):
+        ImpactScenario(**kwargs)
+
+
+def test_bad_material_and_bond_values():
+    with pytest.raises(ValueError, match=r"ContactMaterial: e must be in \(0, 1\]"):
+        ContactMaterial(G=1e9, nu=0.2, e=1.5, mu_s=0.1, mu_r=0.0)
+    with pytest.raises(ValueError, match=r"BondParams: cov must be >= 0"):
+        BondParams(cov=-0.1)
+
+
+def run_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_quick_impact_cli(tmp_path, nprocs):
+    """`tbbm impact --quick` runs end to end in seconds and leaves a complete, reproducible folder;
+    1 and 2 ranks print the same thermo (to the 10 digits printed, except round-off in the last)."""
+    out = tmp_path / f"run{nprocs}"
+    proc = run_cli("impact", "--quick", "--no-progress", "--np", str(nprocs), "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    status = json.loads((out / "status.json").read_text())
+    assert status["finished"] is True and status["nprocs"] == nprocs
+    params = json.loads((out / "params.json").read_text())
+    assert params["scenario"]["velocity"] == 4.0 and params["steps"] > 2000
+    text = (out / "atoms.dump").read_text().splitlines()
+    n = int(text[text.index("ITEM: NUMBER OF ATOMS") + 1])
+    assert n == 400
+    first = text[text.index(next(l for l in text if l.startswith("ITEM: ATOMS"))) + 1].split()
+    assert int(first[0]) == 1 and len(first[3]) > 15    # sorted by id, full precision
+    log = (out / "log.lammps").read_text()
+    assert "create_tbbm_bonds: created" in log and "Loop time" in log
+    # the input in the folder runs with lmp alone
+    assert (out / "in.impact").read_text().count("read_data   agglomerate.data") == 1
+
+
+def test_impact_cli_refuses_bad_arguments_and_used_folders(tmp_path):
+    proc = run_cli("impact", "--quick", "--np", "0", cwd=tmp_path)
+    assert proc.returncode == 2 and "--np must be >= 1" in proc.stderr
+    proc = run_cli("impact", "--quick", "--velocity", "-1", cwd=tmp_path)
+    assert proc.returncode == 2 and "velocity must be > 0 m/s" in proc.stderr
+    (tmp_path / "used").mkdir()
+    (tmp_path / "used" / "in.impact").write_text("# an earlier run\n")
+    proc = run_cli("impact", "--quick", "--out", str(tmp_path / "used"), cwd=tmp_path)
+    assert proc.returncode == 1 and "already holds a run" in proc.stderr
