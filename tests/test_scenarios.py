@@ -34,7 +34,9 @@ def test_paper_time_step():
     rayleigh = math.pi * r_min * math.sqrt(2650 / 26e9) / (0.1631 * 0.2 + 0.8766)
     assert critical_step(p, 2650, s.particle, s.bonds) == pytest.approx(rayleigh, rel=1e-12)
     assert s.timestep(p) == pytest.approx(7.72e-8, rel=2e-3)    # the paper's value (R_min 0.70 mm)
-    assert s.steps(s.timestep(p)) == math.ceil((10e-6 / 4 + 4e-3) / s.timestep(p))
+    dt = s.timestep(p)
+    n = s.steps(dt)
+    assert n % s.dump_steps(dt) == 0 and 0 <= n * dt - (10e-6 / 4 + 4e-3) < s.dump_steps(dt) * dt
 
 
 @pytest.mark.parametrize("kwargs,text", [

@@ -88,7 +88,8 @@ def _impact(args: argparse.Namespace) -> int:
                   else pk.PackingParams(seed=args.seed))
         duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
         scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
-                                  bonds=BondParams(seed=args.seed))
+                                  bonds=BondParams(seed=args.seed),
+                                  dump_every=0.02e-3 if args.quick else 0.1e-3)
     except ValueError as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return 2

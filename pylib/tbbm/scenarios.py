@@ -133,10 +133,16 @@ class ImpactScenario:
     def timestep(self, packing: Packing) -> float:
         return self.dt_fraction * critical_step(packing, self.density, self.particle, self.bonds)
 
+    def dump_steps(self, dt: float) -> int:
+        return max(1, int(round(self.dump_every / dt)))
+
     def steps(self, dt: float) -> int:
-        """Steps from the start to `duration` after first contact."""
+        """Steps from the start to at least `duration` after first contact, a whole number of
+        dump intervals (so the last dump holds the last failures)."""
         vn = self.velocity * math.cos(math.radians(self.angle))
-        return int(math.ceil((self.gap / vn + self.duration) / dt))
+        n = int(math.ceil((self.gap / vn + self.duration) / dt))
+        k = self.dump_steps(dt)
+        return int(math.ceil(n / k)) * k
 
     def place(self, packing: Packing) -> np.ndarray:
         """Positions with the agglomerate centred in x, y and its lowest point `gap` above z = 0."""
@@ -149,7 +155,7 @@ class ImpactScenario:
         with time step `dt` (normally `timestep(packing)`)."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
-        dump_steps = max(1, int(round(self.dump_every / dt)))
+        dump_steps = self.dump_steps(dt)
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
@@ -186,9 +192,10 @@ thermo_modify norm no format float %.10g
 thermo {self.thermo_every}
 
 dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3]
-dump_modify atoms sort id format float %.17g
+dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds
 dump brk all local {dump_steps} breaks.dump c_breaks[*]
 dump_modify brk format float %.17g
 
 run {self.steps(dt)}
+write_tbbm_bonds final.bonds
 """

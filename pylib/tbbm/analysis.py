@@ -1,0 +1,202 @@
+"""Reading a run folder and the first analyses: thermo series, bond failures,
+the final bond network and its fragments, per-frame damage.
+
+Per-atom dumps are read with MDAnalysis (custom columns through
+``additional_columns``; its positions are float32, so float64 work uses the
+data file and the bonds file); local dumps and the bonds file with the small
+readers here.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+BREAK_COLUMNS = ("step", "time", "id_a", "id_b", "x", "y", "z", "mode", "sigma_t", "sigma_s", "sigma_c")
+MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
+
+
+def thermo(log: str | Path) -> dict[str, np.ndarray]:
+    """All thermo rows of a LAMMPS log, column by column (runs concatenated)."""
+    cols: list[str] | None = None
+    rows: list[list[float]] = []
+    for line in Path(log).read_text(errors="replace").splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            cols = words
+            continue
+        if cols is None:
+            continue
+        if line.startswith("Loop time"):
+            cols = None
+            continue
+        try:
+            vals = [float(w) for w in words]
+        except ValueError:
+            continue
+        if len(vals) == len(cols):
+            rows.append(vals)
+    if not rows:
+        raise ValueError(f"thermo: no thermo rows in {log}")
+    header = None
+    for line in Path(log).read_text(errors="replace").splitlines():
+        if line.split()[:1] == ["Step"]:
+            header = line.split()
+    a = np.array(rows)
+    return {name: a[:, k] for k, name in enumerate(header)}
+
+
+def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
+    """(step, rows) for every snapshot of a LAMMPS `dump local`."""
+    out: list[tuple[int, np.ndarray]] = []
+    lines = Path(path).read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step = int(lines[k + 1])
+            n = int(lines[k + 3])
+            start = k + 9    # TIMESTEP, value, NUMBER, n, BOX (4 lines), ENTRIES
+            rows = [[float(v) for v in l.split()] for l in lines[start:start + n]]
+            a = np.array(rows) if rows else np.zeros((0, 0))
+            out.append((step, a))
+            k = start + n
+        else:
+            k += 1
+    return out
+
+
+def breaks(path: str | Path) -> np.ndarray:
+    """Every bond failure of a breaks dump as a structured array (fields BREAK_COLUMNS)."""
+    parts = [a for _, a in read_local_dump(path) if len(a)]
+    a = np.vstack(parts) if parts else np.zeros((0, len(BREAK_COLUMNS)))
+    return np.rec.fromarrays(list(a.T), names=",".join(BREAK_COLUMNS))
+
+
+@dataclass
+class BondTable:
+    """The bond state of a `write_tbbm_bonds` file (one row per bond ever made)."""
+
+    id_a: np.ndarray
+    id_b: np.ndarray
+    state: np.ndarray     # 0 intact, 1 tension, 2 shear, 3 compression, 4 flip
+    values: np.ndarray    # (n, 25): the tbbm::slot values
+
+    @property
+    def intact(self) -> np.ndarray:
+        return self.state == 0
+
+
+def read_bonds(path: str | Path) -> BondTable:
+    rows: list[list[float]] = []
+    section = None
+    for line in Path(path).read_text().splitlines():
+        if not line.strip() or line.startswith("#"):
+            continue
+        words = line.split()
+        if words[0] in ("bonds", "contacts"):
+            section = words[0]
+            continue
+        if section == "bonds":
+            rows.append([float(w) for w in words])
+    a = np.array(rows).reshape(len(rows), -1) if rows else np.zeros((0, 28))
+    return BondTable(a[:, 0].astype(np.int64), a[:, 1].astype(np.int64), a[:, 2].astype(int), a[:, 3:])
+
+
+@dataclass
+class Fragments:
+    """Connected components of the intact-bond network."""
+
+    labels: np.ndarray          # fragment index of each atom (ordered like `ids`)
+    masses: np.ndarray          # fragment masses, largest first
+    total_mass: float
+
+    @property
+    def count(self) -> int:
+        return len(self.masses)
+
+    @property
+    def largest_fraction(self) -> float:
+        """Mass fraction of the largest survived cluster."""
+        return float(self.masses[0] / self.total_mass)
+
+    def t10(self) -> float:
+        """Mass fraction of fragments smaller than 1/10 of the parent's size: equivalent
+        diameter below 1/10 of the whole, i.e. mass below 1/1000 of the total."""
+        return float(self.masses[self.masses < 1e-3 * self.total_mass].sum() / self.total_mass)
+
+
+def fragments(ids: np.ndarray, masses: np.ndarray, id_a: np.ndarray, id_b: np.ndarray) -> Fragments:
+    """Fragments joined by the bonds (id_a, id_b) (pass only the intact ones)."""
+    ids = np.asarray(ids)
+    index = {int(t): k for k, t in enumerate(ids)}
+    i = np.array([index[int(t)] for t in id_a], dtype=np.int64)
+    j = np.array([index[int(t)] for t in id_b], dtype=np.int64)
+    n = len(ids)
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+    ncomp, labels = connected_components(graph, directed=False)
+    mass = np.bincount(labels, weights=np.asarray(masses, dtype=float), minlength=ncomp)
+    return Fragments(labels=labels, masses=np.sort(mass)[::-1], total_mass=float(np.sum(masses)))
+
+
+@dataclass
+class Run:
+    """A finished run folder."""
+
+    path: Path
+    params: dict
+
+    @classmethod
+    def open(cls, path: str | Path) -> "Run":
+        path = Path(path)
+        status = path / "status.json"
+        if not status.exists() or not json.loads(status.read_text()).get("finished"):
+            raise ValueError(f"tbbm analysis: {path} is not a finished run (status.json missing or not finished)")
+        return cls(path, json.loads((path / "params.json").read_text()))
+
+    @property
+    def dt(self) -> float:
+        return float(self.params["timestep"])
+
+    @property
+    def t0(self) -> float:
+        """Time of first contact after the start."""
+        s = self.params["scenario"]
+        vn = s["velocity"] * np.cos(np.radians(s["angle"]))
+        return s["gap"] / vn
+
+    def thermo(self) -> dict[str, np.ndarray]:
+        return thermo(self.path / "log.lammps")
+
+    def breaks(self) -> np.ndarray:
+        return breaks(self.path / "breaks.dump")
+
+    def final_bonds(self) -> BondTable:
+        return read_bonds(self.path / "final.bonds")
+
+    def fragments(self) -> Fragments:
+        from . import lammps_data  # noqa: PLC0415
+
+        data = lammps_data.read_data(self.path / "agglomerate.data")
+        b = self.final_bonds()
+        return fragments(data.ids, data.masses, b.id_a[b.intact], b.id_b[b.intact])
+
+    def damage(self) -> tuple[np.ndarray, np.ndarray]:
+        """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
+        import warnings  # noqa: PLC0415
+
+        import MDAnalysis as mda  # noqa: PLC0415
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)    # masses are not in the dump
+            u = mda.Universe(str(self.path / "atoms.dump"), format="LAMMPSDUMP",
+                             additional_columns=["damage"], dt=1.0)
+        t, d = [], []
+        for ts in u.trajectory:
+            t.append(ts.data["step"] * self.dt - self.t0 if "step" in ts.data else ts.frame)
+            d.append(float(np.mean(ts.data["damage"])))
+        return np.array(t), np.array(d)

@@ -1,0 +1,77 @@
+"""tbbm.analysis on synthetic data with known answers and on a quick run."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tbbm import analysis
+
+
+def test_fragments_of_a_known_network():
+    """Atoms 1-2-3 bonded, 4-5 bonded, 6 alone: three fragments of masses 3, 2, 1."""
+    ids = np.array([6, 5, 4, 3, 2, 1])
+    masses = np.ones(6)
+    fr = analysis.fragments(ids, masses, np.array([1, 2, 4]), np.array([2, 3, 5]))
+    assert fr.count == 3
+    np.testing.assert_array_equal(fr.masses, [3, 2, 1])
+    assert fr.largest_fraction == pytest.approx(0.5)
+    assert fr.labels[ids.tolist().index(1)] == fr.labels[ids.tolist().index(3)]
+    assert fr.labels[ids.tolist().index(4)] != fr.labels[ids.tolist().index(1)]
+    # t10: fragments below 1/1000 of the total mass
+    big = analysis.fragments(np.arange(1, 2002), np.ones(2001), np.arange(1, 2000), np.arange(2, 2001))
+    assert big.count == 2 and big.t10() == pytest.approx(1 / 2001)
+
+
+def test_local_dump_reader(tmp_path):
+    p = tmp_path / "b.dump"
+    p.write_text("ITEM: TIMESTEP\n10\nITEM: NUMBER OF ENTRIES\n0\nITEM: BOX BOUNDS mm mm mm\n0 1\n0 1\n0 1\n"
+                 "ITEM: ENTRIES c[1] c[2]\n"
+                 "ITEM: TIMESTEP\n20\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS mm mm mm\n0 1\n0 1\n0 1\n"
+                 "ITEM: ENTRIES c[1] c[2]\n1 2\n3 4.5\n")
+    snaps = analysis.read_local_dump(p)
+    assert [s for s, _ in snaps] == [10, 20]
+    assert snaps[0][1].shape[0] == 0
+    np.testing.assert_array_equal(snaps[1][1], [[1, 2], [3, 4.5]])
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick") / "run"
+    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "impact", "--quick", "--no-progress", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    return analysis.Run.open(out)
+
+
+def test_run_outputs_agree(quick_run):
+    """Break records, thermo counts and the final bonds file tell the same story; the mean
+    particle damage of the last dump equals broken/initial per particle from the bonds file."""
+    r = quick_run
+    b, th, fb = r.breaks(), r.thermo(), r.final_bonds()
+    broken_thermo = th["c_bonds[2]"][-1] + th["c_bonds[3]"][-1] + th["c_bonds[4]"][-1]
+    assert len(b) == broken_thermo == (~fb.intact).sum() > 0
+    assert set(np.unique(b.mode)) <= {1, 2, 3}
+    ids = np.unique(np.concatenate([fb.id_a, fb.id_b]))
+    initial = np.zeros(ids.max() + 1)
+    broken = np.zeros(ids.max() + 1)
+    np.add.at(initial, fb.id_a, 1)
+    np.add.at(initial, fb.id_b, 1)
+    np.add.at(broken, fb.id_a[~fb.intact], 1)
+    np.add.at(broken, fb.id_b[~fb.intact], 1)
+    n_atoms = 400
+    ratio = np.where(initial[1:n_atoms + 1] > 0, broken[1:n_atoms + 1] / np.maximum(initial[1:n_atoms + 1], 1), 0)
+    t, d = r.damage()
+    assert t[0] == pytest.approx(-r.t0)
+    assert d[0] == 0 and d[-1] == pytest.approx(ratio.mean(), rel=1e-12)
+    fr = r.fragments()
+    assert fr.count >= 2 and 0 < fr.largest_fraction < 1
+
+
+def test_open_refuses_unfinished_runs(tmp_path):
+    (tmp_path / "status.json").write_text('{"finished": false}')
+    with pytest.raises(ValueError, match="is not a finished run"):
+        analysis.Run.open(tmp_path)
