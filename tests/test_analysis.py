@@ -41,7 +41,8 @@ def test_local_dump_reader(tmp_path):
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("quick") / "run"
-    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "impact", "--quick", "--no-progress", "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "impact", "--quick", "--no-progress", "--no-report",
+                           "--out", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return analysis.Run.open(out)
@@ -75,3 +76,21 @@ def test_open_refuses_unfinished_runs(tmp_path):
     (tmp_path / "status.json").write_text('{"finished": false}')
     with pytest.raises(ValueError, match="is not a finished run"):
         analysis.Run.open(tmp_path)
+
+
+def test_report(quick_run):
+    """`tbbm report` writes the table and the figures (PNG files that matplotlib made)."""
+    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    rep = quick_run.path / "report" / "report.md"
+    text = rep.read_text()
+    b = quick_run.final_bonds()
+    assert f"| bonds created | {len(b.id_a)} |" in text
+    assert "damage ratio (broken / created)" in text
+    for png in ("damage_energy.png", "bonds.png"):
+        data = (rep.parent / png).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
+    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and "is not a finished run" in proc.stderr

@@ -67,6 +67,7 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="simulated time after first contact, s")
     p.add_argument("--seed", type=int, default=12345, help="packing and bond-strength seed (> 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
 
 
 @subcommand("impact", "run an agglomerate impact on a steel plane (the paper's case by default)", _impact_args)
@@ -106,6 +107,27 @@ def _impact(args: argparse.Namespace) -> int:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return 1
     print(f"tbbm impact: done; input, parameters, log and dumps in {folder}")
+    if not args.no_report:
+        from .report import write_report  # noqa: PLC0415
+
+        print(f"tbbm impact: report {write_report(folder)}")
+    return 0
+
+
+def _report_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", help="a finished run folder (from tbbm impact)")
+
+
+@subcommand("report", "write RUN_DIR/report/report.md with figures and the headline numbers", _report_args)
+def _report(args: argparse.Namespace) -> int:
+    from .report import write_report  # noqa: PLC0415
+
+    try:
+        path = write_report(args.run_dir)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"tbbm report: {exc}", file=sys.stderr)
+        return 1
+    print(f"tbbm report: {path}")
     return 0
 
 

@@ -1,0 +1,93 @@
+"""Figures and a Markdown report from a finished run folder (the paper's
+Figs 13, 17 and 18 so far), written into ``<run>/report/``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import Run
+
+
+def _plt():
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    return plt
+
+
+def figures(run: Run, outdir: Path) -> dict[str, Path]:
+    """PNG figures; returns name -> path."""
+    plt = _plt()
+    outdir.mkdir(parents=True, exist_ok=True)
+    th = run.thermo()
+    t_ms = (th["Step"] * run.dt - run.t0) * 1e3
+    made = {}
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    t, d = run.damage()
+    ax[0].plot(t * 1e3, d, "o-", ms=3)
+    ax[0].set(xlabel="time after first contact (ms)", ylabel="mean damage ratio", title="damage (Fig 13a)")
+    ax[1].plot(t_ms, th["KinEng"] * 1e3, label="translational")
+    ax[1].plot(t_ms, th["c_rot"] * 1e3, label="rotational")
+    ax[1].set(xlabel="time after first contact (ms)", ylabel="kinetic energy (mJ)", title="energies (Fig 13b-c)")
+    ax[1].legend()
+    fig.tight_layout()
+    made["damage_energy"] = outdir / "damage_energy.png"
+    fig.savefig(made["damage_energy"], dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    ax[0].plot(t_ms, th["c_bonds[2]"], label="tension")
+    ax[0].plot(t_ms, th["c_bonds[3]"], label="shear")
+    ax[0].plot(t_ms, th["c_bonds[4]"], label="compression")
+    ax[0].set(xlabel="time after first contact (ms)", ylabel="broken bonds", title="failures by mode (Fig 17)")
+    ax[0].legend()
+    ax[1].plot(t_ms, th["c_bonds[5]"], label="above 80 % of tensile strength")
+    ax[1].plot(t_ms, th["c_bonds[6]"], label="above 80 % of shear strength")
+    ax[1].set(xlabel="time after first contact (ms)", ylabel="intact bonds", title="highly loaded bonds (Fig 18)")
+    ax[1].legend()
+    fig.tight_layout()
+    made["bonds"] = outdir / "bonds.png"
+    fig.savefig(made["bonds"], dpi=120)
+    plt.close(fig)
+    return made
+
+
+def write_report(run_dir: str | Path) -> Path:
+    """`<run>/report/report.md` with the headline numbers and the figures."""
+    run = Run.open(run_dir)
+    outdir = run.path / "report"
+    figs = figures(run, outdir)
+    th = run.thermo()
+    b = run.final_bonds()
+    fr = run.fragments()
+    brk = run.breaks()
+    s = run.params["scenario"]
+    n_bonds = len(b.id_a)
+    modes = {m: int((b.state == k).sum()) for k, m in ((1, "tension"), (2, "shear"), (3, "compression"), (4, "flip"))}
+    peak_t = float(th["c_bonds[5]"].max())
+    rows = [
+        ("impact", f"{s['velocity']} m/s at {s['angle']} deg"),
+        ("simulated time after first contact", f"{(th['Step'][-1] * run.dt - run.t0) * 1e3:.3f} ms"),
+        ("bonds created", f"{n_bonds}"),
+        ("broken: tension / shear / compression / flip",
+         f"{modes['tension']} / {modes['shear']} / {modes['compression']} / {modes['flip']}"),
+        ("damage ratio (broken / created)", f"{(n_bonds - int(b.intact.sum())) / max(n_bonds, 1):.4f}"),
+        ("first failure after contact", f"{(brk.time.min() - run.t0) * 1e6:.2f} us" if len(brk) else "none"),
+        ("peak bonds above 80 % of tensile strength", f"{peak_t:.0f}"),
+        ("fragments (intact-bond clusters)", f"{fr.count}"),
+        ("largest survived cluster (mass fraction)", f"{fr.largest_fraction:.4f}"),
+        ("t10 (mass fraction below 1/10 of the parent size)", f"{fr.t10():.4f}"),
+        ("kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
+    ]
+    lines = [f"# tbbm impact report: {run.path.name}", "", "| quantity | value |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in rows]
+    lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()] + [""]
+    report = outdir / "report.md"
+    report.write_text("\n".join(lines))
+    np.savetxt(outdir / "fragment_masses.txt", fr.masses, header="fragment masses (kg), largest first")
+    return report
