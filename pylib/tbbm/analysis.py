@@ -185,6 +185,21 @@ class Run:
         b = self.final_bonds()
         return fragments(data.ids, data.masses, b.id_a[b.intact], b.id_b[b.intact])
 
+    def frames(self, columns: tuple[str, ...] = ("damage",)):
+        """Yield (time after first contact, positions, {column: values}) for each atom-dump frame
+        (MDAnalysis; positions are float32 there)."""
+        import warnings  # noqa: PLC0415
+
+        import MDAnalysis as mda  # noqa: PLC0415
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)    # masses are not in the dump
+            u = mda.Universe(str(self.path / "atoms.dump"), format="LAMMPSDUMP",
+                             additional_columns=list(columns), dt=1.0)
+        for ts in u.trajectory:
+            t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
+            yield t, ts.positions.astype(float), {c: np.asarray(ts.data[c], dtype=float) for c in columns}
+
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
         """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
         import warnings  # noqa: PLC0415

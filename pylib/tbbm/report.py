@@ -54,7 +54,42 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     made["bonds"] = outdir / "bonds.png"
     fig.savefig(made["bonds"], dpi=120)
     plt.close(fig)
+
+    made["fields"] = fields_figure(run, outdir / "fields.png")
     return made
+
+
+def fields_figure(run: Run, path: Path, t_stress: float = 0.26e-3) -> Path:
+    """Fig 20: coarse-grained damage (last frame) and maximum principal stress (the frame nearest
+    `t_stress` after contact) on the vertical plane through the agglomerate's centre."""
+    from .fields import coarse_grain, max_principal  # noqa: PLC0415
+
+    plt = _plt()
+    cols = ("radius", "damage", "sxx", "syy", "szz", "sxy", "sxz", "syz")
+    frames = list(run.frames(cols))
+    t_all = np.array([f[0] for f in frames])
+    last = frames[-1]
+    near = frames[int(np.argmin(np.abs(t_all - t_stress)))]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4.2))
+    for k, (fr, title) in enumerate(((last, "damage ratio"), (near, "max principal stress (MPa)"))):
+        t, x, c = fr
+        width = 1.5 * 2 * float(np.mean(c["radius"]))
+        centre = x.mean(axis=0)
+        if k == 0:
+            f = coarse_grain(x, c["damage"], width, centre, normal_axis=1, normalise="average", n=61)
+            img = f.values
+        else:
+            s6 = np.column_stack([c[n] for n in cols[2:]])
+            f = coarse_grain(x, s6, width, centre, normal_axis=1, n=61)
+            img = max_principal(f.values) / 1e6
+        im = ax[k].imshow(img, origin="lower", extent=[f.u[0] * 1e3, f.u[-1] * 1e3, f.v[0] * 1e3, f.v[-1] * 1e3],
+                          cmap="viridis" if k == 0 else "coolwarm")
+        fig.colorbar(im, ax=ax[k])
+        ax[k].set(xlabel="x (mm)", ylabel="z (mm)", title=f"{title}, t = {t * 1e3:.3f} ms")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def write_report(run_dir: str | Path) -> Path:

@@ -182,6 +182,7 @@ compute bonds all tbbm/bonds
 compute dmg all tbbm/atom
 compute rot all erotate/sphere
 compute breaks all tbbm/breaks
+compute stress all stress/atom NULL virial
 variable t equal time-{t0:.17g}
 
 velocity all set {vt:.17g} 0 {-vn:.17g}
@@ -191,8 +192,11 @@ thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4
 thermo_modify norm no format float %.10g
 thermo {self.thermo_every}
 
-dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3]
-dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds
+dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3] &
+     c_stress[1] c_stress[2] c_stress[3] c_stress[4] c_stress[5] c_stress[6]
+dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds &
+     colname c_stress[1] sxx colname c_stress[2] syy colname c_stress[3] szz colname c_stress[4] sxy &
+     colname c_stress[5] sxz colname c_stress[6] syz
 dump brk all local {dump_steps} breaks.dump c_breaks[*]
 dump_modify brk format float %.17g
 
