@@ -88,9 +88,24 @@ def test_report(quick_run):
     b = quick_run.final_bonds()
     assert f"| bonds created | {len(b.id_a)} |" in text
     assert "damage ratio (broken / created)" in text
-    for png in ("damage_energy.png", "bonds.png"):
+    for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png"):
         data = (rep.parent / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
     proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 1 and "is not a finished run" in proc.stderr
+
+
+def test_vtk_files(quick_run):
+    """particles.vtk holds every particle with radius and damage; bonds.vtk every bond with its state."""
+    from tbbm.export import write_vtk
+
+    p, q = write_vtk(quick_run, quick_run.path / "vtk")
+    text = p.read_text().splitlines()
+    assert text[4] == "POINTS 400 double" and "SCALARS damage double 1" in text
+    b = quick_run.final_bonds()
+    lines = q.read_text().splitlines()
+    k = next(i for i, l in enumerate(lines) if l.startswith("LINES"))
+    assert lines[k] == f"LINES {len(b.id_a)} {3 * len(b.id_a)}"
+    states = np.array(lines[lines.index("LOOKUP_TABLE default") + 1:], dtype=int)
+    np.testing.assert_array_equal(states, b.state)

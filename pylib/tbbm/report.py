@@ -56,6 +56,10 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     plt.close(fig)
 
     made["fields"] = fields_figure(run, outdir / "fields.png")
+    from .export import damage_snapshots, write_vtk  # noqa: PLC0415
+
+    made["snapshots"] = damage_snapshots(run, outdir / "snapshots.png")
+    write_vtk(run, outdir)
     return made
 
 
@@ -121,7 +125,9 @@ def write_report(run_dir: str | Path) -> Path:
     ]
     lines = [f"# tbbm impact report: {run.path.name}", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
-    lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()] + [""]
+    lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()]
+    lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "
+              "OVITO.", ""]
     report = outdir / "report.md"
     report.write_text("\n".join(lines))
     np.savetxt(outdir / "fragment_masses.txt", fr.masses, header="fragment masses (kg), largest first")
