@@ -93,3 +93,29 @@ def test_impact_cli_refuses_bad_arguments_and_used_folders(tmp_path):
     (tmp_path / "used" / "in.impact").write_text("# an earlier run\n")
     proc = run_cli("impact", "--quick", "--out", str(tmp_path / "used"), cwd=tmp_path)
     assert proc.returncode == 1 and "already holds a run" in proc.stderr
+
+
+def test_pack_cli_and_mdanalysis(tmp_path):
+    """`tbbm pack` writes a data file that MDAnalysis reads (DATAParser with an explicit atom_style):
+    same count and positions as our float64 reader (MDAnalysis stores float32)."""
+    import warnings
+
+    import MDAnalysis as mda
+    import numpy as np
+
+    from tbbm import lammps_data
+
+    out = tmp_path / "a.data"
+    proc = run_cli("pack", str(out), "--n", "300", "--porosity", "0.46", "--seed", "3", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "bonds at multiplier 1.2" in proc.stdout
+    ours = lammps_data.read_data(out)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        u = mda.Universe(str(out), atom_style="id type diameter density x y z")
+    assert len(u.atoms) == 300 == ours.n_atoms
+    order = np.argsort(u.atoms.ids)
+    np.testing.assert_allclose(u.atoms.positions[order], ours.positions, rtol=0, atol=1e-9)
+    proc = run_cli("pack", str(tmp_path / "b.data"), "--n", "300", "--porosity", "0.4", "--mould", "0.01",
+                   cwd=tmp_path)
+    assert proc.returncode == 2 and "at most two of n_particles, porosity, mould_diameter" in proc.stderr

@@ -57,6 +57,46 @@ def _info(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
+def _pack_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("out", help="LAMMPS data file to write (atom_style sphere)")
+    p.add_argument("--n", type=int, default=None, help="particle count (paper: 4104)")
+    p.add_argument("--porosity", type=float, default=None, help="target porosity in (0, 1) (paper: 0.43)")
+    p.add_argument("--mould", type=float, default=None, help="mould diameter, m (give at most two of n/porosity/mould)")
+    p.add_argument("--seed", type=int, default=12345, help="random seed")
+    p.add_argument("--density", type=float, default=2650.0, help="particle density, kg/m^3")
+    p.add_argument("--multiplier", type=float, default=1.2, help="contact-radius multiplier for the bond count")
+
+
+@subcommand("pack", "pack a spherical agglomerate and write it as a LAMMPS data file", _pack_args)
+def _pack(args: argparse.Namespace) -> int:
+    import time as _time  # noqa: PLC0415
+
+    from . import lammps_data  # noqa: PLC0415
+    from . import packing as pk  # noqa: PLC0415
+
+    try:
+        params = pk.PackingParams(n_particles=args.n, porosity=args.porosity, mould_diameter=args.mould,
+                                  seed=args.seed)
+    except ValueError as exc:
+        print(f"tbbm pack: {exc}", file=sys.stderr)
+        return 2
+    if not args.density > 0:
+        print(f"tbbm pack: --density must be > 0 kg/m^3, got {args.density}", file=sys.stderr)
+        return 2
+    t0 = _time.time()
+    try:
+        packing = pk.pack(params, progress=True)
+    except (ValueError, RuntimeError) as exc:
+        print(f"tbbm pack: {exc}", file=sys.stderr)
+        return 1
+    nb, per = pk.coordination(packing, args.multiplier)
+    lammps_data.write_data(args.out, packing, density=args.density, box_margin=1e-3)
+    print(packing.summary())
+    print(f"bonds at multiplier {args.multiplier}: {nb} ({per:.2f} per particle); "
+          f"{_time.time() - t0:.1f} s; written to {args.out}")
+    return 0
+
+
 def _impact_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default=None, help="run folder (default runs/impact-<date-time>); must not hold a run")
     p.add_argument("--quick", action="store_true",
