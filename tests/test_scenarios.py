@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tbbm import packing as pk
@@ -119,3 +120,47 @@ def test_pack_cli_and_mdanalysis(tmp_path):
     proc = run_cli("pack", str(tmp_path / "b.data"), "--n", "300", "--porosity", "0.4", "--mould", "0.01",
                    cwd=tmp_path)
     assert proc.returncode == 2 and "at most two of n_particles, porosity, mould_diameter" in proc.stderr
+
+
+def run_input(text: str, folder: Path) -> Path:
+    """Run a rendered input in-process in `folder`; return its log."""
+    import os
+
+    import tbbm
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "in.lmp").write_text(text)
+    old = os.getcwd()
+    os.chdir(folder)
+    try:
+        L = tbbm.new_lammps(["-log", "log.lammps"])
+        L.file("in.lmp")
+        L.close()
+    finally:
+        os.chdir(old)
+    return folder / "log.lammps"
+
+
+def test_tensile_calibration_scenario(tmp_path):
+    """Figs 4-5: the rendered tensile test gives sigma/eps = E_B = 3 GPa to 1e-9."""
+    from tbbm.analysis import thermo
+    from tbbm.scenarios import TensileTest
+
+    th = thermo(run_input(TensileTest().render(), tmp_path))
+    strain, stress = th["v_strain"][1:], th["v_stress"][1:]
+    np.testing.assert_allclose(stress / strain, 3e9, rtol=1e-9)
+    assert strain[-1] == pytest.approx(0.01, rel=1e-3)
+
+
+def test_pull_off_scenario(tmp_path):
+    """Fig 6: the rendered pull-off breaks once, in tension, at sigma_T A = 8.2305 N (dL = 11.5 um)."""
+    from tbbm.analysis import breaks, thermo
+    from tbbm.scenarios import PullOff
+
+    log = run_input(PullOff().render(), tmp_path)
+    th = thermo(log)
+    assert th["c_bonds[1]"][-1] == 0 and th["c_bonds[2]"][-1] == 1
+    assert th["v_force"].max() == pytest.approx(8.2305, rel=2e-3)    # thermo sampled every 2000 steps
+    b = breaks(tmp_path / "breaks.dump")
+    assert len(b) == 1 and b.mode[0] == 1
+    assert b.sigma_t[0] * math.pi * (0.45 * 0.75e-3) ** 2 == pytest.approx(8.2305, rel=1e-4)

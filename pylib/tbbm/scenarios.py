@@ -203,3 +203,101 @@ dump_modify brk format float %.17g
 run {self.steps(dt)}
 write_tbbm_bonds final.bonds
 """
+
+
+@dataclass
+class TensileTest:
+    """The binder tensile calibration (Figs 4-5): one bond of length `length` and radius
+    `bond_radius` between two spheres, one held, one pulled at `speed` along the bond.
+    Thermo prints the strain and the bond's axial stress N/A."""
+
+    length: float = 12.5e-3
+    bond_radius: float = 0.67e-3
+    sphere_radius: float = 1e-3
+    speed: float = 0.03
+    strain_max: float = 0.01
+    bond: BondParams = field(default_factory=lambda: BondParams(cov=0.0, sigma_t=1e12, sigma_s=1e12, sigma_c=1e12))
+    dt: float = 1e-7
+    thermo_every: int = 1000
+
+    def steps(self) -> int:
+        return int(math.ceil(self.strain_max * self.length / (self.speed * self.dt)))
+
+    def render(self) -> str:
+        area = math.pi * self.bond_radius ** 2
+        half = 2 * self.length
+        return f"""# tbbm binder tensile test (rendered by tbbm.scenarios.TensileTest)
+units       si
+atom_style  sphere
+atom_modify map array
+comm_modify vel yes
+newton      on
+region      box block {-half:.17g} {half:.17g} {-half:.17g} {half:.17g} {-half:.17g} {half:.17g}
+create_box  1 box
+create_atoms 1 single 0 0 0 units box
+create_atoms 1 single {self.length:.17g} 0 0 units box
+set         type 1 diameter {2 * self.sphere_radius:.17g} density 2650
+pair_style  tbbm contacts no
+pair_coeff  * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 {self.bond.keywords()}
+create_tbbm_bonds single 1 2 bond_radius {self.bond_radius:.17g}
+group       held id 1
+group       pulled id 2
+fix         hold held move linear 0 0 0
+fix         pull pulled move linear {self.speed:.17g} 0 0
+compute     bl all tbbm/bond/local
+compute     n all reduce max c_bl[4] inputs local
+variable    strain equal (x[2]-x[1]-{self.length:.17g})/{self.length:.17g}
+variable    stress equal c_n/{area:.17g}
+timestep    {self.dt:.17g}
+thermo_style custom step time v_strain v_stress
+thermo_modify format float %.12g
+thermo      {self.thermo_every}
+run         {self.steps()}
+"""
+
+
+@dataclass
+class PullOff:
+    """The doublet pull-off (Fig 6): two touching spheres bonded with R_B = lambda R, pulled
+    apart at `speed` (the result is rate-independent) until the bond fails."""
+
+    radius: float = 0.75e-3
+    speed: float = 1e-3
+    bond: BondParams = field(default_factory=lambda: BondParams(cov=0.0))
+    dt: float = 1e-8
+    max_displacement: float = 20e-6
+    thermo_every: int = 2000
+
+    def steps(self) -> int:
+        return int(math.ceil(self.max_displacement / (self.speed * self.dt)))
+
+    def render(self) -> str:
+        box = 10 * self.radius
+        return f"""# tbbm doublet pull-off (rendered by tbbm.scenarios.PullOff)
+units       si
+atom_style  sphere
+atom_modify map array
+comm_modify vel yes
+newton      on
+region      box block {-box:.17g} {box:.17g} {-box:.17g} {box:.17g} {-box:.17g} {box:.17g}
+create_box  1 box
+create_atoms 1 single 0 0 0 units box
+create_atoms 1 single {2 * self.radius:.17g} 0 0 units box
+set         type 1 diameter {2 * self.radius:.17g} density 2650
+pair_style  tbbm contacts no
+pair_coeff  * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 {self.bond.keywords()}
+create_tbbm_bonds all multiplier {self.bond.multiplier:.17g}
+group       pulled id 2
+fix         pull pulled move linear {self.speed:.17g} 0 0
+compute     bonds all tbbm/bonds
+compute     br all tbbm/breaks
+variable    disp equal x[2]-x[1]-{2 * self.radius:.17g}
+variable    force equal -fx[2]
+timestep    {self.dt:.17g}
+thermo_style custom step v_disp v_force c_bonds[1] c_bonds[2]
+thermo_modify format float %.12g
+thermo      {self.thermo_every}
+dump        brk all local {self.thermo_every} breaks.dump c_br[*]
+dump_modify brk format float %.17g
+run         {self.steps()}
+"""
