@@ -109,3 +109,13 @@ def test_vtk_files(quick_run):
     assert lines[k] == f"LINES {len(b.id_a)} {3 * len(b.id_a)}"
     states = np.array(lines[lines.index("LOOKUP_TABLE default") + 1:], dtype=int)
     np.testing.assert_array_equal(states, b.state)
+
+
+def test_series(quick_run):
+    """Fig 13/14 series: before contact every particle moves at -4 m/s (so the mean is -4 and the
+    horizontal speed 0); the centre of mass only goes down in the first 0.2 ms."""
+    s = quick_run.series()
+    assert s["vz"][0] == pytest.approx(-4.0, rel=1e-6)
+    assert s["vh"][0] == pytest.approx(0.0, abs=1e-9)
+    assert s["displacement"][0] == 0 and np.all(np.diff(s["z_com"]) < 0)
+    np.testing.assert_allclose(s["damage"], quick_run.damage()[1], rtol=1e-12)

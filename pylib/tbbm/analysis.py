@@ -200,6 +200,22 @@ class Run:
             t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
             yield t, ts.positions.astype(float), {c: np.asarray(ts.data[c], dtype=float) for c in columns}
 
+    def series(self) -> dict[str, np.ndarray]:
+        """Per atom-dump frame (Fig 13): time after contact, mean damage ratio, mean vertical
+        velocity, mean horizontal speed, centre-of-mass height (mass-weighted), and the
+        agglomerate's displacement since the first frame (for Fig 14)."""
+        out: dict[str, list[float]] = {k: [] for k in ("t", "damage", "vz", "vh", "z_com")}
+        for t, x, c in self.frames(("radius", "damage", "vx", "vy", "vz")):
+            m = c["radius"] ** 3    # equal density: mass ~ r^3
+            out["t"].append(t)
+            out["damage"].append(float(np.mean(c["damage"])))
+            out["vz"].append(float(np.average(c["vz"], weights=m)))
+            out["vh"].append(float(np.average(np.hypot(c["vx"], c["vy"]), weights=m)))
+            out["z_com"].append(float(np.average(x[:, 2], weights=m)))
+        res = {k: np.array(v) for k, v in out.items()}
+        res["displacement"] = res["z_com"][0] - res["z_com"]
+        return res
+
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
         """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
         import warnings  # noqa: PLC0415

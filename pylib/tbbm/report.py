@@ -27,17 +27,28 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     t_ms = (th["Step"] * run.dt - run.t0) * 1e3
     made = {}
 
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-    t, d = run.damage()
-    ax[0].plot(t * 1e3, d, "o-", ms=3)
-    ax[0].set(xlabel="time after first contact (ms)", ylabel="mean damage ratio", title="damage (Fig 13a)")
-    ax[1].plot(t_ms, th["KinEng"] * 1e3, label="translational")
-    ax[1].plot(t_ms, th["c_rot"] * 1e3, label="rotational")
-    ax[1].set(xlabel="time after first contact (ms)", ylabel="kinetic energy (mJ)", title="energies (Fig 13b-c)")
-    ax[1].legend()
+    ser = run.series()
+    ts = ser["t"] * 1e3
+    fig, ax = plt.subplots(2, 3, figsize=(13, 6.4))
+    ax[0, 0].plot(ts, ser["damage"], "o-", ms=3)
+    ax[0, 0].set(xlabel="time after first contact (ms)", ylabel="mean damage ratio", title="damage (Fig 13a)")
+    ax[0, 1].plot(t_ms, th["KinEng"] * 1e3, label="translational")
+    ax[0, 1].plot(t_ms, th["c_rot"] * 1e3, label="rotational")
+    ax[0, 1].set(xlabel="time after first contact (ms)", ylabel="kinetic energy (mJ)", title="energies (Fig 13b-c)")
+    ax[0, 1].legend()
+    ax[0, 2].plot(ts, ser["vz"], label="mean vertical velocity")
+    ax[0, 2].plot(ts, ser["vh"], label="mean horizontal speed")
+    ax[0, 2].set(xlabel="time after first contact (ms)", ylabel="m/s", title="velocities (Fig 13d)")
+    ax[0, 2].legend()
+    ax[1, 0].plot(ts, ser["z_com"] * 1e3)
+    ax[1, 0].set(xlabel="time after first contact (ms)", ylabel="centre of mass height (mm)", title="Fig 13e")
+    rate = np.gradient(ser["damage"], ser["t"]) if len(ts) > 2 else np.zeros_like(ts)
+    ax[1, 1].plot(ser["displacement"] * 1e3, rate, "o-", ms=3)
+    ax[1, 1].set(xlabel="displacement of the centre of mass (mm)", ylabel="damage rate (1/s)", title="Fig 14")
+    ax[1, 2].axis("off")
     fig.tight_layout()
     made["damage_energy"] = outdir / "damage_energy.png"
-    fig.savefig(made["damage_energy"], dpi=120)
+    fig.savefig(made["damage_energy"], dpi=110)
     plt.close(fig)
 
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
