@@ -9,6 +9,7 @@
      8 tensile stress  9 shear stress  10 compressive stress
      11 tensile strength  12 shear strength  13 compressive strength
      14 state (0 intact, 1 tension, 2 shear, 3 compression, 4 flipped)
+     15-17 bond axis x (unit vector from a to b, global components)
 ------------------------------------------------------------------------- */
 
 #include "compute_tbbm_bond_local.h"
@@ -86,6 +87,7 @@ void ComputeTBBMBondLocal::compute_local()
       r[11] = s[slot::STR_S];
       r[12] = s[slot::STR_C];
       r[13] = ib[i][2 * k + 1];
+      for (int c = 0; c < 3; c++) r[14 + c] = s[slot::X + c];
     }
   }
 }

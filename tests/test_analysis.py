@@ -88,7 +88,7 @@ def test_report(quick_run):
     b = quick_run.final_bonds()
     assert f"| bonds created | {len(b.id_a)} |" in text
     assert "damage ratio (broken / created)" in text
-    for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png"):
+    for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png", "force_rose.png"):
         data = (rep.parent / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
     proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],
@@ -119,3 +119,24 @@ def test_series(quick_run):
     assert s["vh"][0] == pytest.approx(0.0, abs=1e-9)
     assert s["displacement"][0] == 0 and np.all(np.diff(s["z_com"]) < 0)
     np.testing.assert_allclose(s["damage"], quick_run.damage()[1], rtol=1e-12)
+
+
+def test_force_rose_of_known_bonds():
+    """Two horizontal bonds in tension (2 N and 4 N, opposite axes: the same sector) and one
+    vertical bond in compression (3 N): means 3 N tension in the sector centred on 0 degrees,
+    3 N compression in the one centred on 90 degrees, nothing elsewhere."""
+    n = np.array([[1.0, 0, 0], [-1.0, 0, 1e-9], [0, 0, 1.0]])
+    f = np.array([2.0, 4.0, -3.0])
+    centres, mt, mc = analysis.force_rose(n, f, bins=18)
+    assert centres[0] == 0 and centres[9] == pytest.approx(np.pi / 2)
+    assert mt[0] == pytest.approx(3.0) and mc[0] == 0
+    assert mc[9] == pytest.approx(3.0) and mt[9] == 0
+    assert mt.sum() == pytest.approx(3.0) and mc.sum() == pytest.approx(3.0)
+
+
+def test_bond_snapshots(quick_run):
+    snaps = quick_run.bond_snapshots()
+    assert len(snaps) >= 2
+    t, a = snaps[-1]
+    assert a.shape[1] == len(analysis.BOND_COLUMNS)
+    np.testing.assert_allclose(np.linalg.norm(a[:, 14:17], axis=1), 1.0, atol=1e-9)    # unit axes

@@ -77,6 +77,7 @@ run 0
     assert row[7] == pytest.approx(0.85 * 23e6, rel=1e-6)    # tensile stress
     assert row[9] == 0.0                                     # no compression
     assert row[10:13].tolist() == [23e6, 10e6, 300e6]
+    np.testing.assert_allclose(row[14:17], [1, 0, 0], atol=1e-15)    # the bond axis
     v = L.numpy.extract_compute("bn", 0, 1)
     assert v[4] == 1 and v[5] == 0
 

@@ -17,6 +17,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_t", "sigma_s", "sigma_c",
+                "str_t", "str_s", "str_c", "state", "nx", "ny", "nz")
 BREAK_COLUMNS = ("step", "time", "id_a", "id_b", "x", "y", "z", "mode", "sigma_t", "sigma_s", "sigma_c")
 MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
@@ -75,6 +77,23 @@ def breaks(path: str | Path) -> np.ndarray:
     parts = [a for _, a in read_local_dump(path) if len(a)]
     a = np.vstack(parts) if parts else np.zeros((0, len(BREAK_COLUMNS)))
     return np.rec.fromarrays(list(a.T), names=",".join(BREAK_COLUMNS))
+
+
+def force_rose(n: np.ndarray, force: np.ndarray, bins: int = 18) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bond force rose in the vertical x-z plane (Fig 19): the axis angle atan2(n_z, n_x) folded
+    to [0, pi) (a bond has no direction), `bins` sectors centred on k pi / bins (so the horizontal
+    sector holds both 0 and pi); returns (sector centres in rad, mean tensile force, mean
+    compressive force magnitude) per sector (0 where none)."""
+    half = 0.5 * np.pi / bins
+    phi = np.mod(np.arctan2(n[:, 2], n[:, 0]) + half, np.pi)
+    k = np.minimum((phi / np.pi * bins).astype(int), bins - 1)
+    tens = np.where(force > 0, force, 0.0)
+    comp = np.where(force < 0, -force, 0.0)
+    cnt_t = np.bincount(k, weights=(force > 0).astype(float), minlength=bins)
+    cnt_c = np.bincount(k, weights=(force < 0).astype(float), minlength=bins)
+    mean_t = np.divide(np.bincount(k, weights=tens, minlength=bins), cnt_t, out=np.zeros(bins), where=cnt_t > 0)
+    mean_c = np.divide(np.bincount(k, weights=comp, minlength=bins), cnt_c, out=np.zeros(bins), where=cnt_c > 0)
+    return np.arange(bins) * np.pi / bins, mean_t, mean_c
 
 
 @dataclass
@@ -174,6 +193,10 @@ class Run:
 
     def breaks(self) -> np.ndarray:
         return breaks(self.path / "breaks.dump")
+
+    def bond_snapshots(self) -> list[tuple[float, np.ndarray]]:
+        """(time after contact, rows with BOND_COLUMNS) of each per-bond dump."""
+        return [(step * self.dt - self.t0, a) for step, a in read_local_dump(self.path / "bonds.dump")]
 
     def final_bonds(self) -> BondTable:
         return read_bonds(self.path / "final.bonds")

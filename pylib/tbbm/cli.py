@@ -130,7 +130,8 @@ def _impact(args: argparse.Namespace) -> int:
         duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
         scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
                                   bonds=BondParams(seed=args.seed),
-                                  dump_every=0.02e-3 if args.quick else 0.1e-3)
+                                  dump_every=0.02e-3 if args.quick else 0.1e-3,
+                                  bond_dump_every=0.06e-3 if args.quick else 0.5e-3)
     except ValueError as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return 2

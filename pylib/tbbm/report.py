@@ -67,11 +67,39 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     plt.close(fig)
 
     made["fields"] = fields_figure(run, outdir / "fields.png")
+    made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png")
     from .export import damage_snapshots, write_vtk  # noqa: PLC0415
 
     made["snapshots"] = damage_snapshots(run, outdir / "snapshots.png")
     write_vtk(run, outdir)
     return made
+
+
+def force_rose_figure(run: Run, path: Path) -> Path:
+    """Fig 19: mean tensile and compressive bond force by axis orientation (x-z plane), for the
+    per-bond dumps of the run."""
+    from .analysis import force_rose  # noqa: PLC0415
+
+    plt = _plt()
+    snaps = run.bond_snapshots()
+    fig, axes = plt.subplots(1, len(snaps), figsize=(3.2 * len(snaps), 3.4), squeeze=False,
+                             subplot_kw={"projection": "polar"})
+    for ax, (t, a) in zip(axes[0], snaps):
+        intact = a[:, 13] == 0
+        centres, mt, mc = force_rose(a[intact][:, 14:17], a[intact][:, 3])
+        width = np.pi / len(centres)
+        for off in (0.0, np.pi):    # a bond axis and its opposite
+            ax.bar(centres + off, mt, width=width, color="tab:red", alpha=0.7, label="tension" if off == 0 else None)
+            ax.bar(centres + off, mc, width=width, color="tab:blue", alpha=0.5,
+                   label="compression" if off == 0 else None)
+        ax.set_title(f"t = {t * 1e3:.2f} ms", fontsize=9)
+        ax.tick_params(labelsize=7)
+    axes[0][0].legend(loc="lower left", fontsize=7)
+    fig.suptitle("mean bond force (N) by axis orientation, x-z plane (Fig 19)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def fields_figure(run: Run, path: Path, t_stress: float = 0.26e-3) -> Path:

@@ -115,6 +115,7 @@ class ImpactScenario:
     bonds: BondParams = field(default_factory=BondParams)
     dt_fraction: float = 0.1
     dump_every: float = 0.1e-3      # simulated seconds between atom dumps
+    bond_dump_every: float = 0.5e-3    # between per-bond dumps (force rose); rounded to atom dumps
     thermo_every: int = 200
 
     def __post_init__(self) -> None:
@@ -199,6 +200,9 @@ dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_d
      colname c_stress[5] sxz colname c_stress[6] syz
 dump brk all local {dump_steps} breaks.dump c_breaks[*]
 dump_modify brk format float %.17g
+compute bl all tbbm/bond/local
+dump bnd all local {dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))} bonds.dump c_bl[*]
+dump_modify bnd format float %.10g
 
 run {self.steps(dt)}
 write_tbbm_bonds final.bonds
