@@ -58,7 +58,7 @@ comm_modify vel yes
 newton on
 """
 ATOM_COLS = "id x y z vx vy vz fx fy fz omegax omegay omegaz tqx tqy tqz".split()
-BOND_COLS = "id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state".split()
+BOND_COLS = "id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state nx ny nz".split()
 
 
 # --------------------------------------------------------------------------- scene
