@@ -88,7 +88,8 @@ def test_report(quick_run):
     b = quick_run.final_bonds()
     assert f"| bonds created | {len(b.id_a)} |" in text
     assert "damage ratio (broken / created)" in text
-    for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png", "force_rose.png"):
+    for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png", "force_rose.png",
+                "fragments.png"):
         data = (rep.parent / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
     proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],
@@ -140,3 +141,24 @@ def test_bond_snapshots(quick_run):
     t, a = snaps[-1]
     assert a.shape[1] == len(analysis.BOND_COLUMNS)
     np.testing.assert_allclose(np.linalg.norm(a[:, 14:17], axis=1), 1.0, atol=1e-9)    # unit axes
+
+
+def test_analyze_cli(quick_run):
+    import json
+
+    proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "analyze", str(quick_run.path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads((quick_run.path / "analysis.json").read_text())
+    assert out["bonds created"] == str(len(quick_run.final_bonds().id_a))
+    assert "fragments (intact-bond clusters)" in proc.stdout
+
+
+def test_frames_are_in_simulation_coordinates(quick_run):
+    """MDAnalysis shifts dump positions by the (shrink-wrapped, moving) box origin; frames() puts
+    them back: the first frame equals the data file's positions to float32 precision."""
+    from tbbm import lammps_data
+
+    data = lammps_data.read_data(quick_run.path / "agglomerate.data")
+    _, x, _ = next(quick_run.frames(("damage",)))
+    np.testing.assert_allclose(x, data.positions, rtol=0, atol=1e-8)

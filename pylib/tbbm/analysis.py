@@ -208,9 +208,19 @@ class Run:
         b = self.final_bonds()
         return fragments(data.ids, data.masses, b.id_a[b.intact], b.id_b[b.intact])
 
+    def _box_lows(self) -> list[np.ndarray]:
+        """Lower box bounds of each atom-dump frame (MDAnalysis shifts positions by them, and a
+        shrink-wrapped box moves from frame to frame)."""
+        lows = []
+        with open(self.path / "atoms.dump") as fh:
+            for line in fh:
+                if line.startswith("ITEM: BOX BOUNDS"):
+                    lows.append(np.array([float(next(fh).split()[0]) for _ in range(3)]))
+        return lows
+
     def frames(self, columns: tuple[str, ...] = ("damage",)):
         """Yield (time after first contact, positions, {column: values}) for each atom-dump frame
-        (MDAnalysis; positions are float32 there)."""
+        (MDAnalysis; positions are float32 there, put back into the simulation's coordinates)."""
         import warnings  # noqa: PLC0415
 
         import MDAnalysis as mda  # noqa: PLC0415
@@ -219,9 +229,11 @@ class Run:
             warnings.simplefilter("ignore", UserWarning)    # masses are not in the dump
             u = mda.Universe(str(self.path / "atoms.dump"), format="LAMMPSDUMP",
                              additional_columns=list(columns), dt=1.0)
+        lows = self._box_lows()
         for ts in u.trajectory:
             t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
-            yield t, ts.positions.astype(float), {c: np.asarray(ts.data[c], dtype=float) for c in columns}
+            x = ts.positions.astype(float) + lows[ts.frame]
+            yield t, x, {c: np.asarray(ts.data[c], dtype=float) for c in columns}
 
     def series(self) -> dict[str, np.ndarray]:
         """Per atom-dump frame (Fig 13): time after contact, mean damage ratio, mean vertical

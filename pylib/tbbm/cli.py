@@ -155,6 +155,31 @@ def _impact(args: argparse.Namespace) -> int:
     return 0
 
 
+def _analyze_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", help="a finished run folder (from tbbm impact)")
+
+
+@subcommand("analyze", "print the headline numbers of a finished run (and write RUN_DIR/analysis.json)",
+            _analyze_args)
+def _analyze(args: argparse.Namespace) -> int:
+    import json  # noqa: PLC0415
+
+    from .analysis import Run  # noqa: PLC0415
+    from .report import headline  # noqa: PLC0415
+
+    try:
+        run = Run.open(args.run_dir)
+        rows = headline(run)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"tbbm analyze: {exc}", file=sys.stderr)
+        return 1
+    width = max(len(k) for k, _ in rows)
+    for k, v in rows:
+        print(f"{k:<{width}}  {v}")
+    (run.path / "analysis.json").write_text(json.dumps(dict(rows), indent=2))
+    return 0
+
+
 def _report_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a finished run folder (from tbbm impact)")
 

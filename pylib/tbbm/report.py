@@ -68,11 +68,32 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
 
     made["fields"] = fields_figure(run, outdir / "fields.png")
     made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png")
+    made["fragments"] = fragment_figure(run, outdir / "fragments.png")
     from .export import damage_snapshots, write_vtk  # noqa: PLC0415
 
     made["snapshots"] = damage_snapshots(run, outdir / "snapshots.png")
     write_vtk(run, outdir)
     return made
+
+
+def fragment_figure(run: Run, path: Path) -> Path:
+    """Fragment size distribution by mass: cumulative mass fraction finer than a fragment's
+    equivalent diameter, relative to the parent's (t10 is the value at 1/10)."""
+    plt = _plt()
+    fr = run.fragments()
+    rel = np.sort((fr.masses / fr.total_mass) ** (1.0 / 3.0))    # equivalent diameter / parent's
+    mass = np.sort(fr.masses / fr.total_mass)
+    cum = np.cumsum(mass)
+    fig, ax = plt.subplots(figsize=(5, 3.6))
+    ax.step(rel, cum, where="post")
+    ax.axvline(0.1, color="grey", ls=":", label=f"t10 = {fr.t10():.3f}")
+    ax.set(xscale="log", xlabel="fragment size / agglomerate size (equivalent diameters)",
+           ylabel="cumulative mass fraction", title=f"{fr.count} fragments")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def force_rose_figure(run: Run, path: Path) -> Path:
@@ -135,11 +156,8 @@ def fields_figure(run: Run, path: Path, t_stress: float = 0.26e-3) -> Path:
     return path
 
 
-def write_report(run_dir: str | Path) -> Path:
-    """`<run>/report/report.md` with the headline numbers and the figures."""
-    run = Run.open(run_dir)
-    outdir = run.path / "report"
-    figs = figures(run, outdir)
+def headline(run: Run) -> list[tuple[str, str]]:
+    """The report's table: (quantity, value) rows."""
     th = run.thermo()
     b = run.final_bonds()
     fr = run.fragments()
@@ -162,6 +180,16 @@ def write_report(run_dir: str | Path) -> Path:
         ("t10 (mass fraction below 1/10 of the parent size)", f"{fr.t10():.4f}"),
         ("kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
     ]
+    return rows
+
+
+def write_report(run_dir: str | Path) -> Path:
+    """`<run>/report/report.md` with the headline numbers and the figures."""
+    run = Run.open(run_dir)
+    outdir = run.path / "report"
+    figs = figures(run, outdir)
+    rows = headline(run)
+    fr = run.fragments()
     lines = [f"# tbbm impact report: {run.path.name}", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
     lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()]
