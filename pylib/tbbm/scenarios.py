@@ -79,6 +79,30 @@ class BondParams:
                 f"cov {self.cov:.17g}")
 
 
+# the settings every tbbm input needs
+HEADER = """units       si
+atom_style  sphere
+atom_modify map array
+comm_modify vel yes
+newton      on
+"""
+
+
+def _two_spheres(title: str, half_box: float, separation: float, diameter: float, bond: BondParams) -> str:
+    """Input lines for two spheres on the x axis (ids 1 at the origin, 2 at `separation`) under
+    pair_style tbbm without contacts, with `bond`'s coefficients."""
+    h = f"{half_box:.17g}"
+    return f"""# {title}
+{HEADER}region      box block -{h} {h} -{h} {h} -{h} {h}
+create_box  1 box
+create_atoms 1 single 0 0 0 units box
+create_atoms 1 single {separation:.17g} 0 0 units box
+set         type 1 diameter {diameter:.17g} density 2650
+pair_style  tbbm contacts no
+pair_coeff  * * {glass().keywords()} {bond.keywords()}
+"""
+
+
 def critical_step(packing: Packing, density: float, particle: ContactMaterial, bonds: BondParams) -> float:
     """min(Rayleigh, bond) critical step (eqs 18-21, lambda^2 form) of a packing, as the pair
     style's own check computes it (the rotational bond estimate is not included)."""
@@ -160,12 +184,7 @@ class ImpactScenario:
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
-units       si
-atom_style  sphere
-atom_modify map array
-comm_modify vel yes
-newton      on
-boundary    m m m
+{HEADER}boundary    m m m
 neighbor    0.2e-3 bin
 
 read_data   {data_file}
@@ -229,21 +248,8 @@ class TensileTest:
 
     def render(self) -> str:
         area = math.pi * self.bond_radius ** 2
-        half = 2 * self.length
-        return f"""# tbbm binder tensile test (rendered by tbbm.scenarios.TensileTest)
-units       si
-atom_style  sphere
-atom_modify map array
-comm_modify vel yes
-newton      on
-region      box block {-half:.17g} {half:.17g} {-half:.17g} {half:.17g} {-half:.17g} {half:.17g}
-create_box  1 box
-create_atoms 1 single 0 0 0 units box
-create_atoms 1 single {self.length:.17g} 0 0 units box
-set         type 1 diameter {2 * self.sphere_radius:.17g} density 2650
-pair_style  tbbm contacts no
-pair_coeff  * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 {self.bond.keywords()}
-create_tbbm_bonds single 1 2 bond_radius {self.bond_radius:.17g}
+        return _two_spheres("tbbm binder tensile test (rendered by tbbm.scenarios.TensileTest)", 2 * self.length,
+                            self.length, 2 * self.sphere_radius, self.bond) + f"""create_tbbm_bonds single 1 2 bond_radius {self.bond_radius:.17g}
 group       held id 1
 group       pulled id 2
 fix         hold held move linear 0 0 0
@@ -276,21 +282,8 @@ class PullOff:
         return int(math.ceil(self.max_displacement / (self.speed * self.dt)))
 
     def render(self) -> str:
-        box = 10 * self.radius
-        return f"""# tbbm doublet pull-off (rendered by tbbm.scenarios.PullOff)
-units       si
-atom_style  sphere
-atom_modify map array
-comm_modify vel yes
-newton      on
-region      box block {-box:.17g} {box:.17g} {-box:.17g} {box:.17g} {-box:.17g} {box:.17g}
-create_box  1 box
-create_atoms 1 single 0 0 0 units box
-create_atoms 1 single {2 * self.radius:.17g} 0 0 units box
-set         type 1 diameter {2 * self.radius:.17g} density 2650
-pair_style  tbbm contacts no
-pair_coeff  * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 {self.bond.keywords()}
-create_tbbm_bonds all multiplier {self.bond.multiplier:.17g}
+        return _two_spheres("tbbm doublet pull-off (rendered by tbbm.scenarios.PullOff)", 10 * self.radius,
+                            2 * self.radius, 2 * self.radius, self.bond) + f"""create_tbbm_bonds all multiplier {self.bond.multiplier:.17g}
 group       pulled id 2
 fix         pull pulled move linear {self.speed:.17g} 0 0
 compute     bonds all tbbm/bonds
