@@ -162,3 +162,22 @@ def test_frames_are_in_simulation_coordinates(quick_run):
     data = lammps_data.read_data(quick_run.path / "agglomerate.data")
     _, x, _ = next(quick_run.frames(("damage",)))
     np.testing.assert_allclose(x, data.positions, rtol=0, atol=1e-8)
+
+
+def test_fracture_zone_of_a_known_cone():
+    """Damaged particles filling a cone of height 10 mm and base radius 5 mm on z = 0 (undamaged
+    ones above it): the zone reports the damaged count and mean, the height and base radius as
+    percentiles (98th of z: 1 - 0.02^(1/3) = 0.73 of the height for a cone's volume; 95th of the
+    base radius: sqrt(0.95) of it, uniform in the disc), within the sampling error of 40,000
+    points."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform([-8e-3, -8e-3, 0], [8e-3, 8e-3, 16e-3], size=(40000, 3))
+    r = np.hypot(x[:, 0], x[:, 1])
+    inside = r <= 5e-3 * (1 - x[:, 2] / 10e-3)
+    damage = np.where(inside, 0.6, 0.0)
+    z = analysis.FractureZone.of(x, damage, layer=0.3e-3)
+    assert z.count == inside.sum() and z.mean_damage == pytest.approx(0.6)
+    assert z.height == pytest.approx((1 - 0.02 ** (1 / 3)) * 10e-3, rel=0.03)
+    assert z.base_radius == pytest.approx(0.95 ** 0.5 * 5e-3, rel=0.03)
+    assert z.half_angle == pytest.approx(np.degrees(np.arctan2(z.base_radius, z.height)))
+    assert analysis.FractureZone.of(x, np.zeros(len(x))).count == 0

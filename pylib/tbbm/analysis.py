@@ -97,6 +97,34 @@ def force_rose(n: np.ndarray, force: np.ndarray, bins: int = 18) -> tuple[np.nda
 
 
 @dataclass
+class FractureZone:
+    """The damaged region (particles with damage >= threshold; the paper shows those below 0.1
+    faded), described as a cone standing on the plane z = 0 (Fig 12)."""
+
+    count: int
+    mean_damage: float
+    height: float          # top of the zone above the plane (98th percentile of z), m
+    base_radius: float     # horizontal reach of its lowest layer from its axis (95th percentile), m
+    half_angle: float      # atan(base_radius / height), degrees
+
+    @classmethod
+    def of(cls, x: np.ndarray, damage: np.ndarray, threshold: float = 0.1, layer: float | None = None
+           ) -> "FractureZone":
+        sel = damage >= threshold
+        if not sel.any():
+            return cls(0, 0.0, 0.0, 0.0, 0.0)
+        p, d = x[sel], damage[sel]
+        # percentiles, not extremes: scattered debris (fully damaged, flying off) must not set them
+        axis = np.median(p[:, :2], axis=0)
+        height = float(np.percentile(p[:, 2], 98))
+        layer = layer if layer is not None else 0.1 * height
+        base = p[p[:, 2] <= p[:, 2].min() + layer]
+        base_radius = float(np.percentile(np.linalg.norm(base[:, :2] - axis, axis=1), 95))
+        angle = float(np.degrees(np.arctan2(base_radius, height))) if height > 0 else 90.0
+        return cls(int(sel.sum()), float(d.mean()), height, base_radius, angle)
+
+
+@dataclass
 class BondTable:
     """The bond state of a `write_tbbm_bonds` file (one row per bond ever made)."""
 
@@ -250,6 +278,11 @@ class Run:
         res = {k: np.array(v) for k, v in out.items()}
         res["displacement"] = res["z_com"][0] - res["z_com"]
         return res
+
+    def fracture_zone(self, threshold: float = 0.1) -> FractureZone:
+        """The fracture zone of the last atom-dump frame."""
+        *_, (_, x, c) = self.frames(("damage",))
+        return FractureZone.of(x, c["damage"], threshold)
 
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
         """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""

@@ -180,6 +180,12 @@ def headline(run: Run) -> list[tuple[str, str]]:
         ("t10 (mass fraction below 1/10 of the parent size)", f"{fr.t10():.4f}"),
         ("kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
     ]
+    z = run.fracture_zone()
+    rows += [
+        ("fracture zone (damage >= 0.1): particles, mean damage", f"{z.count}, {z.mean_damage:.3f}"),
+        ("fracture zone: height / base radius / cone half-angle",
+         f"{z.height * 1e3:.2f} mm / {z.base_radius * 1e3:.2f} mm / {z.half_angle:.1f} deg"),
+    ]
     return rows
 
 
