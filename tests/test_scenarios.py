@@ -164,3 +164,29 @@ def test_pull_off_scenario(tmp_path):
     b = breaks(tmp_path / "breaks.dump")
     assert len(b) == 1 and b.mode[0] == 1
     assert b.sigma_t[0] * math.pi * (0.45 * 0.75e-3) ** 2 == pytest.approx(8.2305, rel=1e-4)
+
+
+def test_repeated_impacts(tmp_path):
+    """impacts = 2: two runs, the second relaunched from `gap` above the plane; the second impact
+    breaks more bonds (fatigue outlook of the paper)."""
+    from tbbm.analysis import Run, thermo
+    from tbbm.run import run_impact
+
+    p = pk.pack(pk.PackingParams(n_particles=300, porosity=0.46, seed=2))
+    s = ImpactScenario(duration=0.1e-3, dump_every=0.02e-3, bond_dump_every=0.1e-3, impacts=2)
+    run_impact(s, p, tmp_path / "r", progress=False)
+    r = Run.open(tmp_path / "r")
+    log = (r.path / "log.lammps").read_text()
+    assert log.count("Loop time") == 2 and "tbbm impact 2 of 2" in log
+    th = thermo(r.path / "log.lammps")
+    broken = th["c_bonds[2]"] + th["c_bonds[3]"]
+    n = s.steps(r.dt)
+    first = broken[th["Step"] <= n].max()
+    assert first > 0 and broken[-1] > first
+    # at the relaunch every particle moves at -4 m/s again: the second run's setup row (step n)
+    # has the initial translational kinetic energy
+    k = int(np.argmax(th["Step"] > n))
+    assert th["Step"][k - 1] == n
+    assert th["KinEng"][k - 1] == pytest.approx(th["KinEng"][0], rel=1e-9)
+    with pytest.raises(ValueError, match="impacts must be an integer >= 1"):
+        ImpactScenario(impacts=0)

@@ -106,6 +106,7 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--angle", type=float, default=0.0, help="angle from the plane's normal, degrees [0, 90)")
     p.add_argument("--duration", type=float, default=None, help="simulated time after first contact, s")
     p.add_argument("--seed", type=int, default=12345, help="packing and bond-strength seed (> 0)")
+    p.add_argument("--impacts", type=int, default=1, help="repeated impacts, each relaunched from the gap (>= 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
 
@@ -129,7 +130,7 @@ def _impact(args: argparse.Namespace) -> int:
                   else pk.PackingParams(seed=args.seed))
         duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
         scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
-                                  bonds=BondParams(seed=args.seed),
+                                  bonds=BondParams(seed=args.seed), impacts=args.impacts,
                                   dump_every=0.02e-3 if args.quick else 0.1e-3,
                                   bond_dump_every=0.06e-3 if args.quick else 0.5e-3)
     except ValueError as exc:

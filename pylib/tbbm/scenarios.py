@@ -125,7 +125,10 @@ class ImpactScenario:
 
     ``angle`` is the impact angle from the plane's normal (0 = normal impact).  Time
     zero is first contact: the agglomerate starts ``gap`` above the plane, so the run
-    lasts gap / v_n + ``duration``.
+    lasts gap / v_n + ``duration``.  With ``impacts`` > 1 the run repeats: every particle
+    (fragments and debris too) is lifted so that the lowest is ``gap`` above the plane and
+    launched again, keeping spins and bond damage (the paper's fatigue outlook); times in the
+    analysis stay relative to the first contact.
     """
 
     velocity: float = 4.0
@@ -141,8 +144,11 @@ class ImpactScenario:
     dump_every: float = 0.1e-3      # simulated seconds between atom dumps
     bond_dump_every: float = 0.5e-3    # between per-bond dumps (force rose); rounded to atom dumps
     thermo_every: int = 200
+    impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.impacts, int) and self.impacts >= 1):
+            raise ValueError(f"ImpactScenario: impacts must be an integer >= 1, got {self.impacts}")
         if not self.velocity > 0:
             raise ValueError(f"ImpactScenario: velocity must be > 0 m/s, got {self.velocity}")
         if not 0 <= self.angle < 90:
@@ -223,8 +229,27 @@ compute bl all tbbm/bond/local
 dump bnd all local {dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))} bonds.dump c_bl[*]
 dump_modify bnd format float %.10g
 
-run {self.steps(dt)}
-write_tbbm_bonds final.bonds
+{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
+"""
+
+    def _runs(self, dt: float, vt: float, vn: float) -> str:
+        """One run per impact; before each later one, every particle is lifted so that the lowest
+        is `gap` above the plane and launched again (spins and bond state kept)."""
+        n = self.steps(dt)
+        if self.impacts == 1:
+            return f"run {n}\n"
+        return f"""variable zr atom z-radius
+compute zlow all reduce min v_zr
+variable impact loop {self.impacts}
+label next_impact
+print "tbbm impact ${{impact}} of {self.impacts}"
+run {n}
+if "${{impact}} < {self.impacts}" then &
+  "variable lift equal {self.gap:.17g}-c_zlow" &
+  "displace_atoms all move 0 0 $(v_lift) units box" &
+  "velocity all set {vt:.17g} 0 {-vn:.17g}"
+next impact
+jump SELF next_impact
 """
 
 
