@@ -89,7 +89,7 @@ def test_report(quick_run):
     assert f"| bonds created | {len(b.id_a)} |" in text
     assert "damage ratio (broken / created)" in text
     for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png", "force_rose.png",
-                "fragments.png"):
+                "fragments.png", "bond_network.png"):
         data = (rep.parent / png).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
     proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],

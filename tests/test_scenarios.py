@@ -109,7 +109,8 @@ def test_pack_cli_and_mdanalysis(tmp_path):
     out = tmp_path / "a.data"
     proc = run_cli("pack", str(out), "--n", "300", "--porosity", "0.46", "--seed", "3", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert "bonds at multiplier 1.2" in proc.stdout
+    assert "bonds at contact-radius multiplier 1.2" in proc.stdout
+    assert "porosity: 0.46" in proc.stdout and "diameters: mean" in proc.stdout
     ours = lammps_data.read_data(out)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

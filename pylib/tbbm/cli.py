@@ -89,11 +89,9 @@ def _pack(args: argparse.Namespace) -> int:
     except (ValueError, RuntimeError) as exc:
         print(f"tbbm pack: {exc}", file=sys.stderr)
         return 1
-    nb, per = pk.coordination(packing, args.multiplier)
     lammps_data.write_data(args.out, packing, density=args.density, box_margin=1e-3)
-    print(packing.summary())
-    print(f"bonds at multiplier {args.multiplier}: {nb} ({per:.2f} per particle); "
-          f"{_time.time() - t0:.1f} s; written to {args.out}")
+    print(pk.report(packing, args.multiplier))
+    print(f"written to {args.out} ({_time.time() - t0:.1f} s in all)")
     return 0
 
 

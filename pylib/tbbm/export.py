@@ -53,6 +53,48 @@ def damage_snapshots(run: Run, path: Path, times_ms: tuple[float, ...] | None = 
     return path
 
 
+def bond_network(run: Run, path: Path, slab: float | None = None) -> Path:
+    """Figs 15-16: (left) the bond network of a central slab in the initial geometry, intact bonds
+    blue, broken ones red; (right) every failure at its bond's midpoint, front view, coloured by
+    the time it broke."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+    from matplotlib.collections import LineCollection  # noqa: PLC0415
+
+    from . import lammps_data  # noqa: PLC0415
+
+    data = lammps_data.read_data(run.path / "agglomerate.data")
+    x = data.positions
+    index = {int(i): k for k, i in enumerate(data.ids)}
+    b = run.final_bonds()
+    ia = np.array([index[int(i)] for i in b.id_a], dtype=int)
+    ib = np.array([index[int(i)] for i in b.id_b], dtype=int)
+    yc = x[:, 1].mean()
+    slab = slab if slab is not None else 2.0 * float(np.mean(data.radii))
+    sel = (np.abs(x[ia, 1] - yc) < slab / 2) & (np.abs(x[ib, 1] - yc) < slab / 2)
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4.4), constrained_layout=True)
+    for broken, colour, lw in ((False, "tab:blue", 0.6), (True, "tab:red", 1.2)):
+        m = sel & ((b.state != 0) == broken)
+        seg = np.stack([x[ia[m]][:, [0, 2]], x[ib[m]][:, [0, 2]]], axis=1) * 1e3
+        ax[0].add_collection(LineCollection(seg, colors=colour, linewidths=lw,
+                                            label=f"{'broken' if broken else 'intact'} ({m.sum()})"))
+    ax[0].autoscale_view()
+    ax[0].set_aspect("equal")
+    ax[0].set(xlabel="x (mm)", ylabel="z (mm)", title="bond network, central slab (Fig 15)")
+    ax[0].legend(loc="upper right", fontsize=8)
+    brk = run.breaks()
+    if len(brk):
+        sc = ax[1].scatter(brk.x * 1e3, brk.z * 1e3, c=(brk.time - run.t0) * 1e3, s=4, cmap="viridis")
+        fig.colorbar(sc, ax=ax[1], label="break time after contact (ms)")
+    ax[1].set_aspect("equal")
+    ax[1].set(xlabel="x (mm)", ylabel="z (mm)", title=f"{len(brk)} failures at their midpoints (Fig 16)")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def write_vtk(run: Run, outdir: Path) -> tuple[Path, Path]:
     """`particles.vtk` (points with radius and damage of the last dump frame) and `bonds.vtk`
     (lines between bonded particles of the data file's positions, with state 0 intact, 1-4 broken)."""

@@ -591,3 +591,21 @@ def coordination(packing: Packing, multiplier: float = 1.2) -> tuple[int, float]
     coordination number 2 n_bonds / N (the paper's 8.5 for 17,414 bonds)."""
     nb = int(bond_pairs(packing, multiplier).shape[0])
     return nb, 2.0 * nb / packing.n
+
+
+def report(packing: Packing, multiplier: float = 1.2) -> str:
+    """A few lines on a packing: count, porosity (bulk and away from the mould wall), the size
+    distribution, overlaps and the coordination at the contact-radius multiplier."""
+    d = packing.diameters
+    nb, per = coordination(packing, multiplier)
+    core = packing.info.get("core_porosity", float("nan"))
+    return "\n".join([
+        f"particles: {packing.n}; mould diameter {packing.mould_diameter * 1e3:.3f} mm",
+        f"porosity: {packing.porosity:.4f} (bulk), {core:.4f} (more than 2 mean diameters from the wall)",
+        f"diameters: mean {d.mean() * 1e3:.4f} mm, sd {d.std() * 1e3:.4f} mm, "
+        f"min {d.min() * 1e3:.4f} mm, max {d.max() * 1e3:.4f} mm",
+        f"overlaps: max {packing.max_overlap / packing.params.d_mean:.2e}, "
+        f"mean {packing.mean_overlap / packing.params.d_mean:.2e} mean diameters",
+        f"bonds at contact-radius multiplier {multiplier}: {nb} ({per:.2f} per particle)",
+        f"method: {packing.method}; {packing.elapsed_s:.2f} s",
+    ])

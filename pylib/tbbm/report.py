@@ -69,9 +69,10 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     made["fields"] = fields_figure(run, outdir / "fields.png")
     made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png")
     made["fragments"] = fragment_figure(run, outdir / "fragments.png")
-    from .export import damage_snapshots, write_vtk  # noqa: PLC0415
+    from .export import bond_network, damage_snapshots, write_vtk  # noqa: PLC0415
 
     made["snapshots"] = damage_snapshots(run, outdir / "snapshots.png")
+    made["bond_network"] = bond_network(run, outdir / "bond_network.png")
     write_vtk(run, outdir)
     return made
 
