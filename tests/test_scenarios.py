@@ -191,3 +191,16 @@ def test_repeated_impacts(tmp_path):
     assert th["KinEng"][k - 1] == pytest.approx(th["KinEng"][0], rel=1e-9)
     with pytest.raises(ValueError, match="impacts must be an integer >= 1"):
         ImpactScenario(impacts=0)
+
+
+@pytest.mark.parametrize("beam", ["timoshenko", "euler"])
+def test_cantilever_scenario(tmp_path, beam):
+    """Verification case 8b as a rendered scenario: the tip deflection per load equals theory to 1e-4
+    (N = 10: 2.763250e-2 m/N Timoshenko, 2.759990e-2 Euler-Bernoulli)."""
+    from tbbm.analysis import thermo
+    from tbbm.scenarios import CantileverScenario
+
+    s = CantileverScenario(n=10, beam=beam)
+    assert s.expected() == pytest.approx(2.763250e-2 if beam == "timoshenko" else 2.759990e-2, rel=1e-6)
+    th = thermo(run_input(s.render(), tmp_path))
+    assert th["v_deflection"][-1] == pytest.approx(s.expected(), rel=1e-4)

@@ -323,3 +323,68 @@ dump        brk all local {self.thermo_every} breaks.dump c_br[*]
 dump_modify brk format float %.17g
 run         {self.steps()}
 """
+
+
+@dataclass
+class CantileverScenario:
+    """Beam verification case 8b: `n` touching spheres of radius `radius` bonded in a row along
+    x, sphere 1 clamped, a tip load along y sized for a deflection of 1e-4 of the length; relaxed
+    with damping critical for the lowest mode.  `expected()` is Timoshenko (or Euler-Bernoulli)
+    theory, v = P l^3 / 3EI + P l / (kappa G A) with kappa = 9/10."""
+
+    n: int = 10
+    radius: float = 1e-3
+    lam: float = 0.45
+    beam: str = "timoshenko"
+    bond: BondParams = field(default_factory=lambda: BondParams(cov=0.0, sigma_c=1e12, sigma_t=1e12,
+                                                                  sigma_s=1e12))
+    dt: float = 5e-7
+    decay: float = 18.0     # run for decay / omega_1
+
+    def __post_init__(self) -> None:
+        if self.n < 1:
+            raise ValueError(f"CantileverScenario: n must be >= 1, got {self.n}")
+        if self.beam not in ("timoshenko", "euler"):
+            raise ValueError(f"CantileverScenario: beam must be timoshenko or euler, got {self.beam!r}")
+        self.bond = dataclasses.replace(self.bond, lam=self.lam)
+
+    def expected(self) -> float:
+        """Tip deflection per unit load, m/N."""
+        rb = self.lam * self.radius
+        E, nu = self.bond.E, self.bond.nu
+        EI = E * math.pi * rb ** 4 / 4
+        kGA = 0.9 * E / (2 * (1 + nu)) * math.pi * rb ** 2
+        ell = 2 * self.radius * self.n
+        return ell ** 3 / (3 * EI) + (ell / kGA if self.beam == "timoshenko" else 0.0)
+
+    def load(self) -> float:
+        return 1e-4 * 2 * self.radius * self.n / self.expected()
+
+    def render(self) -> str:
+        mass = 2650 * 4 / 3 * math.pi * self.radius ** 3
+        omega1 = math.sqrt(1 / (self.expected() * mass * (1 + 0.24 * (self.n - 1))))
+        steps = int(math.ceil(self.decay / (omega1 * self.dt)))
+        d = 2 * self.radius
+        atoms = "\n".join(f"create_atoms 1 single {d * i:.17g} 0 0 units box" for i in range(self.n + 1))
+        tip = self.n + 1
+        return f"""# tbbm cantilever verification (rendered by tbbm.scenarios.CantileverScenario)
+{HEADER}region      box block -0.1 0.1 -0.1 0.1 -0.1 0.1
+create_box  1 box
+{atoms}
+set         type 1 diameter {d:.17g} density 2650
+pair_style  tbbm contacts no beam {self.beam}
+pair_coeff  * * {glass().keywords()} {self.bond.keywords()}
+create_tbbm_bonds all multiplier 1.2
+group       tip id {tip}
+group       free id 2:{tip}
+fix         load tip addforce 0 {self.load():.17g} 0
+fix         integ free nve/sphere
+fix         damp free viscous {2 * mass * omega1:.17g}
+fix         dampw free viscous/sphere {2 * 0.4 * mass * self.radius ** 2 * omega1:.17g}
+variable    deflection equal y[{tip}]/{self.load():.17g}
+timestep    {self.dt:.17g}
+thermo_style custom step v_deflection
+thermo_modify format float %.12g
+thermo      {steps}
+run         {steps}
+"""
