@@ -128,16 +128,10 @@ void FixTBBMWall::init()
   const int n = atom->ntypes;
   law.assign(n + 1, ContactLaw());
   for (int t = 1; t <= n; t++) {
-    ContactLaw &l = law[t];
     const double E = pair->type_young(t), nu = pair->type_poisson(t);
     if (!(E > 0.0)) error->all(FLERR, "fix tbbm/wall: atom type {} has no material in pair_style tbbm", t);
-    l.Estar = effective_young(E, nu, wall_E, wall_nu);
-    l.Gstar = effective_shear(E, nu, wall_E, wall_nu);
-    l.beta = restitution_beta(restitution);
-    l.mu_s = mu_s;
-    l.mu_r = mu_r;
-    l.rolling = pair->rolling_enabled();
-    l.clamp = pair->clamp_enabled();
+    law[t] = contact_law(E, nu, wall_E, wall_nu, restitution, mu_s, mu_r, pair->rolling_enabled(),
+                         pair->clamp_enabled());
   }
 }
 

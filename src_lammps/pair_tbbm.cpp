@@ -514,14 +514,10 @@ double PairTBBM::init_one(int i, int j)
       error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
                  t, t, t);
 
-  ContactLaw &l = law[i * (atom->ntypes + 1) + j];
-  l.Estar = effective_young(young[i], poisson[i], young[j], poisson[j]);
-  l.Gstar = effective_shear(young[i], poisson[i], young[j], poisson[j]);
-  l.beta = restitution_beta(restitution[i][j] > 0.0 ? restitution[i][j] : 1.0);
-  l.mu_s = mu_s[i][j];
-  l.mu_r = mu_r[i][j];
-  l.rolling = rolling;
-  l.clamp = clamp;
+  const ContactLaw l = contact_law(young[i], poisson[i], young[j], poisson[j],
+                                   restitution[i][j] > 0.0 ? restitution[i][j] : 1.0, mu_s[i][j], mu_r[i][j],
+                                   rolling, clamp);
+  law[i * (atom->ntypes + 1) + j] = l;
   law[j * (atom->ntypes + 1) + i] = l;
 
   coeffset[j][i] = coeffset[i][j];
@@ -719,7 +715,7 @@ void PairTBBM::compute_bonds(bool increment)
         }
         if (mode != INTACT) {
           *list_state[m] = mode;
-          record_break(i, j, s, mode, beam_stress(s, shear_fac));
+          record_break(i, j, s, mode);
           continue;
         }
       } else {
@@ -748,9 +744,9 @@ void PairTBBM::compute_bonds(bool increment)
 
 /* ---------------------------------------------------------------------- */
 
-void PairTBBM::record_break(int i, int j, const double *s, int mode, const BeamStress &st)
+void PairTBBM::record_break(int i, int j, const double *s, int mode)
 {
-  (void) s;
+  const BeamStress st = beam_stress(s, shear_fac);    // the stresses the bond broke at
   TBBMBreak b;
   b.step = update->ntimestep;
   b.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;

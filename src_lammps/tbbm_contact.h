@@ -38,6 +38,22 @@ struct ContactLaw {
   bool clamp = false;     // clamp F_n >= 0 (D4: off by default)
 };
 
+// The law between materials a and b (Young's modulus, Poisson's ratio) with restitution e
+// and friction coefficients; a wall is side b.
+inline ContactLaw contact_law(double Ea, double nua, double Eb, double nub, double e, double mu_s, double mu_r,
+                              bool rolling, bool clamp)
+{
+  ContactLaw l;
+  l.Estar = effective_young(Ea, nua, Eb, nub);
+  l.Gstar = effective_shear(Ea, nua, Eb, nub);
+  l.beta = restitution_beta(e);
+  l.mu_s = mu_s;
+  l.mu_r = mu_r;
+  l.rolling = rolling;
+  l.clamp = clamp;
+  return l;
+}
+
 // One side of a contact.  For a wall, side b has R = 0, w = 0 and its velocity.
 struct ContactBody {
   const double *v;    // velocity
