@@ -10,6 +10,9 @@
      11 tensile strength  12 shear strength  13 compressive strength
      14 state (0 intact, 1 tension, 2 shear, 3 compression, 4 flipped)
      15-17 bond axis x (unit vector from a to b, global components)
+     18-20 moment on the beam at end a, bond-frame components (x, y, z)
+     21-23 the same at end b
+     24 elastic energy of the bond
 ------------------------------------------------------------------------- */
 
 #include "compute_tbbm_bond_local.h"
@@ -51,6 +54,7 @@ void ComputeTBBMBondLocal::compute_local()
   pair->bond_arrays(ib, db);
   const int maxbond = pair->max_bonds();
   const double cs = pair->shear_factor();
+  const BeamOptions &opt = pair->beam_options();
   int *mask = atom->mask;
   tagint *tag = atom->tag;
 
@@ -71,15 +75,17 @@ void ComputeTBBMBondLocal::compute_local()
     if (!(mask[i] & groupbit)) continue;
     for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
       const double *s = db[i] + k * slot::NVALUES;
-      const BeamStress st = beam_stress(s, cs);
+      double ma[3], mb[3];
+      beam_moments(s, opt, ma, mb);
+      const BeamStress st = beam_stress(s, ma, mb, cs);
       double *r = rows[m++];
       r[0] = tag[i];
       r[1] = ib[i][2 * k];
       r[2] = s[slot::LPREV];
       r[3] = s[slot::N];
-      r[4] = beam_shear_force(s);
-      r[5] = std::fabs(s[slot::MA]);
-      r[6] = beam_bending_moment(s);
+      r[4] = beam_shear_force(s, ma, mb);
+      r[5] = std::fabs(ma[0]);
+      r[6] = beam_bending_moment(ma, mb);
       r[7] = st.tension;
       r[8] = st.shear;
       r[9] = st.compression;
@@ -87,7 +93,12 @@ void ComputeTBBMBondLocal::compute_local()
       r[11] = s[slot::STR_S];
       r[12] = s[slot::STR_C];
       r[13] = ib[i][2 * k + 1];
-      for (int c = 0; c < 3; c++) r[14 + c] = s[slot::X + c];
+      for (int c = 0; c < 3; c++) {
+        r[14 + c] = s[slot::X + c];
+        r[17 + c] = ma[c];
+        r[20 + c] = mb[c];
+      }
+      r[23] = beam_energy(s, opt);
     }
   }
 }

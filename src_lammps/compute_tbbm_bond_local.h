@@ -11,7 +11,7 @@ namespace LAMMPS_NS {
 
 class ComputeTBBMBondLocal : public Compute {
  public:
-  static constexpr int NCOLS = 17;
+  static constexpr int NCOLS = 24;
   ComputeTBBMBondLocal(class LAMMPS *, int, char **);
   ~ComputeTBBMBondLocal() override;
   void init() override;

@@ -69,7 +69,9 @@ void ComputeTBBMBonds::compute_vector()
       const int state = ib[i][2 * k + 1];
       if (state == INTACT) {
         const double *s = db[i] + k * slot::NVALUES;
-        const BeamStress st = beam_stress(s, cs);
+        double ma[3], mb[3];
+        beam_moments(s, pair->beam_options(), ma, mb);
+        const BeamStress st = beam_stress(s, ma, mb, cs);
         local[0] += 1.0;
         if (st.tension >= near_fraction * s[slot::STR_T]) local[4] += 1.0;
         if (st.shear >= near_fraction * s[slot::STR_S]) local[5] += 1.0;

@@ -51,6 +51,9 @@ constexpr int CONTACT_KEYS = HAVE_E | HAVE_MUS | HAVE_MUR;
 constexpr int BOND_KEYS = HAVE_BE | HAVE_BNU | HAVE_LAMBDA | HAVE_SC | HAVE_ST | HAVE_SS;
 constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
+// first value of the pair's restart section: identifies the bond-state layout
+// (end rotations, section 2b); files of the incremental law start with 0 or 1
+constexpr int RESTART_MAGIC = 0x7bb20002;
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -686,7 +689,7 @@ void PairTBBM::compute_bonds(bool increment)
         batch.off[l] = (long) (list_s[m] - db[0]);
       }
       beam_step_batch(batch, dt, beam_opt, shear_fac);
-      // write back the state that changed (LPREV .. MB); lanes to redo keep their old state
+      // write back the state that changed (LPREV .. TB); lanes to redo keep their old state
       for (int l = 0; l < n; l++)
         if (!batch.redo[l])
           for (int v = slot::LPREV; v < slot::RB; v++) list_s[start + l][v] = batch.s[v][l];
@@ -700,11 +703,14 @@ void PairTBBM::compute_bonds(bool increment)
       if (increment) {
         int mode;
         if (batch.redo[l]) {
-          if (!beam_update(s, d, omega[i], omega[j], dt, beam_opt))
+          if (!beam_update(s, d, omega[i], omega[j], dt))
             mode = BROKEN_FLIP;
-          else
-            mode = beam_failure(s, beam_stress(s, shear_fac));
-          if (mode == INTACT) beam_particle_loads(s, fa, ta, tb);
+          else {
+            double ma[3], mb[3];
+            beam_moments(s, beam_opt, ma, mb);
+            mode = beam_failure(s, beam_stress(s, ma, mb, shear_fac));
+            if (mode == INTACT) beam_particle_loads(s, ma, mb, fa, ta, tb);
+          }
         } else {
           mode = batch.mode[l];
           for (int c = 0; c < 3; c++) {
@@ -726,7 +732,9 @@ void PairTBBM::compute_bonds(bool increment)
           s[slot::LPREV] = L;
           s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
         }
-        beam_particle_loads(s, fa, ta, tb);
+        double ma[3], mb[3];
+        beam_moments(s, beam_opt, ma, mb);
+        beam_particle_loads(s, ma, mb, fa, ta, tb);
       }
 
       for (int c = 0; c < 3; c++) {
@@ -736,7 +744,7 @@ void PairTBBM::compute_bonds(bool increment)
         torque[j][c] += tb[c];
       }
       if (evflag)
-        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
+        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
                      -d[1], -d[2]);
     }
   }
@@ -746,7 +754,9 @@ void PairTBBM::compute_bonds(bool increment)
 
 void PairTBBM::record_break(int i, int j, const double *s, int mode)
 {
-  const BeamStress st = beam_stress(s, shear_fac);    // the stresses the bond broke at
+  double ma[3], mb[3];
+  beam_moments(s, beam_opt, ma, mb);
+  const BeamStress st = beam_stress(s, ma, mb, shear_fac);    // the stresses the bond broke at
   TBBMBreak b;
   b.step = update->ntimestep;
   b.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
@@ -871,6 +881,7 @@ void PairTBBM::compute_contacts(bool increment)
 
 void PairTBBM::write_restart(FILE *fp)
 {
+  fwrite(&RESTART_MAGIC, sizeof(int), 1, fp);
   int iset[8] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp, maxbond, maxcontact};
   fwrite(iset, sizeof(int), 8, fp);
   fwrite(&dt_check, sizeof(int), 1, fp);
@@ -894,7 +905,14 @@ void PairTBBM::read_restart(FILE *fp)
 {
   if (!allocated) allocate();
   const int me = comm->me;
-  int iset[8];
+  int iset[8], magic = 0;
+  if (me == 0) utils::sfread(FLERR, &magic, sizeof(int), 1, fp, nullptr, error);
+  MPI_Bcast(&magic, 1, MPI_INT, 0, world);
+  if (magic != RESTART_MAGIC)
+    error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.1, before the energy-consistent "
+                      "bond law; its per-bond state (end moments) cannot be read as end rotations. Regenerate "
+                      "it by rerunning the input that wrote it with this version (or start from the data file "
+                      "and create_tbbm_bonds)");
   if (me == 0) {
     utils::sfread(FLERR, iset, sizeof(int), 8, fp, nullptr, error);
     utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);

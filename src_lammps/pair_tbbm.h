@@ -50,6 +50,7 @@ class PairTBBM : public Pair {
   int max_bonds() const { return maxbond; }
   int max_contacts() const { return maxcontact; }
   double shear_factor() const { return shear_fac; }
+  const tbbm::BeamOptions &beam_options() const { return beam_opt; }
   // per-atom bond slots: ibond[i][2k] partner tag (0 = empty), ibond[i][2k+1] state;
   // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
   void bond_arrays(int **&ibond, double **&dbond);

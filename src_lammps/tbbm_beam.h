@@ -1,14 +1,19 @@
-// Timoshenko beam bond kernel (tbbm-model.md sections 1-5): stiffness, objective
-// frame update ("Option B"), incremental end moments in chord form, loads on the
+// Timoshenko beam bond kernel (tbbm-model.md sections 1-5 and 2b): stiffness,
+// objective frame update ("Option B" frame), total deformational rotations of
+// both ends, the hyperelastic end moments derived from them, loads on the
 // particles, failure stresses and elastic energy.  Pure functions on a flat
 // array of doubles per bond; no LAMMPS types.
 //
 // Conventions: a is the lower tag; d = r_b - r_a (minimum image); moments and the
-// axial force are loads ON THE BEAM, stored as components in the co-rotating
-// frame (x, y, z = x cross y); the particles receive the negatives.
+// axial force are loads ON THE BEAM, in components of the co-rotating frame
+// (x, y, z = x cross y); the particles receive the negatives.  The state holds
+// each end's rotation relative to the frame as a rotation vector (frame
+// components); the moments are a function of it, so the bond stores energy
+// instead of pumping it (section 2b).
 #ifndef TBBM_BEAM_H
 #define TBBM_BEAM_H
 
+#include "tbbm_rotation.h"
 #include "tbbm_vec.h"
 
 #include <cmath>
@@ -23,8 +28,8 @@ namespace slot {
     X = 2,         // frame axis x (3)
     Y = 5,         // frame axis y (3)
     N = 8,         // member (axial) force, tension positive
-    MA = 9,        // moment on the beam at end a, local components (3)
-    MB = 12,       // moment on the beam at end b, local components (3)
+    TA = 9,        // total deformational rotation of end a, rotation vector, frame components (3)
+    TB = 12,       // the same for end b (3)
     RB = 15,       // bond radius
     KA = 16,       // E A / L0
     KT = 17,       // G J / L0
@@ -84,7 +89,7 @@ inline void beam_init(double *s, const double *d, double RB, const BeamStiffness
   scale3(1.0 / L, d, s + slot::X);
   beam_initial_y(s + slot::X, s + slot::Y);
   s[slot::N] = 0.0;
-  for (int c = 0; c < 3; c++) s[slot::MA + c] = s[slot::MB + c] = 0.0;
+  for (int c = 0; c < 3; c++) s[slot::TA + c] = s[slot::TB + c] = 0.0;
   s[slot::RB] = RB;
   s[slot::KA] = k.ka;
   s[slot::KT] = k.kt;
@@ -103,14 +108,11 @@ struct BeamOptions {
   bool twisting = true;    // false: no twisting moment
 };
 
-// One incremental step (section 2 and the chord form of section 3).
+// One step of the frame and of both ends' total rotations (sections 2 and 2b).
 // d: current r_b - r_a; wa, wb: half-step angular velocities; dt: time step.
 // Returns false when the axis turned by more than 90 degrees in one step
 // (the bond flipped): the caller must break the bond.
-// Written for speed: in the usual small-rotation regime it needs two square
-// roots and one division, no trigonometry.
-inline bool beam_update(double *s, const double *d, const double *wa, const double *wb, double dt,
-                        const BeamOptions &opt)
+inline bool beam_update(double *s, const double *d, const double *wa, const double *wb, double dt)
 {
   const double L = std::sqrt(dot3(d, d));
   if (!(L > 0.0)) return false;    // coincident centres (or NaN): treated as a flip
@@ -159,47 +161,74 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   double z[3];
   cross3(x, y, z);
 
-  // 4. deformational rotations of both ends, resolved in the new frame (Option B;
-  //    resolving them in the mid-step frame was tried: it helps fast-tumbling
-  //    clusters but makes the energy of a vibrating pair grow faster)
-  double pa[3], pb[3];
-  for (int c = 0; c < 3; c++) {
-    const double h = 0.5 * (wa[c] - wb[c]) * dt;
-    pa[c] = h - tc[c];
-    pb[c] = -h - tc[c];
+  // 2b.1 D_e <- F_new^T Rot(w_e dt) F_old D_e = Rot(w_e'') Rot(-spin'') Rot(-theta_c'') D_e,
+  //      '' = components in the new frame, composed exactly as quaternions
+  auto local = [&](const double *v, double sc, double *out) {
+    out[0] = sc * dot3(v, x);
+    out[1] = sc * dot3(v, y);
+    out[2] = sc * dot3(v, z);
+  };
+  double v[3], qs[4], qc[4], frame_q[4];
+  local(spin, -1.0, v);
+  quat_exp(v, qs);
+  local(tc, -1.0, v);
+  quat_exp(v, qc);
+  quat_mul(qs, qc, frame_q);
+  const double *w_end[2] = {wa, wb};
+  for (int e = 0; e < 2; e++) {
+    double *theta = s + (e ? slot::TB : slot::TA);
+    double qw[4], qd[4], q1[4], q2[4];
+    local(w_end[e], dt, v);
+    quat_exp(v, qw);
+    quat_exp(theta, qd);
+    quat_mul(frame_q, qd, q1);
+    quat_mul(qw, q1, q2);
+    quat_log(q2, theta);
   }
 
   s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
-  if (opt.twisting) {
-    const double dmt = s[slot::KT] * (dot3(pa, x) - dot3(pb, x));
-    s[slot::MA] += dmt;
-    s[slot::MB] -= dmt;
-  }
-  if (opt.bending) {
-    const double pa_y = dot3(pa, y), pa_z = dot3(pa, z);
-    const double pb_y = dot3(pb, y), pb_z = dot3(pb, z);
-    const double k4 = s[slot::K4], k2 = s[slot::K2];
-    s[slot::MA + 1] += k4 * pa_y + k2 * pb_y;
-    s[slot::MA + 2] += k4 * pa_z + k2 * pb_z;
-    s[slot::MB + 1] += k2 * pa_y + k4 * pb_y;
-    s[slot::MB + 2] += k2 * pa_z + k4 * pb_z;
-  }
   s[slot::LPREV] = L;
   copy3(x, s + slot::X);
   copy3(y, s + slot::Y);
   return true;
 }
 
+// End moments on the beam, frame components, from the stored rotations
+// (section 2b steps 3-5): g = K theta (chord-form blocks), the transposed inverse
+// left Jacobian of each end, and the axial mean removed so that the net torque
+// vanishes.
+inline void beam_moments(const double *s, const BeamOptions &opt, double *ma, double *mb)
+{
+  const double *ta = s + slot::TA, *tb = s + slot::TB;
+  double ga[3] = {0.0, 0.0, 0.0}, gb[3] = {0.0, 0.0, 0.0};
+  if (opt.twisting) {
+    ga[0] = s[slot::KT] * (ta[0] - tb[0]);
+    gb[0] = -ga[0];
+  }
+  if (opt.bending) {
+    const double k4 = s[slot::K4], k2 = s[slot::K2];
+    for (int c = 1; c < 3; c++) {
+      ga[c] = k4 * ta[c] + k2 * tb[c];
+      gb[c] = k2 * ta[c] + k4 * tb[c];
+    }
+  }
+  inv_left_jacobian_t(ta, jacobian_f(dot3(ta, ta)), ga, ma);
+  inv_left_jacobian_t(tb, jacobian_f(dot3(tb, tb)), gb, mb);
+  const double mean = 0.5 * (ma[0] + mb[0]);
+  ma[0] -= mean;
+  mb[0] -= mean;
+}
+
 // Loads the bond applies to the particles, in global components (section 4, D3):
-// f_a (f_b = -f_a), torques ta and tb.  Uses the state left by beam_update.
-inline void beam_particle_loads(const double *s, double *fa, double *ta, double *tb)
+// f_a (f_b = -f_a), torques ta and tb.  Uses the frame and length left by
+// beam_update and the end moments of beam_moments.
+inline void beam_particle_loads(const double *s, const double *ma, const double *mb, double *fa, double *ta,
+                                double *tb)
 {
   const double *x = s + slot::X;
   const double *y = s + slot::Y;
   double z[3];
   cross3(x, y, z);
-  const double *ma = s + slot::MA;
-  const double *mb = s + slot::MB;
   const double invL = 1.0 / s[slot::LPREV];
   // load on the beam at a: F_a = -N x + (M_a + M_b) x x / L, local (-N, Sz/L, -Sy/L)
   const double fay = (ma[2] + mb[2]) * invL;
@@ -213,18 +242,18 @@ inline void beam_particle_loads(const double *s, double *fa, double *ta, double 
 }
 
 // Magnitude of the shear force |F_perp| from moment equilibrium at the current length.
-inline double beam_shear_force(const double *s)
+inline double beam_shear_force(const double *s, const double *ma, const double *mb)
 {
-  const double sy = s[slot::MA + 1] + s[slot::MB + 1];
-  const double sz = s[slot::MA + 2] + s[slot::MB + 2];
+  const double sy = ma[1] + mb[1];
+  const double sz = ma[2] + mb[2];
   return std::sqrt(sy * sy + sz * sz) / s[slot::LPREV];
 }
 
 // Larger bending moment magnitude of the two ends.
-inline double beam_bending_moment(const double *s)
+inline double beam_bending_moment(const double *ma, const double *mb)
 {
-  const double ma2 = s[slot::MA + 1] * s[slot::MA + 1] + s[slot::MA + 2] * s[slot::MA + 2];
-  const double mb2 = s[slot::MB + 1] * s[slot::MB + 1] + s[slot::MB + 2] * s[slot::MB + 2];
+  const double ma2 = ma[1] * ma[1] + ma[2] * ma[2];
+  const double mb2 = mb[1] * mb[1] + mb[2] * mb[2];
   return std::sqrt(ma2 > mb2 ? ma2 : mb2);
 }
 
@@ -233,14 +262,14 @@ struct BeamStress {
 };
 
 // Maximum stresses of section 5 (eqs 25-27 with the member force N; cs = shear factor).
-inline BeamStress beam_stress(const double *s, double cs)
+inline BeamStress beam_stress(const double *s, const double *ma, const double *mb, double cs)
 {
-  const double bend = s[slot::RB_I] * beam_bending_moment(s);
+  const double bend = s[slot::RB_I] * beam_bending_moment(ma, mb);
   const double axial = s[slot::N] * s[slot::INV_A];
   BeamStress st;
   st.tension = axial + bend > 0.0 ? axial + bend : 0.0;
   st.compression = bend - axial > 0.0 ? bend - axial : 0.0;
-  st.shear = 0.5 * std::fabs(s[slot::MA]) * s[slot::RB_I] + cs * beam_shear_force(s) * s[slot::INV_A];
+  st.shear = 0.5 * std::fabs(ma[0]) * s[slot::RB_I] + cs * beam_shear_force(s, ma, mb) * s[slot::INV_A];
   return st;
 }
 
@@ -258,20 +287,18 @@ inline int beam_failure(const double *s, const BeamStress &st)
   return BROKEN_COMPRESSION;
 }
 
-// Elastic energy stored in the bond (section 8g), from the stored loads.
-inline double beam_energy(const double *s)
+// Elastic energy stored in the bond, U = N^2 / 2 k_a + theta^T K theta / 2 (section 2b).
+inline double beam_energy(const double *s, const BeamOptions &opt)
 {
-  double u = 0.0;
-  if (s[slot::KA] > 0.0) u += 0.5 * s[slot::N] * s[slot::N] / s[slot::KA];
-  if (s[slot::KT] > 0.0) u += 0.5 * s[slot::MA] * s[slot::MA] / s[slot::KT];
-  const double k4 = s[slot::K4], k2 = s[slot::K2];
-  const double det = k4 * k4 - k2 * k2;
-  if (det > 0.0) {
-    for (int c = 1; c < 3; c++) {
-      const double a = s[slot::MA + c], b = s[slot::MB + c];
-      u += (k4 * (a * a + b * b) - 2.0 * k2 * a * b) / (2.0 * det);
-    }
+  double u = s[slot::KA] > 0.0 ? 0.5 * s[slot::N] * s[slot::N] / s[slot::KA] : 0.0;
+  const double *ta = s + slot::TA, *tb = s + slot::TB;
+  if (opt.twisting) {
+    const double twist = ta[0] - tb[0];
+    u += 0.5 * s[slot::KT] * twist * twist;
   }
+  if (opt.bending)
+    for (int c = 1; c < 3; c++)
+      u += 0.5 * s[slot::K4] * (ta[c] * ta[c] + tb[c] * tb[c]) + s[slot::K2] * ta[c] * tb[c];
   return u;
 }
 

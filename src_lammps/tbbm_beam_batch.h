@@ -1,9 +1,10 @@
 // Batched form of the beam step (tbbm_beam.h) for SIMD: BATCH bonds in
 // structure-of-arrays form, one branch-free loop over lanes that compilers
-// vectorise.  It covers the small-rotation regime (|omega dt| and the chord
-// rotation per step below 1e-4 rad, the series branches of the scalar code);
-// a lane outside it, or a flipped bond, is flagged and the caller repeats it
-// with the scalar beam_update.  Pure code; no LAMMPS types.
+// vectorise.  It covers the small-rotation regime, where the scalar code takes
+// its series branches: mean spin and chord rotation per step below 1e-4 rad,
+// each end's total rotation below 0.25 rad (tbbm_rotation.h); a lane outside
+// it, or a flipped bond, is flagged and the caller repeats it with the scalar
+// beam_update.  Pure code; no LAMMPS types.
 #ifndef TBBM_BEAM_BATCH_H
 #define TBBM_BEAM_BATCH_H
 
@@ -102,25 +103,62 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     y2 *= nrm;
     const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
 
-    // deformational rotations of both ends, resolved in the new frame
-    const double h0 = 0.5 * (wa0 - wb0) * dt;
-    const double h1 = 0.5 * (wa1 - wb1) * dt;
-    const double h2 = 0.5 * (wa2 - wb2) * dt;
-    const double pa0 = h0 - c0, pa1 = h1 - c1, pa2 = h2 - c2;
-    const double pb0 = -h0 - c0, pb1 = -h1 - c1, pb2 = -h2 - c2;
-    const double pax = pa0 * x0 + pa1 * x1c + pa2 * x2, pbx = pb0 * x0 + pb1 * x1c + pb2 * x2;
-    const double pay = pa0 * y0 + pa1 * y1 + pa2 * y2, pby = pb0 * y0 + pb1 * y1 + pb2 * y2;
-    const double paz = pa0 * z0 + pa1 * z1 + pa2 * z2, pbz = pb0 * z0 + pb1 * z1 + pb2 * z2;
+    // 2b.1: each end's total rotation D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D,
+    // '' = new-frame components, as quaternion products
+    double v[3], qs[4], qc[4], qf[4];
+    v[0] = -(p0 * x0 + p1 * x1c + p2 * x2);
+    v[1] = -(p0 * y0 + p1 * y1 + p2 * y2);
+    v[2] = -(p0 * z0 + p1 * z1 + p2 * z2);
+    quat_exp_series(v, qs);
+    v[0] = -(c0 * x0 + c1 * x1c + c2 * x2);
+    v[1] = -(c0 * y0 + c1 * y1 + c2 * y2);
+    v[2] = -(c0 * z0 + c1 * z1 + c2 * z2);
+    quat_exp_series(v, qc);
+    quat_mul(qs, qc, qf);
+    double th[2][3], m[2][3];
+    int outside = 0;
+#pragma GCC unroll 2
+    for (int e = 0; e < 2; e++) {
+      const double w0 = e ? wb0 : wa0, w1 = e ? wb1 : wa1, w2 = e ? wb2 : wa2;
+      v[0] = (w0 * x0 + w1 * x1c + w2 * x2) * dt;
+      v[1] = (w0 * y0 + w1 * y1 + w2 * y2) * dt;
+      v[2] = (w0 * z0 + w1 * z1 + w2 * z2) * dt;
+      const long o = b.off[l] + (e ? slot::TB : slot::TA);
+      const double t_old[3] = {b.base[o], b.base[o + 1], b.base[o + 2]};
+      double qw[4], qd[4], q1[4], q2[4];
+      quat_exp_series(v, qw);
+      quat_exp_series(t_old, qd);
+      quat_mul(qf, qd, q1);
+      quat_mul(qw, q1, q2);
+      quat_log_series(q2, th[e]);
+      const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
+      const double th2 = dot3(th[e], th[e]);
+      outside |= !(dot3(v, v) < ROT_SERIES_A2) | !(dot3(t_old, t_old) < ROT_SERIES_A2) | !(q2[0] > 0.0) |
+          !(s2 < ROT_SERIES_T2 * q2[0] * q2[0]) | !(th2 < ROT_SERIES_A2);
+    }
+    b.redo[l] |= outside;
 
+    // 2b.3-5: g = K theta, moments through the inverse left Jacobian, axial mean removed
+    {
+      const double kt = twist_on * b.base[b.off[l] + slot::KT];
+      const double k4 = bend_on * b.base[b.off[l] + slot::K4], k2b = bend_on * b.base[b.off[l] + slot::K2];
+      double g[2][3];
+      g[0][0] = kt * (th[0][0] - th[1][0]);
+      g[1][0] = -g[0][0];
+#pragma GCC unroll 2
+      for (int c = 1; c < 3; c++) {
+        g[0][c] = k4 * th[0][c] + k2b * th[1][c];
+        g[1][c] = k2b * th[0][c] + k4 * th[1][c];
+      }
+#pragma GCC unroll 2
+      for (int e = 0; e < 2; e++) inv_left_jacobian_t(th[e], jacobian_f_series(dot3(th[e], th[e])), g[e], m[e]);
+      const double mean = 0.5 * (m[0][0] + m[1][0]);
+      m[0][0] -= mean;
+      m[1][0] -= mean;
+    }
+    const double max_ = m[0][0], may = m[0][1], maz = m[0][2];
+    const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
     const double n = b.base[b.off[l] + slot::KA] * (L - b.base[b.off[l] + slot::L0]);
-    const double dmt = twist_on * b.base[b.off[l] + slot::KT] * (pax - pbx);
-    const double k4 = bend_on * b.base[b.off[l] + slot::K4], k2b = bend_on * b.base[b.off[l] + slot::K2];
-    const double max_ = b.base[b.off[l] + slot::MA] + dmt;
-    const double mbx = b.base[b.off[l] + slot::MB] - dmt;
-    const double may = b.base[b.off[l] + slot::MA + 1] + k4 * pay + k2b * pby;
-    const double maz = b.base[b.off[l] + slot::MA + 2] + k4 * paz + k2b * pbz;
-    const double mby = b.base[b.off[l] + slot::MB + 1] + k2b * pay + k4 * pby;
-    const double mbz = b.base[b.off[l] + slot::MB + 2] + k2b * paz + k4 * pbz;
 
     b.s[slot::LPREV][l] = L;
     b.s[slot::X][l] = x0;
@@ -130,12 +168,11 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     b.s[slot::Y + 1][l] = y1;
     b.s[slot::Y + 2][l] = y2;
     b.s[slot::N][l] = n;
-    b.s[slot::MA][l] = max_;
-    b.s[slot::MA + 1][l] = may;
-    b.s[slot::MA + 2][l] = maz;
-    b.s[slot::MB][l] = mbx;
-    b.s[slot::MB + 1][l] = mby;
-    b.s[slot::MB + 2][l] = mbz;
+#pragma GCC unroll 3
+    for (int c = 0; c < 3; c++) {
+      b.s[slot::TA + c][l] = th[0][c];
+      b.s[slot::TB + c][l] = th[1][c];
+    }
 
     // stresses (section 5) and the failure decision (mode of the largest ratio)
     const double ma2 = may * may + maz * maz, mb2 = mby * mby + mbz * mbz;

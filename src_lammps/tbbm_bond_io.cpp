@@ -3,6 +3,7 @@
 
    File format (text, one record per line, numbers at full precision):
      # comment lines
+     version 2                                   (the bond-state layout)
      bonds NB
      id_a id_b state  v_0 ... v_{NVALUES-1}     (tbbm::slot layout)
      contacts NC
@@ -32,6 +33,10 @@ using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
+
+// layout of the bond records: 2 = end rotations (section 2b); files without a
+// version line hold the end moments of the incremental law
+constexpr int BOND_FILE_VERSION = 2;
 
 // gather variable-length records of doubles on rank 0
 std::vector<double> gather(LAMMPS *lmp, const std::vector<double> &mine)
@@ -110,8 +115,9 @@ void WriteTBBMBonds::command(int narg, char **arg)
       sort_records(call, wc);
       fmt::print(fp, "# tbbm bond state written by write_tbbm_bonds at timestep {}\n", update->ntimestep);
       fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip) L0 Lprev "
-                     "x[3] y[3] N Ma[3] Mb[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
+                     "x[3] y[3] N theta_a[3] theta_b[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
       fmt::print(fp, "# per contact: id_a id_b xi[3]\n");
+      fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
       fmt::print(fp, "bonds {}\n", ball.size() / wb);
       for (size_t r = 0; r < ball.size() / wb; r++) {
         const double *v = &ball[r * wb];
@@ -153,11 +159,27 @@ void ReadTBBMBonds::command(int narg, char **arg)
       std::vector<double> *dst = nullptr;
       int width = 0;
       long lineno = 0, expect = -1, got = 0;
+      int version = -1;
       while (problem.empty() && fgets(line, sizeof(line), fp)) {
         lineno++;
         std::string text = utils::trim(line);
         if (text.empty() || text[0] == '#') continue;
         auto words = utils::split_words(text);
+        if (words[0] == "version") {
+          version = words.size() == 2 && utils::is_integer(words[1]) ? std::stoi(words[1]) : -1;
+          if (version != BOND_FILE_VERSION)
+            problem = fmt::format("line {}: version {} is not the bond-state layout {} of this tbbm", lineno,
+                                  words.size() == 2 ? words[1] : std::string("?"), BOND_FILE_VERSION);
+          continue;
+        }
+        if ((words[0] == "bonds" || words[0] == "contacts") && version < 0) {
+          problem = fmt::format("line {}: no 'version' line before the records: the file was written by tbbm "
+                                "0.1 before the energy-consistent bond law (it stores end moments where this "
+                                "version stores end rotations); regenerate it with write_tbbm_bonds of this "
+                                "version, e.g. by rerunning the input that created it",
+                                lineno);
+          continue;
+        }
         if (words[0] == "bonds" || words[0] == "contacts") {
           if (dst && got != expect) problem = fmt::format("line {}: section has {} records, header said {}", lineno, got, expect);
           dst = words[0] == "bonds" ? &bonds : &contacts;

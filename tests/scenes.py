@@ -26,10 +26,15 @@ PAPER_COEFFS = (
 )
 STEEL_WALL = "G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045"
 
-# tbbm::slot layout of one bond's doubles (src_lammps/tbbm_beam.h)
-SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, MA=9, MB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
+# tbbm::slot layout of one bond's doubles (src_lammps/tbbm_beam.h); TA, TB are the
+# ends' total deformational rotations (rotation vectors, bond-frame components)
+SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, TA=9, TB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
             STR_C=20, STR_T=21, STR_S=22, INV_A=23, RB_I=24)
 NVALUES = 25
+
+# columns (0-based) of compute tbbm/bond/local rows (docs/compute_tbbm_bond_local.md)
+ROW = dict(ID_A=0, ID_B=1, L=2, N=3, SHEAR=4, TWIST=5, BEND=6, SIG_T=7, SIG_S=8, SIG_C=9,
+           STATE=13, X=14, MA=17, MB=20, ENERGY=23)
 
 
 def box(L, lo: float = -0.05, hi: float = 0.05, boundary: str = "f f f", ntypes: int = 1) -> None:
@@ -96,3 +101,14 @@ def beam_constants(E: float, nu: float, rb: float, l0: float, timoshenko: bool =
     return dict(A=A, I=I, J=2 * I, phi=phi, EI=E * I, GJ=G * 2 * I, kGA=0.9 * G * A,
                 ka=E * A / l0, kt=G * 2 * I / l0,
                 k4=(4 + phi) * E * I / (l0 * (1 + phi)), k2=(2 - phi) * E * I / (l0 * (1 + phi)))
+
+
+def bond_rows(L) -> dict[tuple[int, int], np.ndarray]:
+    """compute tbbm/bond/local rows keyed by (id_a, id_b) (columns: ROW), for the state left
+    by the last step: the loads are recomputed from the stored rotations by a `run 0`
+    (which adds no increments)."""
+    if not L.has_id("compute", "tbbm_rows"):
+        L.command("compute tbbm_rows all tbbm/bond/local")
+    L.command("run 0 post no")
+    a = np.array(L.numpy.extract_compute("tbbm_rows", 2, 2), dtype=float).reshape(-1, 24)
+    return {(int(r[0]), int(r[1])): r.copy() for r in a}

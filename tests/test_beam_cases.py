@@ -18,7 +18,7 @@ import scipy.linalg
 import scipy.optimize
 
 import scenes
-from scenes import SLOT
+from scenes import ROW, SLOT
 
 E_B, NU_B = 3e9, 0.4
 RHO = 2650.0
@@ -52,15 +52,10 @@ timestep {dt}
 
 
 def tip_rotation(L, a: int, b: int, comp: int) -> float:
-    """Rotation of sphere b about local axis comp (1 = y, 2 = z) from the state of bond (a, b).
-
-    End moments are K [phi_a, phi_b] with K = [[k4, k2], [k2, k4]] (chord form);
-    the sphere's rotation is the chord rotation plus its deformational rotation.
-    """
+    """Rotation of sphere b about local axis comp (1 = y, 2 = z) from the state of bond (a, b):
+    the chord rotation plus the end's stored deformational rotation (small rotations)."""
     s = scenes.bond_state(L)[(a, b)]
-    k4, k2 = s[SLOT["K4"]], s[SLOT["K2"]]
-    ma, mb = s[SLOT["MA"] + comp], s[SLOT["MB"] + comp]
-    phi_b = (k4 * mb - k2 * ma) / (k4 ** 2 - k2 ** 2)
+    phi_b = s[SLOT["TB"] + comp]
     x = s[SLOT["X"]:SLOT["X"] + 3]
     chord = math.atan2(x[1], x[0]) if comp == 2 else -math.atan2(x[2], x[0])
     return chord + phi_b
@@ -264,12 +259,12 @@ fix twist tip tbbm/addtorque {T:.17g} 0 0
 """)
     relax(L, omega1, 5e-7, "free", t_decay=20)
     st = scenes.bond_state(L)
-    # the beam's end b (towards the tip) carries +T, end a -T; twist = sum of M/k_t
-    phi = sum(s[SLOT["MB"]] / s[SLOT["KT"]] for s in st.values())
+    # twist = sum over the bonds of the ends' relative rotation about the axis
+    phi = sum(s[SLOT["TB"]] - s[SLOT["TA"]] for s in st.values())
     assert phi / T == pytest.approx(phi_per_T, rel=1e-4)
-    for s in st.values():    # every bond carries the torque
-        assert s[SLOT["MB"]] == pytest.approx(T, rel=1e-4)
-        assert s[SLOT["MA"]] == pytest.approx(-T, rel=1e-4)
+    for r in scenes.bond_rows(L).values():    # every bond carries the torque: +T at b, -T at a
+        assert r[ROW["MB"]] == pytest.approx(T, rel=1e-4)
+        assert r[ROW["MA"]] == pytest.approx(-T, rel=1e-4)
 
 
 def test_torsion_frequency(lmp, tmp_path):
@@ -395,8 +390,8 @@ def test_doublet_bending_and_twist_failure(lmp, kind):
     rel = 2 * w * dt * row[0]
     assert rel == pytest.approx(rel_expected, abs=2 * w * dt + 5e-7)
     assert row[7] == mode
-    st = scenes.bond_state(L)[(1, 2)]
-    m_break = abs(st[SLOT["MA"] + (1 if kind == "bending" else 0)])
+    r = scenes.bond_rows(L)[(1, 2)]
+    m_break = abs(r[ROW["MA"] + (1 if kind == "bending" else 0)])
     assert m_break == pytest.approx(moment, rel=1e-4)
 
 
@@ -431,10 +426,10 @@ run 1400000
     assert w_break == pytest.approx(w_exact, abs=1.01 * v * dt)
     assert w_break == pytest.approx(12.544e-6, rel=5e-3)
     assert row[7] == 1
-    st = scenes.bond_state(L)[(1, 2)]
-    q = (st[SLOT["MA"] + 2] + st[SLOT["MB"] + 2]) / st[SLOT["LPREV"]]
+    r = scenes.bond_rows(L)[(1, 2)]
+    q = (r[ROW["MA"] + 2] + r[ROW["MB"] + 2]) / r[ROW["L"]]
     assert abs(q) == pytest.approx(0.92593, rel=5e-3)
-    assert st[SLOT["MA"] + 2] == pytest.approx(st[SLOT["MB"] + 2], rel=1e-6)
+    assert r[ROW["MA"] + 2] == pytest.approx(r[ROW["MB"] + 2], rel=1e-6)
     assert row[9] == pytest.approx(3.45e6, rel=5e-3)
 
 
@@ -486,10 +481,10 @@ timestep 2e-7
 run 2000
 """)
     assert L.numpy.extract_compute("bn", 0, 1)[0] == 54
-    st = scenes.bond_state(L)
-    assert len(st) == 54
-    loads = np.array([np.r_[s[SLOT["N"]], s[SLOT["MA"]:SLOT["MA"] + 3], s[SLOT["MB"]:SLOT["MB"] + 3]]
-                      for s in st.values()])
+    rows = scenes.bond_rows(L)
+    assert len(rows) == 54
+    loads = np.array([np.r_[r[ROW["N"]], r[ROW["MA"]:ROW["MA"] + 3], r[ROW["MB"]:ROW["MB"] + 3]]
+                      for r in rows.values()])
     assert np.max(np.abs(loads)) < 1e-9
     assert np.max(np.abs(scenes.by_id(L, "f"))) < 1e-9
 
@@ -513,18 +508,29 @@ run 1
 set atom 1 omega 0 0 0
 run 1
 """)
-    s0 = scenes.bond_state(L)[(1, 2)]
-    assert s0[SLOT["N"]] == pytest.approx(1.0, rel=1e-9)
-    loads0 = np.r_[s0[SLOT["N"]], s0[SLOT["MA"]:SLOT["MA"] + 3], s0[SLOT["MB"]:SLOT["MB"] + 3]]
+    def loads():
+        r = scenes.bond_rows(L)[(1, 2)]
+        return np.r_[r[ROW["N"]], r[ROW["MA"]:ROW["MA"] + 3], r[ROW["MB"]:ROW["MB"] + 3]]
+
+    def rotations():
+        s = scenes.bond_state(L)[(1, 2)]
+        return s[SLOT["TA"]:SLOT["TB"] + 3]
+
+    loads0, rot0 = loads(), rotations()
+    assert loads0[0] == pytest.approx(1.0, rel=1e-9)
     assert np.max(np.abs(loads0[1:])) > 1e-5    # really bent
     period = steps_per_turn * dt
     cx = 0.5 * (2 * DOUBLET_R + 1.0 / ka)
     L.command(f"fix spin all move rotate {cx:.17g} 0 0 {axis[0]} {axis[1]} {axis[2]} {period:.17g}")
     for turns in (0.25, 1.0):
         L.command(f"run {int(round(steps_per_turn * (turns - (0.25 if turns == 1.0 else 0))))}")
-        s = scenes.bond_state(L)[(1, 2)]
-        loads = np.r_[s[SLOT["N"]], s[SLOT["MA"]:SLOT["MA"] + 3], s[SLOT["MB"]:SLOT["MB"] + 3]]
-        assert np.max(np.abs(loads - loads0)) / np.max(np.abs(loads0)) < 1e-10
+        # N and the moments, each to its own scale.  The moments inherit the round-off of the
+        # axis (~1e-16 rad a step, a random walk into the stored rotation): 1.1e-10 of a 1e-3 rad
+        # bend after 12,500 steps, hence 1e-9 for them (a first-order frame error is 1e-4)
+        now, tol = loads(), 1e-10 if steps_per_turn <= 100 else 1e-9
+        assert abs(now[0] - loads0[0]) < 1e-10 * abs(loads0[0])
+        assert np.max(np.abs(now[1:] - loads0[1:])) < tol * np.max(np.abs(loads0[1:]))
+        assert np.max(np.abs(rotations() - rot0)) < tol * np.max(np.abs(rot0))
 
 
 def test_free_spin_pair(lmp):

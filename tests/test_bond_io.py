@@ -18,7 +18,8 @@ COEFFS = scenes.PAPER_COEFFS.replace("cov 0", "cov 0.1")
 
 
 def cluster(L) -> None:
-    """A 4x4x4 jittered bonded block hitting a wall hard enough to break bonds and make contacts."""
+    """A 4x4x4 jittered bonded block hitting a wall hard enough to break bonds and make contacts
+    (at 4 m/s most of its 144 bonds break and six contacts remain at step 800)."""
     scenes.box(L, -0.02, 0.02)
     rng = np.random.default_rng(3)
     d = 1.5e-3
@@ -31,7 +32,7 @@ def cluster(L) -> None:
 create_tbbm_bonds all multiplier 1.2 seed 7
 fix wall all tbbm/wall plane 0 0 0 0 0 1 {scenes.STEEL_WALL}
 fix integ all nve/sphere
-velocity all set 0.3 -0.2 -15
+velocity all set 0.3 -0.2 -4
 timestep 5e-8
 compute bn all tbbm/bonds
 run 800
@@ -90,8 +91,61 @@ def test_read_tbbm_bonds_bad_file(lmp, tmp_path):
     scenes.spheres(lmp, [(0, 0, 0), (1.5e-3, 0, 0)], 1.5e-3)
     scenes.pair(lmp)
     bad = tmp_path / "bad.bonds"
-    bad.write_text("bonds 1\n1 2 0 1.5e-3\n")
-    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*bad.bonds: line 2: expected 28 numbers, found 4"):
+    bad.write_text("version 2\nbonds 1\n1 2 0 1.5e-3\n")
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*bad.bonds: line 3: expected 28 numbers, found 4"):
         lmp.command(f"read_tbbm_bonds {bad}")
     with pytest.raises(Exception, match=r"read_tbbm_bonds: .*cannot open file"):
         lmp.command(f"read_tbbm_bonds {tmp_path / 'nope'}")
+
+
+def test_read_tbbm_bonds_refuses_the_old_layout(lmp, tmp_path):
+    """Files of tbbm 0.1 (end moments, no version line) and unknown versions stop with an error
+    that says how to regenerate them; the state is left as it was."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0, 0, 0), (1.5e-3, 0, 0)], 1.5e-3)
+    scenes.pair(lmp)
+    lmp.command("create_tbbm_bonds all")
+    good = tmp_path / "good.bonds"
+    lmp.command(f"write_tbbm_bonds {good}")
+    text = good.read_text()
+    assert "\nversion 2\n" in text
+    old = tmp_path / "old.bonds"
+    old.write_text(text.replace("version 2\n", ""))
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*old.bonds: line \d+: no 'version' line before the "
+                                         r"records: the file was written by tbbm 0.1 .*regenerate it with "
+                                         r"write_tbbm_bonds"):
+        lmp.command(f"read_tbbm_bonds {old}")
+    future = tmp_path / "future.bonds"
+    future.write_text(text.replace("version 2\n", "version 3\n"))
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*future.bonds: line \d+: version 3 is not the "
+                                         r"bond-state layout 2"):
+        lmp.command(f"read_tbbm_bonds {future}")
+    assert list(scenes.bond_state(lmp)) == [(1, 2)]
+
+
+def test_restart_of_the_old_layout_is_refused(tmp_path):
+    """A restart file whose pair section lacks the layout marker (tbbm 0.1 wrote the settings
+    first: beam_timoshenko = 1) is refused instead of reinterpreting moments as rotations.
+    The old file is made from a new one by replacing the marker by what 0.1 wrote there."""
+    import struct
+    A = tbbm.new_lammps()
+    scenes.box(A)
+    scenes.spheres(A, [(0, 0, 0), (1.5e-3, 0, 0)], 1.5e-3)
+    scenes.pair(A)
+    A.command("create_tbbm_bonds all")
+    A.command(f"write_restart {tmp_path / 'new.restart'}")
+    A.close()
+    data = (tmp_path / "new.restart").read_bytes()
+    marker = struct.pack("<i", 0x7BB20002)
+    assert data.count(marker) == 1
+    (tmp_path / "old.restart").write_bytes(data.replace(marker, struct.pack("<i", 1)))
+    B = tbbm.new_lammps()
+    try:
+        B.command(f"read_restart {tmp_path / 'new.restart'}")    # the marked file reads
+        B.close()
+        B = tbbm.new_lammps()
+        with pytest.raises(Exception, match=r"pair_style tbbm: this restart file was written by tbbm 0.1, before "
+                                             r"the energy-consistent bond law.*Regenerate it"):
+            B.command(f"read_restart {tmp_path / 'old.restart'}")
+    finally:
+        B.close()

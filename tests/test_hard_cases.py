@@ -257,12 +257,15 @@ compute rL all reduce max c_bl[3] inputs local
     assert np.abs(s["E"] / s["E"][0] - 1).max() < 1e-6
 
 
-@pytest.fixture(scope="module")
-def tumbling_triplet():
+@pytest.fixture(scope="module", params=[0.1, 0.3], ids=["dt0.1", "dt0.3"])
+def tumbling_triplet(request):
     """L-shaped bonded triplet (bonds 1-2 and 1-3), started as a rigid body spinning
     at 1e4 rad/s about (1,1,1)/sqrt(3), a non-principal axis: it tumbles and its
-    bonds are bent and stretched by the centrifugal loads; 100 turns.  Strengths
-    are raised so that only the kinematics are tested."""
+    bonds are bent and stretched by the centrifugal loads; 100 turns, at 0.1 and
+    0.3 of the pair's stability limit 2/omega_max (3.6e-3 and 1.1e-2 rad per
+    step).  Strengths are raised so that only the kinematics are tested."""
+    dt = request.param / 0.1 * DT_SPIN
+    nsteps = int(round(TURNS * 2 * math.pi / OMEGA / dt))
     pts = np.array([(0, 0, 0), (L0, 0, 0), (0, L0, 0)], float)
     pts -= pts.mean(0)
     axis = np.ones(3) / math.sqrt(3)
@@ -270,25 +273,27 @@ def tumbling_triplet():
     try:
         box(L, -0.01, 0.01)
         spheres(L, pts, 2 * R)
-        pair(L, "", STRONG)
+        pair(L, "contacts no", STRONG)    # no contacts: the Rayleigh step would stop the 0.3 run
         L.command("create_tbbm_bonds all multiplier 1.2")
         for i, p in enumerate(pts):
             v, w = OMEGA * np.cross(axis, p), OMEGA * axis
             L.command(f"set atom {i + 1} vx {v[0]:.17g} vy {v[1]:.17g} vz {v[2]:.17g} "
                       f"omega {w[0]:.17g} {w[1]:.17g} {w[2]:.17g}")
         L.commands_string(f"""fix integ all nve/sphere
-timestep {DT_SPIN:.17g}
+timestep {dt:.17g}
 compute b all tbbm/bonds
 compute bl all tbbm/bond/local
 compute rT all reduce max c_bl[8] inputs local
 """)
-        names = energy_probe(L, 50, {"sT": "c_rT", "ax": "x[2]-x[1]", "ay": "y[2]-y[1]", "az": "z[2]-z[1]"})
+        every = 10
+        names = energy_probe(L, every, {"sT": "c_rT", "ax": "x[2]-x[1]", "ay": "y[2]-y[1]", "az": "z[2]-z[1]"})
         L.command("run 0 post no")
         H0, P0 = angular_momentum(L), momentum(L)
-        L.command(f"run {N_SPIN}")
-        out = probe(L, names, N_SPIN // 50 + 1)
+        L.command(f"run {nsteps}")
+        out = probe(L, names, nsteps // every + 1)
         out.update(H0=H0, P0=P0, H1=angular_momentum(L), P1=momentum(L), counts=counts(L),
-                   finite=all(np.isfinite(local_by_id(L, k)).all() for k in ("x", "v", "f", "omega", "torque")))
+                   finite=all(np.isfinite(local_by_id(L, k)).all() for k in ("x", "v", "f", "omega", "torque")),
+                   fraction=request.param)
     finally:
         L.close()
     return out
@@ -311,19 +316,17 @@ def test_tumbling_triplet_objective(tumbling_triplet):
     assert steps.sum() > 180.0 * TURNS
 
 
-@pytest.mark.xfail(strict=True, reason="open: energy of a bonded triplet tumbling at 1e4 rad/s (3.6e-3 rad "
-                   "per step) grows x9 over 100 turns; the increments are resolved in the end-of-step frame "
-                   "(Option B).  Resolving them in the mid-step frame cures this case but makes a vibrating "
-                   "free pair's energy grow faster (0.1 dt_crit: 0.21 % -> 0.53 % over 200k steps, against "
-                   "0.20 % -> 0.29 %), and diverges at 0.9 dt_crit; rotating the increments by half the mean spin "
-                   "(a mid-spin frame) also cures it and also diverges at 0.9 dt_crit, so neither was adopted")
-def test_tumbling_triplet_energy_bounded(tumbling_triplet):
-    """No dissipation: E must stay within 1 % over 100 turns (at half the step the
-    drift halves, so a converging scheme, but it grows exponentially in time)."""
-    e = tumbling_triplet["E"]
+def test_tumbling_triplet_energy_conserved(tumbling_triplet):
+    """No dissipation: E = KE + rotational KE + bond energy stays within 1e-4 over 100 turns
+    at 0.1 of the limit and within 1e-3 at 0.3 (section 2b; the incremental moment law of
+    tbbm 0.1 gained x9.5 at 0.1 and flipped a bond at 0.3)."""
+    s = tumbling_triplet
+    e = s["E"]
     drift = np.abs(e / e[0] - 1).max()
-    assert drift < 1e-2, f"energy of a free tumbling triplet changed by {drift:.3g} (max tensile stress " \
-                         f"{tumbling_triplet['sT'].max() / 1e6:.0f} MPa)"
+    tol = 1e-4 if s["fraction"] == 0.1 else 1e-3
+    print(f"triplet at {s['fraction']} of the limit: max |E/E0 - 1| = {drift:.2e}, "
+          f"max tensile stress {s['sT'].max() / 1e6:.0f} MPa")
+    assert drift < tol, f"energy of a free tumbling triplet changed by {drift:.3g}"
 
 
 # =========================================================================== case 4

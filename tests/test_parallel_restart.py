@@ -58,7 +58,8 @@ comm_modify vel yes
 newton on
 """
 ATOM_COLS = "id x y z vx vy vz fx fy fz omegax omegay omegaz tqx tqy tqz".split()
-BOND_COLS = "id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state nx ny nz".split()
+BOND_COLS = ("id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state nx ny nz "
+             "Max May Maz Mbx Mby Mbz U").split()
 
 
 # --------------------------------------------------------------------------- scene
@@ -409,6 +410,12 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         dynamics(A)
         launch(A)
         A.command(f"run {N_STEPS}")
+        # write at the first step from N_STEPS on without wall contacts (wall history is not in
+        # data files); a few tens of steps at most
+        for _ in range(50):
+            if A.extract_fix("w", 0, 1, 4) == 0.0:
+                break
+            A.command("run 5 pre no post no")
         assert A.extract_fix("w", 0, 1, 4) == 0.0, "the write step must have no wall contacts (wall history is not in data files)"
         before = snapshot(A)
         A.command(f"write_data {data} nocoeff")

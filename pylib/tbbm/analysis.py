@@ -18,7 +18,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_t", "sigma_s", "sigma_c",
-                "str_t", "str_s", "str_c", "state", "nx", "ny", "nz")
+                "str_t", "str_s", "str_c", "state", "nx", "ny", "nz",
+                "ma_x", "ma_y", "ma_z", "mb_x", "mb_y", "mb_z", "energy")
+BOND_FILE_VERSION = 2    # write_tbbm_bonds layout: end rotations (tbbm-model.md section 2b)
 BREAK_COLUMNS = ("step", "time", "id_a", "id_b", "x", "y", "z", "mode", "sigma_t", "sigma_s", "sigma_c")
 MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
@@ -141,11 +143,20 @@ class BondTable:
 def read_bonds(path: str | Path) -> BondTable:
     rows: list[list[float]] = []
     section = None
+    version = None
     for line in Path(path).read_text().splitlines():
         if not line.strip() or line.startswith("#"):
             continue
         words = line.split()
+        if words[0] == "version":
+            version = int(words[1])
+            if version != BOND_FILE_VERSION:
+                raise ValueError(f"{path}: bond file version {version}, this tbbm reads {BOND_FILE_VERSION}")
+            continue
         if words[0] in ("bonds", "contacts"):
+            if version is None:
+                raise ValueError(f"{path}: no 'version' line: written by tbbm 0.1 before the energy-consistent "
+                                 "bond law (end moments, not end rotations); rerun the case to regenerate it")
             section = words[0]
             continue
         if section == "bonds":

@@ -81,9 +81,10 @@ int main()
     for (int n = 1; n <= 2000; n++) {
       const double a = alpha * n;
       double dn[3] = {L * std::cos(a), L * std::sin(a), 0};
-      beam_update(s.data(), dn, w, w, dt, BeamOptions());
-      for (int c = 0; c < 3; c++)
-        maxload = std::fmax(maxload, std::fmax(std::fabs(s[slot::MA + c]), std::fabs(s[slot::MB + c])));
+      beam_update(s.data(), dn, w, w, dt);
+      double ma[3], mb[3];
+      beam_moments(s.data(), BeamOptions(), ma, mb);
+      for (int c = 0; c < 3; c++) maxload = std::fmax(maxload, std::fmax(std::fabs(ma[c]), std::fabs(mb[c])));
       maxload = std::fmax(maxload, std::fabs(s[slot::N]));
     }
     // round-off only: |d| from cos/sin carries ~1e-19 m, times k_a ~ 7e5 N/m; a wrong
@@ -111,7 +112,7 @@ int main()
     // preload: bend end a by 1e-3 rad about y and stretch by 1 um
     double wa[3] = {0, 1e-3 / dt, 0}, wb[3] = {0, 0, 0};
     double dn[3] = {L + 1e-6, 0, 0};
-    beam_update(s.data(), dn, wa, wb, dt, BeamOptions());
+    beam_update(s.data(), dn, wa, wb, dt);
     const std::vector<double> s0 = s;
     // one full turn about an oblique axis in 1000 steps
     double axis[3] = {1, 2, 3};
@@ -124,14 +125,18 @@ int main()
       double t[3], dr[3];
       scale3(step * n, axis, t);
       rotate3(t, dn, dr);
-      beam_update(s.data(), dr, w, w, dt, BeamOptions());
+      beam_update(s.data(), dr, w, w, dt);
     }
-    double err = 0.0, ref = std::fabs(s0[slot::N]);
-    for (int m : {(int) slot::N, (int) slot::MA, slot::MA + 1, slot::MA + 2, (int) slot::MB, slot::MB + 1, slot::MB + 2})
-      err = std::fmax(err, std::fabs(s[m] - s0[m]));
-    for (int m : {(int) slot::MA + 2, (int) slot::MB + 2, (int) slot::MA + 1, (int) slot::MB + 1})
-      ref = std::fmax(ref, std::fabs(s0[m]));
-    close(err / ref, 0.0, 0.0, "one oblique turn (1000 steps): local loads unchanged to 1e-10", 1e-10);
+    double m0[6], m1[6];
+    beam_moments(s0.data(), BeamOptions(), m0, m0 + 3);
+    beam_moments(s.data(), BeamOptions(), m1, m1 + 3);
+    double err = std::fabs(s[slot::N] - s0[slot::N]) / std::fabs(s0[slot::N]), ref = 0.0, merr = 0.0;
+    for (int c = 0; c < 6; c++) {
+      merr = std::fmax(merr, std::fabs(m1[c] - m0[c]));
+      ref = std::fmax(ref, std::fabs(m0[c]));
+    }
+    err = std::fmax(err, merr / ref);
+    close(err / 1.0, 0.0, 0.0, "one oblique turn (1000 steps): local loads unchanged to 1e-10", 1e-10);
   }
 
   // --- moment equilibrium and loads (section 4) ---
@@ -142,9 +147,10 @@ int main()
     make_doublet(s.data(), d);
     double wa[3] = {3, -2, 5}, wb[3] = {-1, 4, 2};
     double dn[3] = {L + 2e-7, 1e-7, -3e-7};
-    beam_update(s.data(), dn, wa, wb, dt, BeamOptions());
-    double fa[3], ta[3], tb[3];
-    beam_particle_loads(s.data(), fa, ta, tb);
+    beam_update(s.data(), dn, wa, wb, dt);
+    double fa[3], ta[3], tb[3], ma[3], mb[3];
+    beam_moments(s.data(), BeamOptions(), ma, mb);
+    beam_particle_loads(s.data(), ma, mb, fa, ta, tb);
     // total torque about the origin: r_a x f_a + r_b x f_b + ta + tb = d x (-fa) + ta + tb
     double m[3];
     cross3(dn, fa, m);
@@ -158,60 +164,120 @@ int main()
     std::vector<double> t(slot::NVALUES);
     make_doublet(t.data(), d);
     double zero[3] = {0, 0, 0}, dl[3] = {L + 1e-6, 0, 0};
-    beam_update(t.data(), dl, zero, zero, dt, BeamOptions());
-    beam_particle_loads(t.data(), fa, ta, tb);
+    beam_update(t.data(), dl, zero, zero, dt);
+    beam_moments(t.data(), BeamOptions(), ma, mb);
+    beam_particle_loads(t.data(), ma, mb, fa, ta, tb);
     close(fa[0], t[slot::KA] * 1e-6, 1e-9, "tension gives f_a = +N x");
   }
 
-  // --- failure stresses (case 8f stress-function tests) ---
+  // --- failure stresses (case 8f stress-function tests), from given end moments ---
   {
     const double L = 1.5e-3;
     double d[3] = {L, 0, 0};
     std::vector<double> s(slot::NVALUES);
     make_doublet(s.data(), d);
+    double ma[3] = {0, 0, 0}, mb[3] = {0, 0, 0};
     // shear force Q alone: M_a + M_b = Q L about z, split evenly
     auto shear_at = [&](double Q, double cs) {
       s[slot::N] = 0;
-      s[slot::MA + 2] = s[slot::MB + 2] = 0.5 * Q * L;
-      // remove bending from the tensile measure: only the shear part is checked here
-      return beam_stress(s.data(), cs).shear;
+      ma[2] = mb[2] = 0.5 * Q * L;
+      return beam_stress(s.data(), ma, mb, cs).shear;
     };
     close(shear_at(2.6839, 4.0 / 3.0), 10e6, 1e-4, "shear stress 10 MPa at Q = 2.6839 N (c_s = 4/3)");
     close(shear_at(3.5785, 1.0), 10e6, 1e-4, "shear stress 10 MPa at Q = 3.5785 N (c_s = 1)");
-    for (int c = 0; c < 3; c++) s[slot::MA + c] = s[slot::MB + c] = 0.0;
+    for (int c = 0; c < 3; c++) ma[c] = mb[c] = 0.0;
     s[slot::N] = -5.0;
-    BeamStress st = beam_stress(s.data(), 4.0 / 3.0);
+    BeamStress st = beam_stress(s.data(), ma, mb, 4.0 / 3.0);
     close(st.tension, 0.0, 0.0, "pure compression reports zero tensile stress");
     close(st.compression, 5.0 / (PI * 0.3375e-3 * 0.3375e-3), 1e-12, "pure compression stress N/A");
     s[slot::N] = 8.2305;
-    st = beam_stress(s.data(), 4.0 / 3.0);
+    st = beam_stress(s.data(), ma, mb, 4.0 / 3.0);
     check(beam_failure(s.data(), st) == BROKEN_TENSION, "pull-off at sigma_T A = 8.2305 N breaks in tension",
           st.tension, 23e6);
     s[slot::N] = 8.2300;
-    st = beam_stress(s.data(), 4.0 / 3.0);
+    st = beam_stress(s.data(), ma, mb, 4.0 / 3.0);
     check(beam_failure(s.data(), st) == INTACT, "8.2300 N does not break", st.tension, 23e6);
     // pure bending at M = sigma_T I / R_B
     s[slot::N] = 0;
-    s[slot::MA + 1] = 6.9445e-4 * 1.0001;
-    check(beam_failure(s.data(), beam_stress(s.data(), 4.0 / 3.0)) == BROKEN_TENSION,
+    ma[1] = 6.9445e-4 * 1.0001;
+    check(beam_failure(s.data(), beam_stress(s.data(), ma, mb, 4.0 / 3.0)) == BROKEN_TENSION,
           "pure bending at 6.9445e-4 N m breaks in tension", 0, 0);
-    s[slot::MA + 1] = 0;
-    s[slot::MA] = 6.0387e-4 * 1.0001;
-    s[slot::MB] = -s[slot::MA];
-    check(beam_failure(s.data(), beam_stress(s.data(), 4.0 / 3.0)) == BROKEN_SHEAR,
+    ma[1] = 0;
+    ma[0] = 6.0387e-4 * 1.0001;
+    mb[0] = -ma[0];
+    check(beam_failure(s.data(), beam_stress(s.data(), ma, mb, 4.0 / 3.0)) == BROKEN_SHEAR,
           "pure twist at 6.0387e-4 N m breaks in shear", 0, 0);
   }
 
-  // --- elastic energy: pure bending reduces to M^2 L / (2 EI) ---
+  // --- elastic energy: pure bending (theta_b = -theta_a about z) gives M^2 L / (2 EI) ---
   {
     const double L = 1.5e-3;
     double d[3] = {L, 0, 0};
     std::vector<double> s(slot::NVALUES);
     make_doublet(s.data(), d);
-    const double M = 1e-4, EI = 3e9 * PI * std::pow(0.3375e-3, 4) / 4;
-    s[slot::MA + 2] = M;
-    s[slot::MB + 2] = -M;
-    close(beam_energy(s.data()), M * M * L / (2 * EI), 1e-12, "pure bending energy M^2 L / 2EI");
+    const double EI = 3e9 * PI * std::pow(0.3375e-3, 4) / 4;
+    const double th = 1e-6;    // small: the Jacobian correction is O(theta^2)
+    s[slot::TA + 2] = th;
+    s[slot::TB + 2] = -th;
+    double ma[3], mb[3];
+    beam_moments(s.data(), BeamOptions(), ma, mb);
+    close(ma[2], 2 * EI * th / L, 1e-10, "pure bending moment 2 EI theta / L, independent of Phi");
+    close(mb[2], -ma[2], 1e-12, "pure bending: opposite end moments");
+    close(beam_energy(s.data(), BeamOptions()), ma[2] * ma[2] * L / (2 * EI), 1e-10,
+          "pure bending energy M^2 L / 2EI");
+    BeamOptions truss;
+    truss.bending = false;
+    close(beam_energy(s.data(), truss), 0.0, 0.0, "no bending energy with bending off", 1e-30);
+  }
+
+  // --- finite rotations (tbbm_rotation.h): series against the exact forms, log(exp) ---
+  {
+    double worst = 0.0;
+    for (double a : {1e-6, 1e-3, 0.05, 0.2, 0.249}) {
+      const double a2 = a * a, t = std::tan(0.5 * a);
+      worst = std::fmax(worst, std::fabs(half_cos_series(a2) - std::cos(0.5 * a)));
+      worst = std::fmax(worst, std::fabs(half_sinc_series(a2) - std::sin(0.5 * a) / a) * 2.0);
+      worst = std::fmax(worst, std::fabs(atanc_series(t * t) - std::atan(t) / t));
+      // the closed form of f cancels like 1e-16 / a^2: evaluate it in long double, from a = 0.05
+      const long double h = 0.5L * a;
+      const double f_exact = (double) ((1.0L - h * std::cos(h) / std::sin(h)) / ((long double) a * a));
+      if (a > 0.01) worst = std::fmax(worst, std::fabs(jacobian_f_series(a2) - f_exact) * 12.0);
+    }
+    close(worst, 0.0, 0.0, "series of cos, sinc, atan and f agree with the closed forms in range", 4e-15);
+    double roundtrip = 0.0;
+    for (double a : {1e-9, 1e-4, 0.1, 0.24, 0.26, 1.0, 3.0}) {
+      double t[3] = {0.36 * a, -0.48 * a, 0.8 * a}, q[4], back[3];
+      quat_exp(t, q);
+      for (int c = 0; c < 4; c++) q[c] *= 3.7;    // log does not depend on |q|
+      quat_log(q, back);
+      for (int c = 0; c < 3; c++) roundtrip = std::fmax(roundtrip, std::fabs(back[c] - t[c]) / a);
+    }
+    close(roundtrip, 0.0, 0.0, "log(exp(theta)) = theta from 1e-9 to 3 rad", 1e-14);
+    // the moment is the work-conjugate of a left increment: U(log(exp(eps e) exp(theta))) - U(theta)
+    // = eps M.e + O(eps^2), for each axis e (central difference)
+    double jac = 0.0;
+    for (double a : {0.01, 0.2, 0.8}) {
+      const double th[3] = {0.3 * a, -0.5 * a, 0.81 * a};
+      const double g[3] = {0.7, 1.3, -0.4};    // U = g . theta + theta^T theta / 2 (any smooth U)
+      auto U = [&](const double *x) { return dot3(g, x) + 0.5 * dot3(x, x); };
+      double grad[3] = {g[0] + th[0], g[1] + th[1], g[2] + th[2]}, m[3];
+      inv_left_jacobian_t(th, jacobian_f(dot3(th, th)), grad, m);
+      for (int e = 0; e < 3; e++) {
+        double up[2];
+        for (int sgn = 0; sgn < 2; sgn++) {
+          const double eps = sgn ? -1e-5 : 1e-5;
+          double de[3] = {0, 0, 0}, qe[4], qt[4], q[4], x[3];
+          de[e] = eps;
+          quat_exp(de, qe);
+          quat_exp(th, qt);
+          quat_mul(qe, qt, q);
+          quat_log(q, x);
+          up[sgn] = U(x);
+        }
+        jac = std::fmax(jac, std::fabs((up[0] - up[1]) / 2e-5 - m[e]) / norm3(m));
+      }
+    }
+    close(jac, 0.0, 0.0, "J_l^-T maps the energy gradient to the moment of a left increment", 1e-9);
   }
 
   // --- strengths: truncation by redraw, determinism by tags ---
@@ -272,7 +338,12 @@ int main()
       // preload with a few scalar steps so that every slot is non-trivial
       double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
       double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
-      for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt, BeamOptions());
+      for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt);
+      // and a total rotation well inside the series range, up to 0.2 rad
+      for (int c = 0; c < 3; c++) {
+        ref[l][slot::TA + c] += 0.02 * l * (c + 1) / 3.0;
+        ref[l][slot::TB + c] -= 0.015 * l * (3 - c) / 3.0;
+      }
       double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
       for (int c = 0; c < 3; c++) {
         xs[6 * l + c] = 1e-3 * l;    // end a somewhere, end b at a + dnext
@@ -311,25 +382,26 @@ int main()
         wa[c] = ws[6 * l + c];
         wb[c] = ws[6 * l + 3 + c];
       }
-      beam_update(ref[l].data(), d, wa, wb, dt, BeamOptions());
+      beam_update(ref[l].data(), d, wa, wb, dt);
       const double *r = ref[l].data();
-      const double mscale = std::fmax(scale_of(r + slot::MA, 3), scale_of(r + slot::MB, 3));
+      const double mscale = std::fmax(scale_of(r + slot::TA, 3), scale_of(r + slot::TB, 3));
       for (int v = slot::LPREV; v < slot::RB; v++) {    // the slots a step changes
         double sc = std::fabs(r[v]);
         if (v >= slot::X && v < slot::N) sc = 1.0;
-        if (v >= slot::MA && v < slot::RB) sc = mscale;
+        if (v >= slot::TA && v < slot::RB) sc = mscale;
         if (v == slot::N) sc = r[slot::KA] * r[slot::L0];
         worst = std::fmax(worst, std::fabs(b.s[v][l] - r[v]) / sc);
       }
-      double fa[3], ta[3], tb[3];
-      beam_particle_loads(r, fa, ta, tb);
+      double fa[3], ta[3], tb[3], ma[3], mb[3];
+      beam_moments(r, BeamOptions(), ma, mb);
+      beam_particle_loads(r, ma, mb, fa, ta, tb);
       const double fscale = r[slot::KA] * r[slot::L0], tscale = std::fmax(scale_of(ta, 3), scale_of(tb, 3));
       for (int c = 0; c < 3; c++) {
         worst = std::fmax(worst, std::fabs(b.fa[c][l] - fa[c]) / fscale);
         worst = std::fmax(worst, std::fabs(b.ta[c][l] - ta[c]) / tscale);
         worst = std::fmax(worst, std::fabs(b.tb[c][l] - tb[c]) / tscale);
       }
-      check(b.mode[l] == beam_failure(r, beam_stress(r, 4.0 / 3.0)), "batch failure mode equals scalar",
+      check(b.mode[l] == beam_failure(r, beam_stress(r, ma, mb, 4.0 / 3.0)), "batch failure mode equals scalar",
             b.mode[l], 0);
     }
     close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);

@@ -1,0 +1,148 @@
+// Finite rotations for the total-rotation bond law (tbbm-model.md section 2b):
+// unit quaternions, the exponential and logarithm maps between rotation vectors
+// and quaternions, and the transposed inverse left Jacobian of SO(3).  Pure
+// functions on double arrays; no LAMMPS types.
+//
+// Each map has a polynomial form (no branch, no trigonometry: what the batched
+// kernel vectorises) that is exact to round-off inside a stated range, and an
+// exact form that uses it there and trigonometry outside.
+#ifndef TBBM_ROTATION_H
+#define TBBM_ROTATION_H
+
+#include "tbbm_vec.h"
+
+#include <cmath>
+
+namespace tbbm {
+
+// Ranges of the polynomial forms (round-off accurate inside, see the terms kept).
+constexpr double ROT_SERIES_A2 = 0.0625;     // |theta|^2 for exp and the Jacobian (|theta| < 0.25 rad)
+constexpr double ROT_SERIES_T2 = 0.0165;     // tan^2(|theta| / 2) for log (|theta| < 0.255 rad)
+
+// cos(a/2) and sin(a/2)/a as polynomials in a^2; truncation < 3e-17 for a^2 < ROT_SERIES_A2.
+inline double half_cos_series(double a2)
+{
+  const double x = 0.25 * a2;
+  return 1.0 - x / 2.0 * (1.0 - x / 12.0 * (1.0 - x / 30.0 * (1.0 - x / 56.0 * (1.0 - x / 90.0))));
+}
+inline double half_sinc_series(double a2)
+{
+  const double x = 0.25 * a2;
+  return 0.5 * (1.0 - x / 6.0 * (1.0 - x / 20.0 * (1.0 - x / 42.0 * (1.0 - x / 72.0 * (1.0 - x / 110.0)))));
+}
+
+// atan(t)/t as a polynomial in t^2; truncation < 1e-17 for t^2 < ROT_SERIES_T2.
+inline double atanc_series(double t2)
+{
+  double p = 1.0 / 21.0;
+  p = 1.0 / 19.0 - t2 * p;
+  p = 1.0 / 17.0 - t2 * p;
+  p = 1.0 / 15.0 - t2 * p;
+  p = 1.0 / 13.0 - t2 * p;
+  p = 1.0 / 11.0 - t2 * p;
+  p = 1.0 / 9.0 - t2 * p;
+  p = 1.0 / 7.0 - t2 * p;
+  p = 1.0 / 5.0 - t2 * p;
+  p = 1.0 / 3.0 - t2 * p;
+  return 1.0 - t2 * p;
+}
+
+// f(a) = (1 - (a/2) cot(a/2)) / a^2 = sum |B_2n| a^(2n-2) / (2n)!, as a polynomial in
+// a^2; relative truncation < 1e-17 for a^2 < ROT_SERIES_A2.
+inline double jacobian_f_series(double a2)
+{
+  double p = 691.0 / 1307674368000.0;    // a^10 coefficient (B_12)
+  p = 1.0 / 47900160.0 + a2 * p;
+  p = 1.0 / 1209600.0 + a2 * p;
+  p = 1.0 / 30240.0 + a2 * p;
+  p = 1.0 / 720.0 + a2 * p;
+  return 1.0 / 12.0 + a2 * p;
+}
+
+inline double jacobian_f(double a2)
+{
+  if (a2 < ROT_SERIES_A2) return jacobian_f_series(a2);
+  const double a = std::sqrt(a2), h = 0.5 * a;
+  return (1.0 - h * std::cos(h) / std::sin(h)) / a2;
+}
+
+// q = (w, x, y, z) of the rotation by the rotation vector t, by the polynomials:
+// valid for |t|^2 < ROT_SERIES_A2.
+inline void quat_exp_series(const double *t, double *q)
+{
+  const double a2 = dot3(t, t);
+  const double s = half_sinc_series(a2);
+  q[0] = half_cos_series(a2);
+  q[1] = s * t[0];
+  q[2] = s * t[1];
+  q[3] = s * t[2];
+}
+
+// q = (w, x, y, z) of the rotation by the rotation vector t.
+inline void quat_exp(const double *t, double *q)
+{
+  const double a2 = dot3(t, t);
+  if (a2 < ROT_SERIES_A2) {
+    quat_exp_series(t, q);
+    return;
+  }
+  const double a = std::sqrt(a2);
+  const double s = std::sin(0.5 * a) / a;
+  q[0] = std::cos(0.5 * a);
+  q[1] = s * t[0];
+  q[2] = s * t[1];
+  q[3] = s * t[2];
+}
+
+// Rotation vector of q by the polynomial: valid for q[0] > 0 and
+// (q[1]^2 + q[2]^2 + q[3]^2) < ROT_SERIES_T2 q[0]^2.  Independent of |q|.
+inline void quat_log_series(const double *q, double *t)
+{
+  const double inv_w = 1.0 / q[0];
+  const double r0 = q[1] * inv_w, r1 = q[2] * inv_w, r2 = q[3] * inv_w;
+  const double scale = 2.0 * atanc_series(r0 * r0 + r1 * r1 + r2 * r2);
+  t[0] = scale * r0;
+  t[1] = scale * r1;
+  t[2] = scale * r2;
+}
+
+// Rotation vector of the quaternion q (any norm > 0: the result does not depend
+// on it), the shortest one (angle in [0, pi]).
+inline void quat_log(const double *q, double *t)
+{
+  const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  if (q[0] > 0.0 && s2 < ROT_SERIES_T2 * q[0] * q[0]) {
+    quat_log_series(q, t);
+    return;
+  }
+  const double sign = q[0] < 0.0 ? -1.0 : 1.0;
+  const double s = std::sqrt(s2);
+  const double scale = s > 0.0 ? sign * 2.0 * std::atan2(s, sign * q[0]) / s : 0.0;
+  t[0] = scale * q[1];
+  t[1] = scale * q[2];
+  t[2] = scale * q[3];
+}
+
+// out = a (x) b (Hamilton product; out may alias neither input)
+inline void quat_mul(const double *a, const double *b, double *out)
+{
+  out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+  out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+  out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+  out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+// m = J_l(theta)^-T g = g + (1/2) theta x g + f theta x (theta x g): the moment
+// whose work on a left increment of the rotation equals the change of the
+// energy whose gradient in theta is g.
+inline void inv_left_jacobian_t(const double *theta, double f, const double *g, double *m)
+{
+  double tg[3], ttg[3];
+  cross3(theta, g, tg);
+  cross3(theta, tg, ttg);
+  for (int c = 0; c < 3; c++) m[c] = g[c] + 0.5 * tg[c] + f * ttg[c];
+}
+
+}    // namespace tbbm
+
+#endif
