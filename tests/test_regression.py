@@ -1,0 +1,94 @@
+"""Regression references of the engine (LAMMPS unittest/force-styles style).
+
+The scene, the stored quantities, the tolerance and the regeneration command
+are described in tests/regression.py and tests/README.md.  After an intended
+change of the engine:
+
+    python tests/regression.py --regenerate
+
+and commit tests/data/regression_scene.yaml.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import regression as reg
+from mpi_runner import mpi_run, needs_mpi
+
+
+@pytest.fixture(scope="module")
+def states():
+    return reg.compute_states()
+
+
+@pytest.fixture(scope="module")
+def ref():
+    assert reg.DATA.exists(), f"no reference file {reg.DATA}: create it with {reg.REGENERATE}"
+    return reg.read_reference()
+
+
+def test_matches_references(states, ref):
+    """run 0 and +10 steps: forces, torques, per-atom virial, pe, evdwl, pressure tensor,
+    wall force at 1e-12 of each quantity's largest magnitude; bond/contact counts equal."""
+    bad = reg.compare(states, ref)
+    if bad:
+        pytest.fail(reg.report(bad), pytrace=False)
+
+
+def test_scene_exercises_every_path(states):
+    """The preparation leaves what the references are meant to guard (with margins, so
+    that a changed bond law keeps them): loaded intact bonds in every load component,
+    broken bonds, particle contacts with tangential history (one on a broken bond) and
+    wall contacts."""
+    for st in ("init", "run"):
+        c = states[st]["counts"]
+        assert c["bonds_intact"] >= 30 and c["bonds_broken"] >= 1, c
+        assert c["contacts"] >= 3 and c["wall_contacts"] >= 5, c
+        assert c["bonds_intact"] + c["bonds_broken"] == c["bonds_created"], c
+    bonds = states["init"]["bond_state"]
+    intact = np.array([v for v in bonds.values() if v[-1] == 0])
+    s = reg.SLOT
+    N, Ma, Mb = intact[:, s["N"]], intact[:, s["MA"]:s["MA"] + 3], intact[:, s["MB"]:s["MB"] + 3]
+    assert (N > 0).any() and (N < 0).any(), "bonds both stretched and compressed"
+    for name, col in (("twist", Ma[:, 0]), ("bending y", Ma[:, 1]), ("bending z", Ma[:, 2]),
+                      ("bending y at b", Mb[:, 1]), ("bending z at b", Mb[:, 2])):
+        assert (np.abs(col) > 1e-7).sum() >= 10, f"too few bonds carry {name}"
+    broken = [k for k, v in bonds.items() if v[-1] != 0]
+    assert (6, 18) in broken, "the weak bond that turns into a contact must have failed"
+
+
+def test_virial_consistent(states):
+    """The per-atom virial (compute stress/atom NULL pair) sums to the global one
+    (compute pressure NULL pair times the volume)."""
+    V = states["volume"]
+    for st in ("init", "run"):
+        total = -states[st]["atom_virial"].sum(0) / V
+        err, _ = reg.max_rel(total, states[st]["stress"])
+        assert err < 1e-13, f"{st}: sum of per-atom virials differs from the global virial by {err:.2e}"
+
+
+def test_detects_a_change(ref):
+    """The comparison fails, naming the quantities and the regenerate command, when one
+    coefficient of the scene changes by 1e-6 relative (the contact friction)."""
+    scene = reg.scene_input()
+    assert "mu_s 0.1 " in scene
+    changed = reg.compute_states(scene.replace("mu_s 0.1 ", "mu_s 0.1000001 ", 1))
+    bad = reg.compare(changed, ref)
+    text = reg.report(bad)
+    assert any(b.startswith("run_forces: max relative difference") for b in bad), text
+    assert any(b.startswith("scene:") for b in bad), text
+    assert reg.REGENERATE in text
+
+
+@needs_mpi
+def test_two_ranks_match_references(ref, tmp_path):
+    """The same scene on `mpirun -np 2 lmp`, the box split at x = 2 mm through the bonded
+    block: same references, same tolerance.  (Observed: within 1e-15 of the one-rank
+    values; the ranks add a ghost atom's force contributions in another order.)"""
+    log = mpi_run(2, tmp_path, reg.mpi_input(2), timeout=60)
+    assert "2 by 1 by 1 MPI processor grid" in log
+    bad = reg.compare(reg.read_mpi_run(tmp_path), ref)
+    if bad:
+        pytest.fail(reg.report(bad, "mpirun -np 2"), pytrace=False)
