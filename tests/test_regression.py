@@ -50,11 +50,12 @@ def test_scene_exercises_every_path(states):
     bonds = states["init"]["bond_state"]
     intact = np.array([v for v in bonds.values() if v[-1] == 0])
     s = reg.SLOT
-    N, Ma, Mb = intact[:, s["N"]], intact[:, s["MA"]:s["MA"] + 3], intact[:, s["MB"]:s["MB"] + 3]
+    # end rotations (rad): 1e-6 rad is a moment of about 6e-8 N m on these bonds
+    N, Ta, Tb = intact[:, s["N"]], intact[:, s["TA"]:s["TA"] + 3], intact[:, s["TB"]:s["TB"] + 3]
     assert (N > 0).any() and (N < 0).any(), "bonds both stretched and compressed"
-    for name, col in (("twist", Ma[:, 0]), ("bending y", Ma[:, 1]), ("bending z", Ma[:, 2]),
-                      ("bending y at b", Mb[:, 1]), ("bending z at b", Mb[:, 2])):
-        assert (np.abs(col) > 1e-7).sum() >= 10, f"too few bonds carry {name}"
+    for name, col in (("twist", Ta[:, 0] - Tb[:, 0]), ("bending y", Ta[:, 1]), ("bending z", Ta[:, 2]),
+                      ("bending y at b", Tb[:, 1]), ("bending z at b", Tb[:, 2])):
+        assert (np.abs(col) > 1e-6).sum() >= 10, f"too few bonds carry {name}"
     broken = [k for k, v in bonds.items() if v[-1] != 0]
     assert (6, 18) in broken, "the weak bond that turns into a contact must have failed"
 
