@@ -13,6 +13,9 @@
 #ifndef TBBM_BEAM_H
 #define TBBM_BEAM_H
 
+// the bond law of this header: 2 = moments from total end rotations (section 2b)
+#define TBBM_BOND_LAW 2
+
 #include "tbbm_rotation.h"
 #include "tbbm_vec.h"
 

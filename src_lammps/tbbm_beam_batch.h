@@ -2,7 +2,8 @@
 // structure-of-arrays form, one branch-free loop over lanes that compilers
 // vectorise.  It covers the small-rotation regime, where the scalar code takes
 // its series branches: mean spin and chord rotation per step below 1e-4 rad,
-// each end's total rotation below 0.25 rad (tbbm_rotation.h); a lane outside
+// each end's rotation per step below 0.01 rad, its total rotation below 0.25 rad
+// (tbbm_rotation.h); a lane outside
 // it, or a flipped bond, is flagged and the caller repeats it with the scalar
 // beam_update.  Pure code; no LAMMPS types.
 #ifndef TBBM_BEAM_BATCH_H
@@ -109,11 +110,11 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     v[0] = -(p0 * x0 + p1 * x1c + p2 * x2);
     v[1] = -(p0 * y0 + p1 * y1 + p2 * y2);
     v[2] = -(p0 * z0 + p1 * z1 + p2 * z2);
-    quat_exp_series(v, qs);
+    quat_exp_tiny(v, qs);
     v[0] = -(c0 * x0 + c1 * x1c + c2 * x2);
     v[1] = -(c0 * y0 + c1 * y1 + c2 * y2);
     v[2] = -(c0 * z0 + c1 * z1 + c2 * z2);
-    quat_exp_series(v, qc);
+    quat_exp_tiny(v, qc);
     quat_mul(qs, qc, qf);
     double th[2][3], m[2][3];
     int outside = 0;
@@ -126,14 +127,14 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
       const long o = b.off[l] + (e ? slot::TB : slot::TA);
       const double t_old[3] = {b.base[o], b.base[o + 1], b.base[o + 2]};
       double qw[4], qd[4], q1[4], q2[4];
-      quat_exp_series(v, qw);
+      quat_exp_tiny(v, qw);
       quat_exp_series(t_old, qd);
       quat_mul(qf, qd, q1);
       quat_mul(qw, q1, q2);
       quat_log_series(q2, th[e]);
       const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
       const double th2 = dot3(th[e], th[e]);
-      outside |= !(dot3(v, v) < ROT_SERIES_A2) | !(dot3(t_old, t_old) < ROT_SERIES_A2) | !(q2[0] > 0.0) |
+      outside |= !(dot3(v, v) < ROT_TINY_A2) | !(dot3(t_old, t_old) < ROT_SERIES_A2) | !(q2[0] > 0.0) |
           !(s2 < ROT_SERIES_T2 * q2[0] * q2[0]) | !(th2 < ROT_SERIES_A2);
     }
     b.redo[l] |= outside;

@@ -18,17 +18,30 @@ namespace tbbm {
 // Ranges of the polynomial forms (round-off accurate inside, see the terms kept).
 constexpr double ROT_SERIES_A2 = 0.0625;     // |theta|^2 for exp and the Jacobian (|theta| < 0.25 rad)
 constexpr double ROT_SERIES_T2 = 0.0165;     // tan^2(|theta| / 2) for log (|theta| < 0.255 rad)
+constexpr double ROT_TINY_A2 = 1e-4;         // |theta|^2 for the three-term exp (|theta| < 0.01 rad)
 
 // cos(a/2) and sin(a/2)/a as polynomials in a^2; truncation < 3e-17 for a^2 < ROT_SERIES_A2.
+// Horner form with constant coefficients: multiplications only (a division by a
+// constant is not folded into a multiplication without -ffast-math).
 inline double half_cos_series(double a2)
 {
   const double x = 0.25 * a2;
-  return 1.0 - x / 2.0 * (1.0 - x / 12.0 * (1.0 - x / 30.0 * (1.0 - x / 56.0 * (1.0 - x / 90.0))));
+  double p = -1.0 / 3628800.0;
+  p = 1.0 / 40320.0 + x * p;
+  p = -1.0 / 720.0 + x * p;
+  p = 1.0 / 24.0 + x * p;
+  p = -0.5 + x * p;
+  return 1.0 + x * p;
 }
 inline double half_sinc_series(double a2)
 {
   const double x = 0.25 * a2;
-  return 0.5 * (1.0 - x / 6.0 * (1.0 - x / 20.0 * (1.0 - x / 42.0 * (1.0 - x / 72.0 * (1.0 - x / 110.0)))));
+  double p = -1.0 / 39916800.0;
+  p = 1.0 / 362880.0 + x * p;
+  p = -1.0 / 5040.0 + x * p;
+  p = 1.0 / 120.0 + x * p;
+  p = -1.0 / 6.0 + x * p;
+  return 0.5 * (1.0 + x * p);
 }
 
 // atan(t)/t as a polynomial in t^2; truncation < 1e-17 for t^2 < ROT_SERIES_T2.
@@ -73,6 +86,18 @@ inline void quat_exp_series(const double *t, double *q)
   const double a2 = dot3(t, t);
   const double s = half_sinc_series(a2);
   q[0] = half_cos_series(a2);
+  q[1] = s * t[0];
+  q[2] = s * t[1];
+  q[3] = s * t[2];
+}
+
+// The same for a small rotation, |t|^2 < ROT_TINY_A2 (a step's increment): the
+// next terms are below 2.2e-17.
+inline void quat_exp_tiny(const double *t, double *q)
+{
+  const double a2 = dot3(t, t);
+  const double s = 0.5 + a2 * (-1.0 / 48.0 + a2 * (1.0 / 3840.0));
+  q[0] = 1.0 + a2 * (-0.125 + a2 * (1.0 / 384.0));
   q[1] = s * t[0];
   q[2] = s * t[1];
   q[3] = s * t[2];

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""Cost of the beam kernel alone (no LAMMPS), this checkout against an older revision.
+
+Usage (from the repository root)::
+
+    python bench/bench_kernel.py                       # against the incremental law (3ceb1b2)
+    python bench/bench_kernel.py --before v0.1 --bonds 100000 --repeat 7
+
+Builds ``bench/kernel/kernel_bench.cpp`` twice with the plugin's flags (-O3
+-march=native): once against this checkout's ``src_lammps/``, once against the
+``src_lammps/`` of ``--before`` (taken with ``git archive``), runs each
+``--repeat`` times alternately and prints the fastest ns per bond update of the
+batched (SIMD) step, the path of bonds in the small-rotation regime, and of the
+scalar step, the path of the rest.  The bonds are independent pairs with the
+spins of an impact (|omega| up to 1e3 rad/s at dt = 7.72e-8 s).  It prints
+figures; it never passes or fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DRIVER = ROOT / "bench" / "kernel" / "kernel_bench.cpp"
+# the last revision with the incremental (Option B) moment law
+INCREMENTAL_LAW = "3ceb1b2"
+
+
+def build(src: Path, exe: Path) -> None:
+    cxx = shutil.which("c++") or shutil.which("g++")
+    if cxx is None:
+        sys.exit("bench_kernel: needs a C++ compiler (c++ or g++)")
+    subprocess.run([cxx, "-std=c++17", "-O3", "-march=native", "-fno-math-errno", f"-I{src}", str(DRIVER),
+                    "-o", str(exe)], check=True)
+
+
+def run(exe: Path, bonds: int, reps: int) -> tuple[float, float]:
+    out = subprocess.run([str(exe), str(bonds), str(reps)], check=True, capture_output=True, text=True).stdout
+    words = out.split()
+    return float(words[words.index("batch_ns") + 1]), float(words[words.index("scalar_ns") + 1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--before", default=INCREMENTAL_LAW, help=f"git revision to compare with ({INCREMENTAL_LAW})")
+    ap.add_argument("--bonds", type=int, default=18000, help="bonds (18000: the paper's agglomerate)")
+    ap.add_argument("--reps", type=int, default=100, help="passes over the bonds per run (100)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per build; the fastest counts (5)")
+    args = ap.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        old_src = tmp / "before"
+        old_src.mkdir()
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.before, "src_lammps"], check=True,
+                                 capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", str(old_src)], input=archive, check=True)
+        exes = {"this checkout": tmp / "now", f"{args.before}": tmp / "before_exe"}
+        build(ROOT / "src_lammps", exes["this checkout"])
+        build(old_src / "src_lammps", exes[args.before])
+        best = {k: [float("inf"), float("inf")] for k in exes}
+        for _ in range(args.repeat):
+            for k, exe in exes.items():
+                b, s = run(exe, args.bonds, args.reps)
+                best[k] = [min(best[k][0], b), min(best[k][1], s)]
+
+    print(f"## Beam kernel cost ({args.bonds} bonds, {args.reps} passes, fastest of {args.repeat})\n")
+    print("| kernel | batched step (ns/bond) | scalar step (ns/bond) |")
+    print("|---|---:|---:|")
+    for k, (b, s) in best.items():
+        print(f"| {k} | {b:.1f} | {s:.1f} |")
+    (nb, ns), (ob, os_) = best["this checkout"], best[args.before]
+    print(f"\nthis checkout / {args.before}: batched x{nb / ob:.2f}, scalar x{ns / os_:.2f}")
+
+
+if __name__ == "__main__":
+    main()
