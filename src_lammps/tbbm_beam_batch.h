@@ -35,7 +35,7 @@ struct BeamBatch {
   int redo[BATCH];
 };
 
-// One incremental step, stress check and loads for all lanes of the batch.
+// One step, stress check and loads for all lanes of the batch.
 inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, double shear_factor)
 {
   const double twist_on = opt.twisting ? 1.0 : 0.0;
