@@ -528,6 +528,7 @@ run 1
         # axis (~1e-16 rad a step, a random walk into the stored rotation): 1.1e-10 of a 1e-3 rad
         # bend after 12,500 steps, hence 1e-9 for them (a first-order frame error is 1e-4)
         now, tol = loads(), 1e-10 if steps_per_turn <= 100 else 1e-9
+        assert np.max(np.abs(now - loads0)) < 1e-10 * np.max(np.abs(loads0))    # spec 8h's measure
         assert abs(now[0] - loads0[0]) < 1e-10 * abs(loads0[0])
         assert np.max(np.abs(now[1:] - loads0[1:])) < tol * np.max(np.abs(loads0[1:]))
         assert np.max(np.abs(rotations() - rot0)) < tol * np.max(np.abs(rot0))
