@@ -20,56 +20,43 @@ constexpr double ROT_SERIES_A2 = 0.0625;     // |theta|^2 for exp and the Jacobi
 constexpr double ROT_SERIES_T2 = 0.0165;     // tan^2(|theta| / 2) for log (|theta| < 0.255 rad)
 constexpr double ROT_TINY_A2 = 1e-4;         // |theta|^2 for the three-term exp (|theta| < 0.01 rad)
 
+// c[0] + c[1] x + ... + c[N-1] x^(N-1) by Horner's rule.  Coefficients are constants,
+// so this is multiplications and additions only (written as divisions, x / 12.0
+// would stay a division without -ffast-math).
+template <int N> inline double poly(double x, const double (&c)[N])
+{
+  double p = c[N - 1];
+  for (int k = N - 2; k >= 0; k--) p = c[k] + x * p;
+  return p;
+}
+
 // cos(a/2) and sin(a/2)/a as polynomials in a^2; truncation < 3e-17 for a^2 < ROT_SERIES_A2.
-// Horner form with constant coefficients: multiplications only (a division by a
-// constant is not folded into a multiplication without -ffast-math).
 inline double half_cos_series(double a2)
 {
-  const double x = 0.25 * a2;
-  double p = -1.0 / 3628800.0;
-  p = 1.0 / 40320.0 + x * p;
-  p = -1.0 / 720.0 + x * p;
-  p = 1.0 / 24.0 + x * p;
-  p = -0.5 + x * p;
-  return 1.0 + x * p;
+  static constexpr double c[] = {1.0, -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0};
+  return poly(0.25 * a2, c);
 }
 inline double half_sinc_series(double a2)
 {
-  const double x = 0.25 * a2;
-  double p = -1.0 / 39916800.0;
-  p = 1.0 / 362880.0 + x * p;
-  p = -1.0 / 5040.0 + x * p;
-  p = 1.0 / 120.0 + x * p;
-  p = -1.0 / 6.0 + x * p;
-  return 0.5 * (1.0 + x * p);
+  static constexpr double c[] = {0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0};
+  return poly(0.25 * a2, c);
 }
 
 // atan(t)/t as a polynomial in t^2; truncation < 1e-17 for t^2 < ROT_SERIES_T2.
 inline double atanc_series(double t2)
 {
-  double p = 1.0 / 21.0;
-  p = 1.0 / 19.0 - t2 * p;
-  p = 1.0 / 17.0 - t2 * p;
-  p = 1.0 / 15.0 - t2 * p;
-  p = 1.0 / 13.0 - t2 * p;
-  p = 1.0 / 11.0 - t2 * p;
-  p = 1.0 / 9.0 - t2 * p;
-  p = 1.0 / 7.0 - t2 * p;
-  p = 1.0 / 5.0 - t2 * p;
-  p = 1.0 / 3.0 - t2 * p;
-  return 1.0 - t2 * p;
+  static constexpr double c[] = {1.0,       -1.0 / 3.0,  1.0 / 5.0,  -1.0 / 7.0,  1.0 / 9.0,  -1.0 / 11.0,
+                                 1.0 / 13.0, -1.0 / 15.0, 1.0 / 17.0, -1.0 / 19.0, 1.0 / 21.0};
+  return poly(t2, c);
 }
 
 // f(a) = (1 - (a/2) cot(a/2)) / a^2 = sum |B_2n| a^(2n-2) / (2n)!, as a polynomial in
 // a^2; relative truncation < 1e-17 for a^2 < ROT_SERIES_A2.
 inline double jacobian_f_series(double a2)
 {
-  double p = 691.0 / 1307674368000.0;    // a^10 coefficient (B_12)
-  p = 1.0 / 47900160.0 + a2 * p;
-  p = 1.0 / 1209600.0 + a2 * p;
-  p = 1.0 / 30240.0 + a2 * p;
-  p = 1.0 / 720.0 + a2 * p;
-  return 1.0 / 12.0 + a2 * p;
+  static constexpr double c[] = {1.0 / 12.0, 1.0 / 720.0, 1.0 / 30240.0, 1.0 / 1209600.0, 1.0 / 47900160.0,
+                                 691.0 / 1307674368000.0};
+  return poly(a2, c);
 }
 
 inline double jacobian_f(double a2)
