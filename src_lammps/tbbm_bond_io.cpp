@@ -23,7 +23,11 @@
 #include "update.h"
 #include "utils.h"
 
+#include "tbbm_vec.h"
+
 #include <algorithm>
+#include <cmath>
+#include <set>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -72,6 +76,138 @@ void sort_records(std::vector<double> &v, int w)
   std::vector<double> out(v.size());
   for (size_t i = 0; i < n; i++) std::copy(v.begin() + idx[i] * w, v.begin() + (idx[i] + 1) * w, out.begin() + i * w);
   v.swap(out);
+}
+
+
+// Read a bond file: records of each section with their line numbers.  Returns the
+// problem ("" if none).
+std::string parse(const char *path, std::vector<double> &bonds, std::vector<long> &bond_line,
+                  std::vector<double> &contacts, std::vector<long> &contact_line)
+{
+  const int wb = 3 + slot::NVALUES, wc = 5;
+  FILE *fp = fopen(path, "r");
+  if (!fp) return fmt::format("cannot open file {}", path);
+  std::string problem;
+  char line[8192];
+  std::vector<double> *dst = nullptr;
+  std::vector<long> *dst_line = nullptr;
+  int width = 0;
+  long lineno = 0, expect = -1, got = 0;
+  int version = -1;
+  bool seen[2] = {false, false};
+  while (problem.empty() && fgets(line, sizeof(line), fp)) {
+    lineno++;
+    std::string text = utils::trim(line);
+    if (text.empty() || text[0] == '#') continue;
+    auto words = utils::split_words(text);
+    if (words[0] == "version") {
+      version = words.size() == 2 && utils::is_integer(words[1]) ? std::stoi(words[1]) : -1;
+      if (version != BOND_FILE_VERSION)
+        problem = fmt::format("line {}: version {} is not the bond-state layout {} of this tbbm", lineno,
+                              words.size() == 2 ? words[1] : std::string("?"), BOND_FILE_VERSION);
+      continue;
+    }
+    if ((words[0] == "bonds" || words[0] == "contacts") && version < 0) {
+      problem = fmt::format("line {}: no 'version' line before the records: the file was written by tbbm "
+                            "0.1 before the energy-consistent bond law (it stores end moments where this "
+                            "version stores end rotations); regenerate it with write_tbbm_bonds of this "
+                            "version, e.g. by rerunning the input that created it",
+                            lineno);
+      continue;
+    }
+    if (words[0] == "bonds" || words[0] == "contacts") {
+      const int which = words[0] == "bonds" ? 0 : 1;
+      if (dst && got != expect)
+        problem = fmt::format("line {}: section has {} records, header said {}", lineno, got, expect);
+      else if (words.size() != 2 || !utils::is_integer(words[1]) || std::stol(words[1]) < 0)
+        problem = fmt::format("line {}: expected '{} COUNT'", lineno, words[0]);
+      else if (seen[which])
+        problem = fmt::format("line {}: a second '{}' section", lineno, words[0]);
+      seen[which] = true;
+      dst = which ? &contacts : &bonds;
+      dst_line = which ? &contact_line : &bond_line;
+      width = which ? wc : wb;
+      expect = problem.empty() ? std::stol(words[1]) : -1;
+      got = 0;
+      continue;
+    }
+    if (!dst) problem = fmt::format("line {}: record before a 'bonds' or 'contacts' header", lineno);
+    else if ((int) words.size() != width)
+      problem = fmt::format("line {}: expected {} numbers, found {}", lineno, width, words.size());
+    else {
+      for (auto &w : words) {
+        if (!utils::is_double(w) && !utils::is_integer(w)) {
+          problem = fmt::format("line {}: '{}' is not a number", lineno, w);
+          break;
+        }
+        dst->push_back(std::stod(w));
+      }
+      dst_line->push_back(lineno);
+      got++;
+    }
+  }
+  fclose(fp);
+  if (!problem.empty()) return problem;
+  if (dst && got != expect) return fmt::format("last section has {} records, header said {}", got, expect);
+  if (version < 0) return "no 'version' line: not a write_tbbm_bonds file (an empty file is not an empty state)";
+  if (!seen[0] || !seen[1])
+    return fmt::format("no '{}' section (a state without any writes 'bonds 0' and 'contacts 0')",
+                       seen[0] ? "contacts" : "bonds");
+  return "";
+}
+
+// Every record must be a state the pair style can have produced.
+std::string check_records(const std::vector<double> &bonds, const std::vector<long> &bond_line,
+                          const std::vector<double> &contacts, const std::vector<long> &contact_line)
+{
+  const int wb = 3 + slot::NVALUES, wc = 5;
+  const double pi = 3.14159265358979323846;
+  auto is_id = [](double v) { return v >= 1.0 && v == std::floor(v) && v < 9.0e15; };
+  std::set<std::pair<double, double>> bonded, intact, touching;
+  for (size_t r = 0; r < bonds.size() / wb; r++) {
+    const double *v = &bonds[r * wb];
+    const double *s = v + 3;
+    const long line = bond_line[r];
+    for (int m = 0; m < wb; m++)
+      if (!std::isfinite(v[m])) return fmt::format("line {}: value {} is not finite", line, m + 1);
+    if (!is_id(v[0]) || !is_id(v[1]) || !(v[0] < v[1]))
+      return fmt::format("line {}: atom ids {} {} must be positive integers, the lower first", line, v[0], v[1]);
+    if (!(v[2] >= INTACT && v[2] <= BROKEN_FLIP && v[2] == std::floor(v[2])))
+      return fmt::format("line {}: state {} is not 0 (intact) .. 4 (flipped)", line, v[2]);
+    if (!bonded.insert({v[0], v[1]}).second)
+      return fmt::format("line {}: bond {} {} is listed twice", line, (long) v[0], (long) v[1]);
+    if (v[2] == INTACT) intact.insert({v[0], v[1]});
+    const char *bad = nullptr;
+    if (!(s[slot::L0] > 0.0)) bad = "L0 must be > 0";
+    else if (!(s[slot::LPREV] > 0.0)) bad = "the length must be > 0";
+    else if (!(s[slot::RB] > 0.0)) bad = "R_B must be > 0";
+    else if (!(s[slot::KA] > 0.0) || !(s[slot::KT] > 0.0) || !(s[slot::K4] > std::fabs(s[slot::K2])))
+      bad = "stiffness constants must have k_a > 0, k_t > 0, k_4 > |k_2|";
+    else if (!(s[slot::STR_C] > 0.0) || !(s[slot::STR_T] > 0.0) || !(s[slot::STR_S] > 0.0))
+      bad = "strengths must be > 0";
+    else if (std::fabs(s[slot::INV_A] * pi * s[slot::RB] * s[slot::RB] - 1.0) > 1e-9 ||
+             std::fabs(s[slot::RB_I] * pi * s[slot::RB] * s[slot::RB] * s[slot::RB] / 4.0 - 1.0) > 1e-9)
+      bad = "1/A and R_B/I do not match R_B";
+    else if (std::fabs(norm3(s + slot::X) - 1.0) > 1e-9 || std::fabs(norm3(s + slot::Y) - 1.0) > 1e-9 ||
+             std::fabs(dot3(s + slot::X, s + slot::Y)) > 1e-9)
+      bad = "the frame x, y is not orthonormal";
+    else if (norm3(s + slot::TA) > pi + 1e-9 || norm3(s + slot::TB) > pi + 1e-9)
+      bad = "an end rotation exceeds pi";
+    if (bad) return fmt::format("line {}: bond {} {}: {}", line, (long) v[0], (long) v[1], bad);
+  }
+  for (size_t r = 0; r < contacts.size() / wc; r++) {
+    const double *v = &contacts[r * wc];
+    const long line = contact_line[r];
+    for (int m = 0; m < wc; m++)
+      if (!std::isfinite(v[m])) return fmt::format("line {}: value {} is not finite", line, m + 1);
+    if (!is_id(v[0]) || !is_id(v[1]) || !(v[0] < v[1]))
+      return fmt::format("line {}: atom ids {} {} must be positive integers, the lower first", line, v[0], v[1]);
+    if (!touching.insert({v[0], v[1]}).second)
+      return fmt::format("line {}: contact {} {} is listed twice", line, (long) v[0], (long) v[1]);
+    if (intact.count({v[0], v[1]}))
+      return fmt::format("line {}: contact {} {} is also an intact bond", line, (long) v[0], (long) v[1]);
+  }
+  return "";
 }
 
 }    // namespace
@@ -148,64 +284,14 @@ void ReadTBBMBonds::command(int narg, char **arg)
   lmp->init();
   const int wb = 3 + slot::NVALUES, wc = 5;
 
-  // rank 0 parses, everyone gets the records
+  // rank 0 parses and checks every record; everyone gets the records.  Nothing
+  // is changed until the whole file has passed.
   std::vector<double> bonds, contacts;
   std::string problem;
   if (comm->me == 0) {
-    FILE *fp = fopen(arg[0], "r");
-    if (!fp) problem = fmt::format("cannot open file {}", arg[0]);
-    else {
-      char line[8192];
-      std::vector<double> *dst = nullptr;
-      int width = 0;
-      long lineno = 0, expect = -1, got = 0;
-      int version = -1;
-      while (problem.empty() && fgets(line, sizeof(line), fp)) {
-        lineno++;
-        std::string text = utils::trim(line);
-        if (text.empty() || text[0] == '#') continue;
-        auto words = utils::split_words(text);
-        if (words[0] == "version") {
-          version = words.size() == 2 && utils::is_integer(words[1]) ? std::stoi(words[1]) : -1;
-          if (version != BOND_FILE_VERSION)
-            problem = fmt::format("line {}: version {} is not the bond-state layout {} of this tbbm", lineno,
-                                  words.size() == 2 ? words[1] : std::string("?"), BOND_FILE_VERSION);
-          continue;
-        }
-        if ((words[0] == "bonds" || words[0] == "contacts") && version < 0) {
-          problem = fmt::format("line {}: no 'version' line before the records: the file was written by tbbm "
-                                "0.1 before the energy-consistent bond law (it stores end moments where this "
-                                "version stores end rotations); regenerate it with write_tbbm_bonds of this "
-                                "version, e.g. by rerunning the input that created it",
-                                lineno);
-          continue;
-        }
-        if (words[0] == "bonds" || words[0] == "contacts") {
-          if (dst && got != expect) problem = fmt::format("line {}: section has {} records, header said {}", lineno, got, expect);
-          dst = words[0] == "bonds" ? &bonds : &contacts;
-          width = words[0] == "bonds" ? wb : wc;
-          expect = words.size() == 2 ? std::stol(words[1]) : -1;
-          got = 0;
-          continue;
-        }
-        if (!dst) problem = fmt::format("line {}: record before a 'bonds' or 'contacts' header", lineno);
-        else if ((int) words.size() != width)
-          problem = fmt::format("line {}: expected {} numbers, found {}", lineno, width, words.size());
-        else {
-          for (auto &w : words) {
-            if (!utils::is_double(w) && !utils::is_integer(w)) {
-              problem = fmt::format("line {}: '{}' is not a number", lineno, w);
-              break;
-            }
-            dst->push_back(std::stod(w));
-          }
-          got++;
-        }
-      }
-      if (problem.empty() && dst && got != expect)
-        problem = fmt::format("last section has {} records, header said {}", got, expect);
-      fclose(fp);
-    }
+    std::vector<long> bond_line, contact_line;
+    problem = parse(arg[0], bonds, bond_line, contacts, contact_line);
+    if (problem.empty()) problem = check_records(bonds, bond_line, contacts, contact_line);
   }
   int len = (int) problem.size();
   MPI_Bcast(&len, 1, MPI_INT, 0, world);
@@ -220,63 +306,74 @@ void ReadTBBMBonds::command(int narg, char **arg)
   contacts.resize(sizes[1]);
   MPI_Bcast(bonds.data(), (int) sizes[0], MPI_DOUBLE, 0, world);
   MPI_Bcast(contacts.data(), (int) sizes[1], MPI_DOUBLE, 0, world);
+  const size_t nb = bonds.size() / wb, nc = contacts.size() / wc;
 
   int **ib, **ic = atom->iarray[pair->contact_tag_index()];
   double **db, **dc = atom->darray[pair->contact_xi_index()];
   pair->bond_arrays(ib, db);
   const int maxbond = pair->max_bonds(), maxcontact = pair->max_contacts();
   const int nlocal = atom->nlocal;
-
-  // records name atoms by id: every id must exist somewhere
-  std::vector<int> fill(nlocal, 0), cfill(nlocal, 0);
-  bigint missing_local = 0, missing = 0;
-  tagint first_missing = 0;
-  auto local_keeper = [&](double id) {
+  auto owned = [&](double id) {
     const int i = pair->find_atom((tagint) id);
     return (i >= 0 && i < nlocal) ? i : -1;
   };
+
+  // every id of every record must exist (summed over the owners), and each keeper
+  // must have room for its records
+  std::vector<int> found(2 * (nb + nc), 0), all_found(2 * (nb + nc), 0);
+  for (size_t r = 0; r < nb; r++)
+    for (int e = 0; e < 2; e++) found[2 * r + e] = owned(bonds[r * wb + e]) >= 0;
+  for (size_t r = 0; r < nc; r++)
+    for (int e = 0; e < 2; e++) found[2 * (nb + r) + e] = owned(contacts[r * wc + e]) >= 0;
+  MPI_Allreduce(found.data(), all_found.data(), (int) found.size(), MPI_INT, MPI_SUM, world);
+  for (size_t r = 0; r < nb + nc; r++)
+    for (int e = 0; e < 2; e++)
+      if (all_found[2 * r + e] != 1) {
+        const double *v = r < nb ? &bonds[r * wb] : &contacts[(r - nb) * wc];
+        error->all(FLERR, "read_tbbm_bonds: {}: {} {} {}: atom {} does not exist", arg[0],
+                   r < nb ? "bond" : "contact", (tagint) v[0], (tagint) v[1], (tagint) v[e]);
+      }
+  std::vector<int> fill(nlocal, 0), cfill(nlocal, 0);
+  tagint over[2] = {0, 0}, all_over[2];
+  for (size_t r = 0; r < nb; r++) {
+    const int i = owned(bonds[r * wb]);
+    if (i >= 0 && ++fill[i] > maxbond) over[0] = (tagint) bonds[r * wb];
+  }
+  for (size_t r = 0; r < nc; r++) {
+    const int i = owned(contacts[r * wc]);
+    if (i >= 0 && ++cfill[i] > maxcontact) over[1] = (tagint) contacts[r * wc];
+  }
+  MPI_Allreduce(over, all_over, 2, MPI_LMP_TAGINT, MPI_MAX, world);
+  if (all_over[0])
+    error->all(FLERR, "read_tbbm_bonds: atom {} keeps more than max_bonds = {} bonds in {}; raise pair_style "
+               "tbbm max_bonds", all_over[0], maxbond, arg[0]);
+  if (all_over[1])
+    error->all(FLERR, "read_tbbm_bonds: atom {} has more than max_contacts = {} contacts in {}; raise pair_style "
+               "tbbm max_contacts", all_over[1], maxcontact, arg[0]);
+
+  // replace the whole state
   for (int i = 0; i < nlocal; i++) {
     for (int k = 0; k < maxbond; k++) ib[i][2 * k] = ib[i][2 * k + 1] = 0;
     for (int k = 0; k < maxcontact; k++) ic[i][k] = 0;
+    fill[i] = cfill[i] = 0;
   }
-  for (size_t r = 0; r < bonds.size() / wb; r++) {
+  for (size_t r = 0; r < nb; r++) {
     const double *v = &bonds[r * wb];
-    const int i = local_keeper(v[0]);
+    const int i = owned(v[0]);
     if (i < 0) continue;
-    if (!(v[1] > v[0])) error->one(FLERR, "read_tbbm_bonds: bond {} {} must list the lower id first", v[0], v[1]);
-    if (fill[i] == maxbond)
-      error->one(FLERR, "read_tbbm_bonds: atom {} keeps more than max_bonds = {} bonds", (tagint) v[0], maxbond);
-    if (pair->find_atom((tagint) v[1]) < 0 && !missing_local) {
-      missing_local = 1;
-      first_missing = (tagint) v[1];
-    }
     const int k = fill[i]++;
-    ib[i][2 * k] = (int) v[1];
+    ib[i][2 * k] = (tagint) v[1];
     ib[i][2 * k + 1] = (int) v[2];
     for (int m = 0; m < slot::NVALUES; m++) db[i][k * slot::NVALUES + m] = v[3 + m];
   }
-  for (size_t r = 0; r < contacts.size() / wc; r++) {
+  for (size_t r = 0; r < nc; r++) {
     const double *v = &contacts[r * wc];
-    const int i = local_keeper(v[0]);
+    const int i = owned(v[0]);
     if (i < 0) continue;
-    if (cfill[i] == maxcontact)
-      error->one(FLERR, "read_tbbm_bonds: atom {} has more than max_contacts = {} contacts", (tagint) v[0],
-                 maxcontact);
     const int k = cfill[i]++;
-    ic[i][k] = (int) v[1];
+    ic[i][k] = (tagint) v[1];
     for (int c = 0; c < 3; c++) dc[i][3 * k + c] = v[2 + c];
   }
-  // keepers must exist: count the records some rank took
-  bigint took_local = 0, took = 0;
-  for (int i = 0; i < nlocal; i++) took_local += fill[i];
-  MPI_Allreduce(&took_local, &took, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-  MPI_Allreduce(&missing_local, &missing, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-  if (took != (bigint) (bonds.size() / wb))
-    error->all(FLERR, "read_tbbm_bonds: {} of {} bonds name a first atom id that does not exist",
-               (bigint) (bonds.size() / wb) - took, (bigint) (bonds.size() / wb));
-  if (missing) error->warning(FLERR, "read_tbbm_bonds: bond partner {} is not within reach now (it is checked "
-                                     "again when the run starts)", first_missing);
   if (comm->me == 0)
-    utils::logmesg(lmp, "read_tbbm_bonds: read {} bonds and {} contacts from {}\n", took, contacts.size() / wc,
-                   arg[0]);
+    utils::logmesg(lmp, "read_tbbm_bonds: read {} bonds and {} contacts from {}\n", nb, nc, arg[0]);
 }

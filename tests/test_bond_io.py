@@ -8,6 +8,8 @@ and that the continued runs agree.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -149,3 +151,65 @@ def test_restart_of_the_old_layout_is_refused(tmp_path):
             B.command(f"read_restart {tmp_path / 'old.restart'}")
     finally:
         B.close()
+
+
+def _bond_file_scene(L, tmp_path):
+    """Three spheres in a row, bonded 1-2 and 2-3, sphere 4 touching 3 (an unbonded contact
+    after one step); returns the text of its bond file."""
+    scenes.box(L)
+    scenes.spheres(L, [(0, 0, 0), (1.5e-3, 0, 0), (3e-3, 0, 0)], 1.5e-3)
+    scenes.spheres(L, [(4.49e-3, 0, 0)], 1.5e-3)
+    scenes.pair(L)
+    L.commands_string("create_tbbm_bonds single 1 2\ncreate_tbbm_bonds single 2 3\n"
+                      "velocity all set 0 0 0 units box\nset atom 4 vx -0.1\n"
+                      "fix integ all nve/sphere\ntimestep 1e-8\nrun 10\nunfix integ\n")
+    good = tmp_path / "good.bonds"
+    L.command(f"write_tbbm_bonds {good}")
+    return good.read_text()
+
+
+def _edit_record(text: str, section: str, row: int, column: int, value: str) -> str:
+    """Replace column `column` (0-based) of record `row` of `section`."""
+    lines = text.splitlines()
+    at = next(i for i, l in enumerate(lines) if l.startswith(section + " ")) + 1 + row
+    words = lines[at].split()
+    words[column] = value
+    lines[at] = " ".join(words)
+    return "\n".join(lines) + "\n"
+
+
+BAD_RECORDS = [
+    # (what, edit(text) -> text, message)
+    ("duplicated bond", lambda t: t.replace("bonds 2\n", "bonds 3\n").replace(
+        "\ncontacts", "\n" + next(l for l in t.splitlines() if l.startswith("1 2 ")) + "\ncontacts"),
+     "bond 1 2 is listed twice"),
+    ("state 7", lambda t: _edit_record(t, "bonds", 0, 2, "7"), "state 7 is not 0 (intact) .. 4 (flipped)"),
+    ("L0 = 0", lambda t: _edit_record(t, "bonds", 0, 3, "0"), "bond 1 2: L0 must be > 0"),
+    ("negative k_a", lambda t: _edit_record(t, "bonds", 0, 3 + 16, "-1e5"), "bond 1 2: stiffness constants"),
+    ("zero frame", lambda t: _edit_record(_edit_record(_edit_record(t, "bonds", 1, 5, "0"), "bonds", 1, 6, "0"),
+                                          "bonds", 1, 7, "0"), "bond 2 3: the frame x, y is not orthonormal"),
+    ("NaN rotation", lambda t: _edit_record(t, "bonds", 0, 3 + 9, "nan"), "'nan' is not a number"),
+    ("rotation above pi", lambda t: _edit_record(t, "bonds", 0, 3 + 9, "3.5"), "bond 1 2: an end rotation exceeds pi"),
+    ("contact with a missing atom", lambda t: _edit_record(t, "contacts", 0, 1, "99"),
+     "contact 3 99: atom 99 does not exist"),
+    ("contact on an intact bond", lambda t: _edit_record(t, "contacts", 0, 1, "2").replace("\n3 2 ", "\n2 3 "),
+     "contact 2 3 is also an intact bond"),
+    ("empty file", lambda t: "", "no 'version' line: not a write_tbbm_bonds file"),
+    ("no bonds section", lambda t: "version 2\ncontacts 0\n", "no 'bonds' section"),
+]
+
+
+@pytest.mark.parametrize("what,edit,message", BAD_RECORDS, ids=[b[0] for b in BAD_RECORDS])
+def test_read_tbbm_bonds_validates_every_record(lmp, tmp_path, what, edit, message):
+    """A record the pair style cannot have written stops read_tbbm_bonds with the line and the
+    reason, and leaves the state as it was (the good file, the control, reads)."""
+    text = _bond_file_scene(lmp, tmp_path)
+    assert "contacts 1\n3 4 " in text, "the scene must have one contact"
+    before = scenes.bond_state(lmp)
+    bad = tmp_path / "bad.bonds"
+    bad.write_text(edit(text))
+    with pytest.raises(Exception, match=r"read_tbbm_bonds: .*bad.bonds: .*" + re.escape(message)):
+        lmp.command(f"read_tbbm_bonds {bad}")
+    after = scenes.bond_state(lmp)
+    assert after.keys() == before.keys() and all(np.array_equal(after[k], before[k]) for k in after)
+    lmp.command(f"read_tbbm_bonds {tmp_path / 'good.bonds'}")

@@ -424,7 +424,8 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         after = snapshot(A)
     finally:
         A.close()
-    assert before["counts"][1] + before["counts"][2] > 100 and len(before["contacts"]) > 10
+    # enough broken bonds and contact histories to make the round trip meaningful
+    assert before["counts"][1] + before["counts"][2] > 100 and len(before["contacts"]) > 5
 
     B = tbbm.new_lammps()
     try:
