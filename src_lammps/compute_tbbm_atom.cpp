@@ -39,6 +39,7 @@ void ComputeTBBMAtom::init()
 
 void ComputeTBBMAtom::compute_peratom()
 {
+  init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_peratom = update->ntimestep;
   if (atom->nmax > nmax) {
     memory->destroy(values);

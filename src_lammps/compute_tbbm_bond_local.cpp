@@ -48,6 +48,7 @@ void ComputeTBBMBondLocal::init()
 
 void ComputeTBBMBondLocal::compute_local()
 {
+  init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_local = update->ntimestep;
   int **ib;
   double **db;

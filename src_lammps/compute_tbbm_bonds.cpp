@@ -54,6 +54,7 @@ void ComputeTBBMBonds::init()
 
 void ComputeTBBMBonds::compute_vector()
 {
+  init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_vector = update->ntimestep;
   int **ib;
   double **db;

@@ -39,6 +39,7 @@ void ComputeTBBMBreaks::init()
 
 void ComputeTBBMBreaks::compute_local()
 {
+  init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_local = update->ntimestep;
   const auto &rec = pair->breaks;
   if (cursor > rec.size()) cursor = rec.size();

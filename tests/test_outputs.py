@@ -123,3 +123,32 @@ run {int(20e-6 / 7.72e-8)}
 """)
     vz = scenes.by_id(L, "v")[0, 2]
     assert vz == pytest.approx((1 + 0.9) * v, rel=0.003)
+
+
+def test_computes_read_before_any_run():
+    """Every tbbm compute can be read from Python before the first run (it used to segfault:
+    the pair pointer was set at init only).  In a subprocess, so a crash fails this test
+    instead of the suite."""
+    import subprocess
+    import sys
+    import textwrap
+    script = textwrap.dedent("""
+        import numpy as np, tbbm, scenes
+        L = tbbm.new_lammps()
+        scenes.box(L)
+        scenes.spheres(L, [(0, 0, 0), (2e-3, 0, 0), (4e-3, 0, 0)], 2e-3)
+        scenes.pair(L)
+        L.command("create_tbbm_bonds all")
+        for c in ("a all tbbm/atom", "b all tbbm/bonds", "bl all tbbm/bond/local", "br all tbbm/breaks"):
+            L.command("compute " + c)
+        print("atom", np.array(L.numpy.extract_compute("a", 1, 2))[:, 1].sum())
+        print("bonds", np.array(L.numpy.extract_compute("b", 0, 1))[0])
+        print("rows", len(np.array(L.numpy.extract_compute("bl", 2, 2))))
+        print("breaks", L.extract_compute("br", 2, 3))
+    """)
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120,
+                         cwd=str(__import__("pathlib").Path(__file__).parent))
+    assert out.returncode == 0, out.stderr[-2000:]
+    vals = dict(line.split() for line in out.stdout.splitlines() if line.split()[0] in ("atom", "bonds", "rows", "breaks"))
+    assert float(vals["bonds"]) == 2 and int(vals["rows"]) == 2
+    assert float(vals["atom"]) == 4      # initial bonds per particle: 1 + 2 + 1
