@@ -260,6 +260,15 @@ void PairTBBM::coeff(int narg, char **arg)
       error->all(FLERR, "pair_coeff (tbbm): {} must be >= 0, got {}", key, v);
     return x;
   };
+  // a coefficient of variation: with truncation by redraw to [0, 2 S] the effective CoV
+  // stays below 0.58 whatever the input, and above 1 most draws would be redrawn
+  auto variation = [&](const std::string &key, const char *v) {
+    const double x = nonnegative(key, v);
+    if (x > 1.0)
+      error->all(FLERR, "pair_coeff (tbbm): {} must be <= 1 (strengths are truncated to [0, 2 S] by redrawing; "
+                 "above 1 most draws are redrawn), got {}", key, v);
+    return x;
+  };
   auto poisson_ratio = [&](const std::string &key, const char *v) {
     double x = utils::numeric(FLERR, v, false, lmp);
     if (!(x > -1.0 && x < 0.5)) error->all(FLERR, "pair_coeff (tbbm): {} must be in (-1, 0.5), got {}", key, v);
@@ -302,6 +311,9 @@ void PairTBBM::coeff(int narg, char **arg)
       have |= HAVE_BNU;
     } else if (key == "lambda") {
       vlam = positive(key, v);
+      if (vlam > 1.0)
+        error->all(FLERR, "pair_coeff (tbbm): lambda must be <= 1 (the bond radius lambda min(R_a, R_b) cannot "
+                   "exceed the smaller particle), got {}", v);
       have |= HAVE_LAMBDA;
     } else if (key == "sigma_c") {
       vsc = positive(key, v);
@@ -313,13 +325,13 @@ void PairTBBM::coeff(int narg, char **arg)
       vss = positive(key, v);
       have |= HAVE_SS;
     } else if (key == "cov") {
-      vcc = vct = vcs = nonnegative(key, v);
+      vcc = vct = vcs = variation(key, v);
     } else if (key == "cov_c") {
-      vcc = nonnegative(key, v);
+      vcc = variation(key, v);
     } else if (key == "cov_t") {
-      vct = nonnegative(key, v);
+      vct = variation(key, v);
     } else if (key == "cov_s") {
-      vcs = nonnegative(key, v);
+      vcs = variation(key, v);
     } else {
       error->all(FLERR,
                  "pair_coeff (tbbm): unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, bond_E, bond_nu, "

@@ -105,7 +105,11 @@ BAD_PAIR_COEFF = [
     ("mu_r", "-0.045", "mu_r must be >= 0"),
     ("lambda", "0", "lambda must be > 0"),
     ("lambda", "-0.45", "lambda must be > 0"),
+    ("lambda", "1.01", "lambda must be <= 1 (the bond radius lambda min(R_a, R_b) cannot exceed the smaller particle)"),
+    ("lambda", "5", "lambda must be <= 1 (the bond radius lambda min(R_a, R_b) cannot exceed the smaller particle)"),
     ("cov", "-0.1", "cov must be >= 0"),
+    ("cov", "1.5", "cov must be <= 1 (strengths are truncated to [0, 2 S] by redrawing; above 1 most draws are redrawn)"),
+    ("cov_t", "20", "cov_t must be <= 1 (strengths are truncated to [0, 2 S] by redrawing; above 1 most draws are redrawn)"),
     ("cov_c", "-0.1", "cov_c must be >= 0"),
     ("cov_t", "-0.2", "cov_t must be >= 0"),
     ("cov_s", "-0.3", "cov_s must be >= 0"),
@@ -126,7 +130,8 @@ def test_pair_coeff_out_of_range(lmp, key, value, text):
         lmp.command(f"pair_coeff * * {line}")
 
 
-GOOD_EDGES = [dict(e="1"), dict(mu_s="0", mu_r="0"), dict(cov="0"), dict(nu="-0.99", bond_nu="0.49"),
+GOOD_EDGES = [dict(e="1"), dict(mu_s="0", mu_r="0"), dict(cov="0"), dict(cov="1"), dict(lambda_="1"),
+              dict(nu="-0.99", bond_nu="0.49"),
               dict(cov_c="0.1", cov_t="0.2", cov_s="0.3")]
 
 
