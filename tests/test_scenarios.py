@@ -54,8 +54,12 @@ def test_bad_scenario_values(kwargs, text):
 def test_bad_material_and_bond_values():
     with pytest.raises(ValueError, match=r"ContactMaterial: e must be in \(0, 1\]"):
         ContactMaterial(G=1e9, nu=0.2, e=1.5, mu_s=0.1, mu_r=0.0)
-    with pytest.raises(ValueError, match=r"BondParams: cov must be >= 0"):
-        BondParams(cov=-0.1)
+    for cov in (-0.1, 1.5):
+        with pytest.raises(ValueError, match=r"BondParams: cov must be in \[0, 1\]"):
+            BondParams(cov=cov)
+    with pytest.raises(ValueError, match=r"BondParams: lam must be in \(0, 1\]"):
+        BondParams(lam=1.2)
+    BondParams(cov=1.0, lam=1.0)    # the closed ends are accepted
 
 
 def run_cli(*args, cwd):

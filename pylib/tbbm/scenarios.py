@@ -68,8 +68,10 @@ class BondParams:
                 raise ValueError(f"BondParams: {name} must be > 0, got {getattr(self, name)}")
         if not -1 < self.nu < 0.5:
             raise ValueError(f"BondParams: nu must be in (-1, 0.5), got {self.nu}")
-        if self.cov < 0:
-            raise ValueError(f"BondParams: cov must be >= 0, got {self.cov}")
+        if not 0 <= self.cov <= 1:
+            raise ValueError(f"BondParams: cov must be in [0, 1] (as pair_coeff), got {self.cov}")
+        if self.lam > 1:
+            raise ValueError(f"BondParams: lam must be in (0, 1] (as pair_coeff lambda), got {self.lam}")
         if not 1 <= self.multiplier <= 3:
             raise ValueError(f"BondParams: multiplier must be in [1, 3], got {self.multiplier}")
 
