@@ -29,7 +29,7 @@ using namespace tbbm;
 /* ---------------------------------------------------------------------- */
 
 FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), last_step(-1)
+    Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), overlap_checked(false), last_step(-1)
 {
   bool plane_ok = narg >= 10 && strcmp(arg[3], "plane") == 0;
   for (int m = 4; plane_ok && m < 10; m++) plane_ok = utils::is_double(arg[m]);
@@ -137,9 +137,42 @@ void FixTBBMWall::init()
 
 void FixTBBMWall::setup(int vflag)
 {
+  if (!overlap_checked) warn_initial_overlap();
+  overlap_checked = true;
   in_setup = true;
   post_force(vflag);
   in_setup = false;
+}
+
+/* ----------------------------------------------------------------------
+   at the first run with this wall: particles deep inside it (more than 1 % of
+   their radius, above the elastic overlap of a 4 m/s impact) are most likely a
+   misplaced wall; the Hertz force would throw them out at the first step
+------------------------------------------------------------------------- */
+
+void FixTBBMWall::warn_initial_overlap()
+{
+  double **x = atom->x;
+  double *radius = atom->radius;
+  int *mask = atom->mask;
+  double count = 0.0, worst[2] = {0.0, 0.0}, all_count, all_worst[2];    // largest overlap, largest / R
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double dx[3] = {x[i][0] - point[0], x[i][1] - point[1], x[i][2] - point[2]};
+    const double delta = radius[i] - dot3(dx, normal);
+    if (delta > 0.01 * radius[i]) {
+      count += 1.0;
+      worst[0] = MAX(worst[0], delta);
+      worst[1] = MAX(worst[1], delta / radius[i]);
+    }
+  }
+  MPI_Allreduce(&count, &all_count, 1, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(worst, all_worst, 2, MPI_DOUBLE, MPI_MAX, world);
+  if (all_count > 0.0 && comm->me == 0)
+    error->warning(FLERR, "fix tbbm/wall: {} particles start inside the wall by more than 1% of their radius "
+                   "(largest overlap {:.4g} m, up to {:.3g}% of a radius); the wall pushes them out at the "
+                   "first step. Move the wall (plane point) or the particles if this is not intended",
+                   (bigint) all_count, all_worst[0], 100.0 * all_worst[1]);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -44,7 +44,9 @@ class FixTBBMWall : public Fix {
   double **history;                     // tangential spring per atom
   double wall_local[5], wall_all[5];    // force on the wall (3), normal force, contacts
   bool reduced, in_setup;
+  bool overlap_checked;
   bigint last_step;
+  void warn_initial_overlap();
 };
 
 }    // namespace LAMMPS_NS

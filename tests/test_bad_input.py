@@ -753,3 +753,27 @@ pair_coeff 2 2 G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045
     lmp.command("run 0")
     f = scenes.by_id(lmp, "f")
     assert f[0, 0] < 0 < f[1, 0]    # the overlapping pair repels
+
+
+# fix tbbm/wall placed inside the particles
+@pytest.mark.parametrize("z_wall,warned", [(0.2e-3, True), (-1.0e-3, False), (-0.995e-3, False)])
+def test_wall_inside_particles_warns(tmp_path, z_wall, warned):
+    """A wall 0.2 mm above the centres of two spheres of R = 1 mm (overlap 1.2 mm) warns once, at
+    the first run, with the count and the largest overlap; a wall 0.5 % into them (below the 1 %
+    threshold) or below them does not."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        two_spheres(L)
+        L.command(f"fix w all tbbm/wall plane 0 0 {z_wall} 0 0 1 {STEEL_WALL}")
+        L.command("run 0")
+        L.command("run 0")
+    finally:
+        L.close()
+    text = log.read_text()
+    expected = "fix tbbm/wall: 2 particles start inside the wall by more than 1% of their radius (largest overlap 0.0012 m, up to 120% of a radius)"
+    if warned:
+        assert text.count("fix tbbm/wall: 2 particles start inside the wall") == 1, "warned once, at the first run"
+        assert expected in text
+    else:
+        assert "start inside the wall" not in text
