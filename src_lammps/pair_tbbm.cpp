@@ -65,6 +65,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
     maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1),
     setup_pending(false), setup_step(-1), last_step(-1)
 {
+  restart_slots[0] = restart_slots[1] = -1;
   single_enable = 0;
   restartinfo = 1;
   no_virial_fdotr_compute = 1;
@@ -175,6 +176,7 @@ void PairTBBM::settings(int narg, char **arg)
 
   static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
                                       "shear_factor", "max_bonds", "max_contacts", "dt_check"};
+  bool given_slots[2] = {false, false};
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
@@ -208,10 +210,12 @@ void PairTBBM::settings(int narg, char **arg)
       shear_fac = utils::numeric(FLERR, val, false, lmp);
       if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
     } else if (key == "max_bonds") {
+      given_slots[0] = true;
       maxbond = utils::inumeric(FLERR, val, false, lmp);
       if (maxbond < 1 || maxbond > 64)
         error->all(FLERR, "pair_style tbbm: keyword max_bonds must be in [1, 64], got {}", val);
     } else if (key == "max_contacts") {
+      given_slots[1] = true;
       maxcontact = utils::inumeric(FLERR, val, false, lmp);
       if (maxcontact < 1 || maxcontact > 64)
         error->all(FLERR, "pair_style tbbm: keyword max_contacts must be in [1, 64], got {}", val);
@@ -231,6 +235,18 @@ void PairTBBM::settings(int narg, char **arg)
                  key);
     }
     iarg += 2;
+  }
+  // the per-atom state of a restart file is laid out for the slots it was written with:
+  // keep them unless given, and refuse others
+  if (restart_slots[0] >= 0) {
+    if (!given_slots[0]) maxbond = restart_slots[0];
+    if (!given_slots[1]) maxcontact = restart_slots[1];
+    if (maxbond != restart_slots[0] || maxcontact != restart_slots[1])
+      error->all(FLERR,
+                 "pair_style tbbm: max_bonds {} and max_contacts {} differ from the restart file's bond state, "
+                 "which has max_bonds {} and max_contacts {}; keep those values (or give no max_bonds / "
+                 "max_contacts after read_restart)",
+                 maxbond, maxcontact, restart_slots[0], restart_slots[1]);
   }
   // per-type arrays need the number of atom types, known once the box exists
   if (!allocated && domain->box_exist) allocate();
@@ -939,8 +955,8 @@ void PairTBBM::read_restart(FILE *fp)
   rolling = iset[3];
   contacts = iset[4];
   clamp = iset[5];
-  maxbond = iset[6];
-  maxcontact = iset[7];
+  maxbond = restart_slots[0] = iset[6];
+  maxcontact = restart_slots[1] = iset[7];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     if (me == 0) {

@@ -78,6 +78,7 @@ class PairTBBM : public Pair {
   double shear_fac;
   int maxbond, maxcontact;
   int dt_check;    // 0 off, 1 warn, 2 error
+  int restart_slots[2];    // max_bonds, max_contacts of a restart file read (-1: none)
 
   // per type (material), per type pair (contact and bond coefficients)
   double *young, *poisson;

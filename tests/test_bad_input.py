@@ -777,3 +777,33 @@ def test_wall_inside_particles_warns(tmp_path, z_wall, warned):
         assert expected in text
     else:
         assert "start inside the wall" not in text
+
+
+# max_bonds / max_contacts after read_restart
+@pytest.mark.parametrize("options,error", [
+    ("max_bonds 8", "max_bonds 8 and max_contacts 16 differ from the restart file's bond state, which has "
+                    "max_bonds 16 and max_contacts 16"),
+    ("max_bonds 32", "max_bonds 32 and max_contacts 16 differ"),
+    ("max_contacts 8", "max_bonds 16 and max_contacts 8 differ"),
+    ("", None), ("max_bonds 16", None), ("rolling no", None)])
+def test_slots_after_read_restart(tmp_path, options, error):
+    """Other slot counts would reinterpret the restored per-atom state (pe 8.5e18 J before this
+    check): refused; the restart's own values (given or not) run and keep the bond."""
+    A = tbbm.new_lammps()
+    two_spheres(A)
+    A.command("create_tbbm_bonds all")
+    A.command(f"write_restart {tmp_path / 'r.restart'}")
+    A.close()
+    B = tbbm.new_lammps()
+    try:
+        B.command(f"read_restart {tmp_path / 'r.restart'}")
+        if error:
+            with pytest.raises(Exception, match=msg("pair_style tbbm: " + error)):
+                B.command(f"pair_style tbbm {options}")
+        else:
+            B.command(f"pair_style tbbm {options}")
+            B.command("run 0")
+            assert list(scenes.bond_state(B)) == [(1, 2)]
+            assert abs(B.get_thermo("pe")) < 1e-12
+    finally:
+        B.close()
