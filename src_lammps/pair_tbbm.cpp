@@ -494,6 +494,7 @@ void PairTBBM::init_style()
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
 
   ensure_storage();
+  warn_translation_only_integrators();
   // half list as with newton off: pairs with a ghost appear on both ranks, and
   // the rank of the lower-tag atom takes them (see compute_contacts)
   neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_NEWTON_OFF);
@@ -517,6 +518,28 @@ void PairTBBM::init_style()
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
   const double need = 1.2 * allmax + neighbor->skin;
   if (allmax > 0.0 && comm->cutghostuser < need) comm->cutghostuser = need;
+}
+
+/* ----------------------------------------------------------------------
+   bonds and contacts act through torques: an integrator that moves atoms but
+   leaves omega alone (fix nve, nvt, ...) silently drops them
+------------------------------------------------------------------------- */
+
+void PairTBBM::warn_translation_only_integrators()
+{
+  if (comm->me != 0) return;
+  for (Fix *fix : modify->get_fix_list()) {
+    if (!fix->time_integrate) continue;
+    const std::string style = fix->style;
+    const bool rotates = style.find("sphere") != std::string::npos || utils::strmatch(style, "^rigid") ||
+        style == "move" || style.find("bpm") != std::string::npos;
+    if (!rotates)
+      error->warning(FLERR,
+                     "pair_style tbbm: fix {} ({}) integrates positions but not angular velocities, so the "
+                     "bond moments and contact torques do nothing (bonds bend without resisting, energy is "
+                     "not conserved); use fix nve/sphere or another sphere or rigid integrator",
+                     fix->id, style);
+  }
 }
 
 /* ---------------------------------------------------------------------- */

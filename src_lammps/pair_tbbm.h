@@ -107,6 +107,7 @@ class PairTBBM : public Pair {
   void compute_bonds(bool increment);
   void compute_contacts(bool increment);
   void check_timestep();
+  void warn_translation_only_integrators();
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;
 };

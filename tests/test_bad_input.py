@@ -807,3 +807,24 @@ def test_slots_after_read_restart(tmp_path, options, error):
             assert abs(B.get_thermo("pe")) < 1e-12
     finally:
         B.close()
+
+
+@pytest.mark.parametrize("integrator,warned", [("nve", True), ("nvt temp 300 300 1e-6", True),
+                                               ("nve/sphere", False), ("nvt/sphere temp 300 300 1e-6", False)])
+def test_translation_only_integrator_warns(tmp_path, integrator, warned):
+    """fix nve (no rotational integration) with bonds gave 3x bending moments and +24 % energy
+    after 3000 steps without a word: it now warns, naming the fix; sphere integrators do not."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        two_spheres(L)
+        L.command("create_tbbm_bonds all")
+        L.command(f"fix integ all {integrator}")
+        L.command("timestep 1e-8")
+        L.command("run 1")
+    finally:
+        L.close()
+    text = log.read_text()
+    assert ("integrates positions but not angular velocities" in text) == warned
+    if warned:
+        assert f"pair_style tbbm: fix integ ({integrator.split()[0]}) integrates positions" in text
