@@ -28,6 +28,7 @@
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -62,7 +63,8 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
     Pair(lmp), young(nullptr), poisson(nullptr), matset(nullptr), coeffset(nullptr), restitution(nullptr),
     mu_s(nullptr), mu_r(nullptr), bondset(nullptr), bond_E(nullptr), bond_nu(nullptr), bond_lambda(nullptr),
     str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
-    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1),
+    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1),
+    natoms_seen(0),
     setup_pending(false), setup_step(-1), last_step(-1)
 {
   restart_slots[0] = restart_slots[1] = -1;
@@ -396,7 +398,7 @@ void PairTBBM::coeff(int narg, char **arg)
 std::string PairTBBM::store_command() const
 {
   return fmt::format("{} all property/atom i2_tbbm_bondtag {} d2_tbbm_bond {} i2_tbbm_conttag {} "
-                     "d2_tbbm_cont {} ghost no",
+                     "d2_tbbm_cont {} i_tbbm_id ghost no",
                      STORE_ID, 2 * maxbond, slot::NVALUES * maxbond, maxcontact, 3 * maxcontact);
 }
 
@@ -421,16 +423,106 @@ void PairTBBM::ensure_storage()
   } want[] = {{"tbbm_bondtag", 0, 2 * maxbond, &idx_ibond},
               {"tbbm_bond", 1, slot::NVALUES * maxbond, &idx_dbond},
               {"tbbm_conttag", 0, maxcontact, &idx_icontact},
-              {"tbbm_cont", 1, 3 * maxcontact, &idx_dcontact}};
+              {"tbbm_cont", 1, 3 * maxcontact, &idx_dcontact},
+              {"tbbm_id", 0, 0, &idx_selfid}};
   for (auto &w : want) {
     const int idx = atom->find_custom(w.name, flag, cols);
     if (idx < 0 || flag != w.flag || cols != w.cols)
       error->all(FLERR,
-                 "pair_style tbbm: per-atom storage {}2_{} is missing or has {} columns where max_bonds {} and "
+                 "pair_style tbbm: per-atom storage {}{}_{} is missing or has {} columns where max_bonds {} and "
                  "max_contacts {} need {}; keep max_bonds and max_contacts of the existing state (storage: fix {})",
-                 w.flag ? 'd' : 'i', w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols, store_command());
+                 w.flag ? 'd' : 'i', w.cols ? "2" : "", w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols,
+                 store_command());
     *w.idx = idx;
   }
+}
+
+/* ----------------------------------------------------------------------
+   bonds and contacts name their partners by atom ID.  Renumbered atoms
+   (delete_atoms compress yes, reset_atoms id) would silently join other
+   atoms: stop.  Deleted partners (delete_atoms compress no): remove their
+   bonds and contacts, as LAMMPS does with its own bonds, and say how many.
+   Each atom remembers its ID in i_tbbm_id.
+------------------------------------------------------------------------- */
+
+void PairTBBM::check_atom_ids()
+{
+  tagint *tag = atom->tag;
+  int *selfid = atom->ivector[idx_selfid];
+  int **ib, **ic = atom->iarray[idx_icontact];
+  double **db, **dc = atom->darray[idx_dcontact];
+  bond_arrays(ib, db);
+  const int nlocal = atom->nlocal;
+  tagint local[3] = {0, 0, 0}, all[3];    // has state, an old ID, its new ID
+  for (int i = 0; i < nlocal; i++) {
+    if (ib[i][0] || ic[i][0]) local[0] = 1;
+    if (selfid[i] && selfid[i] != tag[i] && !local[1]) {
+      local[1] = selfid[i];
+      local[2] = tag[i];
+    }
+  }
+  MPI_Allreduce(local, all, 3, MPI_LMP_TAGINT, MPI_MAX, world);
+  if (all[0] && all[1])
+    error->all(FLERR,
+               "pair_style tbbm: atom IDs changed since the bonds were made (atom {} is now {}: delete_atoms "
+               "with compress yes, or reset_atoms id); bonds and contacts name their partners by ID and would "
+               "join other atoms. Delete bonded atoms with 'delete_atoms ... compress no' and do not renumber "
+               "atoms while tbbm bonds exist",
+               all[1], all[2]);
+
+  if (all[0] && atom->natoms < natoms_seen) {
+    // every ID that exists, on every rank (only after a deletion)
+    int n = nlocal, nprocs = comm->nprocs;
+    std::vector<int> counts(nprocs), displs(nprocs);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+    int total = 0;
+    for (int p = 0; p < nprocs; p++) {
+      displs[p] = total;
+      total += counts[p];
+    }
+    std::vector<tagint> ids(total);
+    MPI_Allgatherv(tag, n, MPI_LMP_TAGINT, ids.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
+    std::sort(ids.begin(), ids.end());
+    auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
+    bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
+    for (int i = 0; i < nlocal; i++) {
+      int kept = 0;
+      for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+        if (!exists(ib[i][2 * k])) {
+          removed[ib[i][2 * k + 1] == INTACT ? 0 : 1]++;
+          continue;
+        }
+        if (kept != k) {
+          ib[i][2 * kept] = ib[i][2 * k];
+          ib[i][2 * kept + 1] = ib[i][2 * k + 1];
+          std::copy(db[i] + k * slot::NVALUES, db[i] + (k + 1) * slot::NVALUES, db[i] + kept * slot::NVALUES);
+        }
+        kept++;
+      }
+      for (int k = kept; k < maxbond; k++) ib[i][2 * k] = ib[i][2 * k + 1] = 0;
+      kept = 0;
+      for (int k = 0; k < maxcontact && ic[i][k]; k++) {
+        if (!exists(ic[i][k])) {
+          removed[2]++;
+          continue;
+        }
+        if (kept != k) {
+          ic[i][kept] = ic[i][k];
+          for (int c = 0; c < 3; c++) dc[i][3 * kept + c] = dc[i][3 * k + c];
+        }
+        kept++;
+      }
+      for (int k = kept; k < maxcontact; k++) ic[i][k] = 0;
+    }
+    MPI_Allreduce(removed, removed_all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (comm->me == 0 && (removed_all[0] || removed_all[1] || removed_all[2]))
+      utils::logmesg(lmp,
+                     "pair tbbm: removed {} intact bonds, {} broken bonds and {} contacts whose partner atom was "
+                     "deleted (those kept by the deleted atoms, the lower ID of each pair, went with them)\n",
+                     removed_all[0], removed_all[1], removed_all[2]);
+  }
+  for (int i = 0; i < nlocal; i++) selfid[i] = tag[i];
+  natoms_seen = atom->natoms;
 }
 
 
@@ -494,6 +586,7 @@ void PairTBBM::init_style()
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
 
   ensure_storage();
+  check_atom_ids();
   warn_translation_only_integrators();
   // half list as with newton off: pairs with a ghost appear on both ranks, and
   // the rank of the lower-tag atom takes them (see compute_contacts)

@@ -90,7 +90,8 @@ class PairTBBM : public Pair {
   std::vector<tbbm::ContactLaw> law;    // per type pair, derived in init_one
 
   double *maxrad_type;    // largest radius per type, for the cutoff
-  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact;
+  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid;
+  bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
   bool setup_pending;
   bigint setup_step, last_step;
   // compute_contacts' copy of the previous contact lists, per local atom
@@ -108,6 +109,7 @@ class PairTBBM : public Pair {
   void compute_contacts(bool increment);
   void check_timestep();
   void warn_translation_only_integrators();
+  void check_atom_ids();
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;
 };

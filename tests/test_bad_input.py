@@ -24,6 +24,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 import scenes
@@ -498,18 +499,14 @@ def bonded_then_delete(L, centres) -> None:
     assert L.get_natoms() == len(centres) - 1
 
 
-def test_bond_partner_missing(lmp):
-    # a third, unbonded sphere far away keeps the highest ID, so the map is rebuilt over ID 2
-    bonded_then_delete(lmp, [TWO[0], TWO[1], (0.02, 0, 0)])
-    with pytest.raises(Exception, match=msg("pair_style tbbm: bond partner 2 of atom 1 is not on this rank or its "
-                                            "ghosts (raise comm_modify cutoff above the longest bond")):
-        lmp.command("run 0")
-
-
-def test_bond_partner_missing_highest_id(lmp):
-    bonded_then_delete(lmp, TWO)
-    with pytest.raises(Exception, match=msg("pair_style tbbm: bond partner 2 of atom 1 is not on this rank")):
-        lmp.command("run 0")
+@pytest.mark.parametrize("centres", [[TWO[0], TWO[1], (0.02, 0, 0)], TWO], ids=["middle id", "highest id"])
+def test_bond_partner_deleted(lmp, centres):
+    """A deleted partner (compress no) used to stop the run with a misleading 'raise
+    comm_modify cutoff'; its bond is now removed at the next run (a third sphere keeps the
+    highest ID in the first case, so the map is rebuilt over ID 2)."""
+    bonded_then_delete(lmp, centres)
+    lmp.command("run 0")
+    assert scenes.bond_state(lmp) == {}
 
 
 # ---------------------------------------------------------------------------
@@ -828,3 +825,51 @@ def test_translation_only_integrator_warns(tmp_path, integrator, warned):
     assert ("integrates positions but not angular velocities" in text) == warned
     if warned:
         assert f"pair_style tbbm: fix integ ({integrator.split()[0]}) integrates positions" in text
+
+
+# atom IDs: bonds name their partners by ID
+def chain_plus_one(L):
+    """Chain 1-2-3-4 (touching, bonded) plus an unbonded sphere 5 far away."""
+    scenes.box(L)
+    scenes.spheres(L, [(2e-3 * i, 0, 0) for i in range(4)] + [(0, 0.02, 0)], DIAM)
+    scenes.pair(L)
+    L.command("create_tbbm_bonds all")
+    L.command("run 0")
+    assert sorted(scenes.bond_state(L)) == [(1, 2), (2, 3), (3, 4)]
+
+
+@pytest.mark.parametrize("change", ["delete_atoms group gone", "reset_atoms id"])
+def test_renumbered_atoms_stop_with_an_error(lmp, change):
+    """delete_atoms (compress yes) or reset_atoms id used to rewire the bonds to whichever atom
+    now has the old ID (a bond 2-'3' of 4.47 mm, 2359 N, broken at step 1): now an error."""
+    chain_plus_one(lmp)
+    lmp.command("group gone id 3")
+    if change == "reset_atoms id":
+        lmp.command("delete_atoms group gone compress no")
+        lmp.command("run 0")
+    lmp.command(change)
+    with pytest.raises(Exception, match=msg("pair_style tbbm: atom IDs changed since the bonds were made",
+                                            "delete_atoms ... compress no")):
+        lmp.command("run 0")
+
+
+def test_deleted_partners_remove_their_bonds(tmp_path):
+    """delete_atoms ... compress no: the bonds and contacts of the deleted atom go away (and are
+    counted) instead of stopping with a misleading 'raise comm_modify cutoff'; the rest is
+    untouched and unloaded."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        chain_plus_one(L)
+        L.command("group gone id 3")
+        L.command("delete_atoms group gone compress no")
+        L.command("fix integ all nve/sphere")
+        L.command("timestep 1e-8")
+        L.command("run 10")
+        assert sorted(scenes.bond_state(L)) == [(1, 2)]
+        assert np.abs(scenes.by_id(L, "f")).max() < 1e-9
+    finally:
+        L.close()
+    # 2-3 is kept by atom 2 and removed; 3-4 was kept by atom 3 and went with it
+    assert log.read_text().count("pair tbbm: removed 1 intact bonds, 0 broken bonds and 0 contacts whose "
+                                 "partner atom was deleted") == 1
