@@ -65,7 +65,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
     str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
     maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1),
     natoms_seen(0),
-    setup_pending(false), setup_step(-1), last_step(-1)
+    last_step(-1)
 {
   restart_slots[0] = restart_slots[1] = -1;
   single_enable = 0;
@@ -691,8 +691,6 @@ double PairTBBM::init_one(int i, int j)
 
 void PairTBBM::setup()
 {
-  setup_pending = true;
-  setup_step = update->ntimestep;
   check_timestep();
 }
 
@@ -767,8 +765,9 @@ void PairTBBM::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   const bigint step = update->ntimestep;
-  const bool increment = step != last_step && !(setup_pending && step == setup_step);
-  setup_pending = false;
+  // advance the bond state once per time step, never in a run's setup (whether
+  // the run starts with pre yes or no, after reset_timestep or not)
+  const bool increment = !update->setupflag && step != last_step;
   last_step = step;
 
   compute_bonds(increment);

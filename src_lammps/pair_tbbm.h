@@ -92,8 +92,7 @@ class PairTBBM : public Pair {
   double *maxrad_type;    // largest radius per type, for the cutoff
   int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid;
   bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
-  bool setup_pending;
-  bigint setup_step, last_step;
+  bigint last_step;    // step of the last state increment
   // compute_contacts' copy of the previous contact lists, per local atom
   std::vector<int> old_count, new_count;
   std::vector<tagint> old_tag;
