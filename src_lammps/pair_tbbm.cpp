@@ -822,6 +822,7 @@ void PairTBBM::compute_bonds(bool increment)
   batch.x = xf;
   batch.omega = wf;
   double fa[3], ta[3], tb[3], d[3];
+  double moved[4] = {0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
@@ -868,12 +869,19 @@ void PairTBBM::compute_bonds(bool increment)
           continue;
         }
       } else {
-        // run setup: no increments, but the axial force is a function of the
-        // current length (atoms may have been moved by set or displace_atoms)
-        const double L = std::sqrt(dot3(d, d));
-        if (L > 0.0) {
-          s[slot::LPREV] = L;
-          s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
+        // run setup: no increment; atoms moved since the last step (set,
+        // displace_atoms, read_tbbm_bonds) carry the frame with the chord
+        const double L = norm3(d), dx = dot3(d, s + slot::X) / L;
+        if (std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || dx < 1.0 - 1e-15) {
+          moved[0] += 1.0;
+          moved[1] = MAX(moved[1], std::fabs(L - s[slot::LPREV]) / s[slot::L0]);
+          moved[2] = MAX(moved[2], std::acos(MAX(-1.0, MIN(1.0, dx))));
+          if (beam_follow_chord(s, d)) {
+            double ma[3], mb[3];
+            beam_moments(s, beam_opt, ma, mb);
+            if (beam_failure(s, beam_stress(s, ma, mb, shear_fac)) != INTACT) moved[3] += 1.0;
+          } else
+            moved[3] += 1.0;
         }
         double ma[3], mb[3];
         beam_moments(s, beam_opt, ma, mb);
@@ -891,6 +899,31 @@ void PairTBBM::compute_bonds(bool increment)
                      -d[1], -d[2]);
     }
   }
+  if (!increment) report_moved_bonds(moved);
+}
+
+/* ----------------------------------------------------------------------
+   at a run's setup: say so when atoms were moved between runs (moved[]:
+   bonds, largest length change / L0, largest turn of the axis, bonds that now
+   exceed a strength or flipped)
+------------------------------------------------------------------------- */
+
+void PairTBBM::report_moved_bonds(const double *moved)
+{
+  double sums[2] = {moved[0], moved[3]}, maxs[2] = {moved[1], moved[2]}, all_sums[2], all_maxs[2];
+  MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(maxs, all_maxs, 2, MPI_DOUBLE, MPI_MAX, world);
+  if (all_sums[0] == 0.0 || comm->me != 0) return;
+  utils::logmesg(lmp,
+                 "pair tbbm: {} bonds were moved since their last step (largest length change {:.3g} of L0, "
+                 "largest turn {:.3g} deg): their frames follow the new directions\n",
+                 (bigint) all_sums[0], all_maxs[0], all_maxs[1] * 180.0 / PI);
+  if (all_sums[1] > 0.0)
+    error->warning(FLERR,
+                   "pair_style tbbm: {} bonds moved between runs now exceed a strength or turned by 90 degrees "
+                   "or more, and break at the first step; were the atoms moved (set, displace_atoms) or a bond "
+                   "file read onto other positions by mistake?",
+                   (bigint) all_sums[1]);
 }
 
 /* ---------------------------------------------------------------------- */

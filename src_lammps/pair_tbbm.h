@@ -109,6 +109,7 @@ class PairTBBM : public Pair {
   void check_timestep();
   void warn_translation_only_integrators();
   void check_atom_ids();
+  void report_moved_bonds(const double *moved);
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;
 };

@@ -196,6 +196,37 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   return true;
 }
 
+// Atoms moved between runs (set, displace_atoms, a bond file read onto other
+// positions): the frame follows the new centre vector d by the minimal rotation
+// and the ends' rotations keep their frame components, i.e. the particles turn
+// with the chord (a rigid move of a bonded body leaves its bonds as they were; a
+// turn about the bond axis cannot be seen from the positions).  Length and N
+// follow d.  Returns false, changing nothing, when d is zero or turned by 90
+// degrees or more (the first step then breaks the bond as flipped).
+inline bool beam_follow_chord(double *s, const double *d)
+{
+  const double L = norm3(d);
+  if (!(L > 0.0)) return false;
+  double x[3];
+  scale3(1.0 / L, d, x);
+  const double *xp = s + slot::X;
+  const double cs = dot3(xp, x);
+  if (!(cs > 0.0)) return false;
+  double k[3], ky[3], y[3];
+  cross3(xp, x, k);
+  const double *yp = s + slot::Y;
+  cross3(k, yp, ky);
+  const double kdy = dot3(k, yp) / (1.0 + cs);
+  for (int c = 0; c < 3; c++) y[c] = cs * yp[c] + ky[c] + kdy * k[c];
+  axpy3(-dot3(y, x), x, y);
+  scale3(1.0 / norm3(y), y, y);
+  s[slot::LPREV] = L;
+  s[slot::N] = s[slot::KA] * (L - s[slot::L0]);
+  copy3(x, s + slot::X);
+  copy3(y, s + slot::Y);
+  return true;
+}
+
 // End moments on the beam, frame components, from the stored rotations
 // (section 2b steps 3-5): g = K theta (chord-form blocks), the transposed inverse
 // left Jacobian of each end, and the axial mean removed so that the net torque

@@ -110,14 +110,20 @@ def test_loads_are_minus_the_energy_gradient(tmp_path):
         n = len(CLUSTER)
         fd_f, fd_t = np.zeros((n, 3)), np.zeros((n, 3))
         for k in range(n):
+            L.command(f"group g{k + 1} id {k + 1}")
+        for k in range(n):
             for c in range(3):
+                # the displacement happens within the step (fix move, exact v dt), as in a run:
+                # a move between runs would be taken as a rigid one (the frame follows the chord)
                 u = []
                 for sgn in (1, -1):
-                    p = x0[k].copy()
-                    p[c] += sgn * eps_x
-                    L.command(f"set atom {k + 1} x {p[0]:.17g} y {p[1]:.17g} z {p[2]:.17g}")
+                    v = np.zeros(3)
+                    v[c] = sgn * eps_x / dt
+                    L.command(f"fix mv g{k + 1} move linear {v[0]:.17g} {v[1]:.17g} {v[2]:.17g}")
                     u.append(energy_after_one_step(L, state))
-                L.command(f"set atom {k + 1} x {x0[k, 0]:.17g} y {x0[k, 1]:.17g} z {x0[k, 2]:.17g}")
+                    L.command("unfix mv")
+                    L.command(f"set atom {k + 1} x {x0[k, 0]:.17g} y {x0[k, 1]:.17g} z {x0[k, 2]:.17g} "
+                              "vx 0 vy 0 vz 0 omega 0 0 0")
                 fd_f[k, c] = -(u[0] - u[1]) / (2 * eps_x)
                 u = []
                 for sgn in (1, -1):
