@@ -26,7 +26,7 @@ ComputeTBBMAtom::ComputeTBBMAtom(LAMMPS *lmp, int narg, char **arg) :
   if (narg != 3) error->all(FLERR, "compute tbbm/atom takes no arguments after the group");
   peratom_flag = 1;
   size_peratom_cols = 3;
-  comm_reverse = 2;
+  comm_reverse = 1;
 }
 
 ComputeTBBMAtom::~ComputeTBBMAtom() { memory->destroy(values); }
@@ -54,18 +54,18 @@ void ComputeTBBMAtom::compute_peratom()
   double **db;
   pair->bond_arrays(ib, db);
   const int maxbond = pair->max_bonds();
+  // intact bonds: both ends (an intact bond's partner is always local or a ghost);
+  // bonds given: the stored count, which does not depend on ghost reach
   for (int i = 0; i < nlocal; i++)
     for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      const double intact = ib[i][2 * k + 1] == tbbm::INTACT ? 1.0 : 0.0;
-      values[i][1] += 1.0;
-      values[i][2] += intact;
+      if (ib[i][2 * k + 1] != tbbm::INTACT) continue;
+      values[i][2] += 1.0;
       const int j = pair->find_atom(ib[i][2 * k]);
-      if (j >= 0) {
-        values[j][1] += 1.0;
-        values[j][2] += intact;
-      }
+      if (j >= 0) values[j][2] += 1.0;
     }
   comm->reverse_comm(this);
+  const int *n0 = pair->initial_bonds();
+  for (int i = 0; i < nlocal; i++) values[i][1] = n0[i];
 
   int *mask = atom->mask;
   for (int i = 0; i < nlocal; i++) {
@@ -81,7 +81,6 @@ int ComputeTBBMAtom::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++) {
-    buf[m++] = values[i][1];
     buf[m++] = values[i][2];
   }
   return m;
@@ -91,7 +90,6 @@ void ComputeTBBMAtom::unpack_reverse_comm(int n, int *list, double *buf)
 {
   int m = 0;
   for (int i = 0; i < n; i++) {
-    values[list[i]][1] += buf[m++];
     values[list[i]][2] += buf[m++];
   }
 }

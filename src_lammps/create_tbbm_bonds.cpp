@@ -203,6 +203,7 @@ void CreateTBBMBonds::command(int narg, char **arg)
 
   bigint total;
   MPI_Allreduce(&created, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  pair->recount_initial_bonds();
   const bigint ngroup = single ? 2 : group->count(igroup);    // collective: outside the rank-0 block
   if (comm->me == 0) {
     if (single)

@@ -63,7 +63,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
     Pair(lmp), young(nullptr), poisson(nullptr), matset(nullptr), coeffset(nullptr), restitution(nullptr),
     mu_s(nullptr), mu_r(nullptr), bondset(nullptr), bond_E(nullptr), bond_nu(nullptr), bond_lambda(nullptr),
     str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
-    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1),
+    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
     natoms_seen(0),
     last_step(-1)
 {
@@ -398,7 +398,7 @@ void PairTBBM::coeff(int narg, char **arg)
 std::string PairTBBM::store_command() const
 {
   return fmt::format("{} all property/atom i2_tbbm_bondtag {} d2_tbbm_bond {} i2_tbbm_conttag {} "
-                     "d2_tbbm_cont {} i_tbbm_id ghost no",
+                     "d2_tbbm_cont {} i_tbbm_id i_tbbm_nbond0 ghost no",
                      STORE_ID, 2 * maxbond, slot::NVALUES * maxbond, maxcontact, 3 * maxcontact);
 }
 
@@ -424,7 +424,8 @@ void PairTBBM::ensure_storage()
               {"tbbm_bond", 1, slot::NVALUES * maxbond, &idx_dbond},
               {"tbbm_conttag", 0, maxcontact, &idx_icontact},
               {"tbbm_cont", 1, 3 * maxcontact, &idx_dcontact},
-              {"tbbm_id", 0, 0, &idx_selfid}};
+              {"tbbm_id", 0, 0, &idx_selfid},
+              {"tbbm_nbond0", 0, 0, &idx_nbond0}};
   for (auto &w : want) {
     const int idx = atom->find_custom(w.name, flag, cols);
     if (idx < 0 || flag != w.flag || cols != w.cols)
@@ -434,6 +435,44 @@ void PairTBBM::ensure_storage()
                  w.flag ? 'd' : 'i', w.cols ? "2" : "", w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols,
                  store_command());
     *w.idx = idx;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   i_tbbm_nbond0: the bonds each atom was given (either end, any state), counted
+   from every rank's records, so that it does not depend on which partners are
+   within ghost reach later (damage ratio of compute tbbm/atom).  Called when
+   bonds are created, read or removed.
+------------------------------------------------------------------------- */
+
+void PairTBBM::recount_initial_bonds()
+{
+  int **ib;
+  double **db;
+  bond_arrays(ib, db);
+  tagint *tag = atom->tag;
+  int *n0 = atom->ivector[idx_nbond0];
+  const int nlocal = atom->nlocal, nprocs = comm->nprocs;
+  std::vector<tagint> mine;    // both ends of every bond kept here
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+      mine.push_back(tag[i]);
+      mine.push_back(ib[i][2 * k]);
+    }
+  int n = (int) mine.size();
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int total = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = total;
+    total += counts[p];
+  }
+  std::vector<tagint> ends(total);
+  MPI_Allgatherv(mine.data(), n, MPI_LMP_TAGINT, ends.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
+  std::sort(ends.begin(), ends.end());
+  for (int i = 0; i < nlocal; i++) {
+    const auto range = std::equal_range(ends.begin(), ends.end(), tag[i]);
+    n0[i] = (int) (range.second - range.first);
   }
 }
 
@@ -515,6 +554,7 @@ void PairTBBM::check_atom_ids()
       for (int k = kept; k < maxcontact; k++) ic[i][k] = 0;
     }
     MPI_Allreduce(removed, removed_all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+    recount_initial_bonds();
     if (comm->me == 0 && (removed_all[0] || removed_all[1] || removed_all[2]))
       utils::logmesg(lmp,
                      "pair tbbm: removed {} intact bonds, {} broken bonds and {} contacts whose partner atom was "

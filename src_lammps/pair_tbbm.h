@@ -57,6 +57,9 @@ class PairTBBM : public Pair {
   int contact_tag_index() const { return idx_icontact; }
   int contact_xi_index() const { return idx_dcontact; }
   void ensure_storage();
+  // per-atom count of the bonds each atom was given (i_tbbm_nbond0), from all ranks
+  void recount_initial_bonds();
+  const int *initial_bonds() const { return atom->ivector[idx_nbond0]; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
   // bond coefficients of a type pair; false if none were given
@@ -90,7 +93,7 @@ class PairTBBM : public Pair {
   std::vector<tbbm::ContactLaw> law;    // per type pair, derived in init_one
 
   double *maxrad_type;    // largest radius per type, for the cutoff
-  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid;
+  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid, idx_nbond0;
   bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
   bigint last_step;    // step of the last state increment
   // compute_contacts' copy of the previous contact lists, per local atom

@@ -374,6 +374,7 @@ void ReadTBBMBonds::command(int narg, char **arg)
     ic[i][k] = (tagint) v[1];
     for (int c = 0; c < 3; c++) dc[i][3 * k + c] = v[2 + c];
   }
+  pair->recount_initial_bonds();
   if (comm->me == 0)
     utils::logmesg(lmp, "read_tbbm_bonds: read {} bonds and {} contacts from {}\n", nb, nc, arg[0]);
 }

@@ -152,3 +152,49 @@ def test_computes_read_before_any_run():
     vals = dict(line.split() for line in out.stdout.splitlines() if line.split()[0] in ("atom", "bonds", "rows", "breaks"))
     assert float(vals["bonds"]) == 2 and int(vals["rows"]) == 2
     assert float(vals["atom"]) == 4      # initial bonds per particle: 1 + 2 + 1
+
+
+@pytest.mark.parametrize("nproc", [1, 2])
+def test_damage_counts_independent_of_ghost_reach(tmp_path, nproc):
+    """compute tbbm/atom's count of the bonds each atom was given must not shrink when a broken
+    bond's partner leaves ghost reach (on 2 ranks the paper's case lost 7.5 of 18,003).  Two
+    bonded spheres are torn apart and fly 20 mm apart, to opposite ranks: each keeps n0 = 1 and
+    damage 1."""
+    from mpi_runner import MPIRUN, LMP, mpi_run
+    if not (MPIRUN and LMP):
+        pytest.skip("needs mpirun and the lmp launcher")
+    log = mpi_run(nproc, tmp_path / f"np{nproc}", f"""processors {nproc} 1 1
+units si
+atom_style sphere
+atom_modify map array
+comm_modify vel yes
+newton on
+boundary f f f
+region box block -0.03 0.03 -0.01 0.01 -0.01 0.01
+create_box 1 box
+create_atoms 1 single -0.001 0 0 units box
+create_atoms 1 single 0.001 0 0 units box
+set type 1 diameter 2e-3 density 2650
+pair_style tbbm
+pair_coeff * * {scenes.PAPER_COEFFS}
+create_tbbm_bonds all
+velocity all set 0 0 0 units box
+set atom 1 vx -20
+set atom 2 vx 20
+fix integ all nve/sphere
+timestep 1e-8
+compute a all tbbm/atom
+compute n0 all reduce sum c_a[2]
+compute dmg all reduce sum c_a[1]
+compute b all tbbm/bonds
+variable x1 equal x[1]
+variable x2 equal x[2]
+thermo_style custom step c_n0 c_dmg c_b[2] v_x1 v_x2
+thermo_modify format float %.10g
+thermo 50000
+run 50000
+""")
+    rows = [l.split() for l in log.splitlines() if l.split()[:1] == ["50000"]]
+    step, n0, dmg, broken, x1, x2 = map(float, rows[-1])
+    assert broken == 1 and x2 - x1 > 0.015, "the bond must be broken and the partners far apart"
+    assert n0 == 2 and dmg == 2
