@@ -75,6 +75,8 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   maxbond = 16;
   maxcontact = 16;
   dt_check = 2;
+  comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
+  comm_vec = nullptr;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -556,7 +558,9 @@ void PairTBBM::check_timestep()
   double *radius = atom->radius, *rmass = atom->rmass;
   int *type = atom->type;
   const int nlocal = atom->nlocal;
-  double local[3] = {BIG, BIG, BIG};    // Rayleigh, bond axial, bond rotational
+  // eqs 18-21: Rayleigh step of the smallest particle; 2 sqrt(m_min / K_b,max) with m_min the
+  // lightest bonded particle and K_b,max the largest k_a of the intact bonds
+  double local_min[2] = {BIG, BIG}, local_kmax = 0.0;    // Rayleigh, m_min; K_b,max
   for (int i = 0; i < nlocal; i++) {
     const double R = radius[i];
     if (!(R > 0.0) || !(rmass[i] > 0.0))
@@ -565,7 +569,7 @@ void PairTBBM::check_timestep()
     if (!contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
     const double E = young[type[i]], nu = poisson[type[i]];
-    local[0] = MIN(local[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
+    local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
   }
   int **ib;
   double **db;
@@ -574,43 +578,77 @@ void PairTBBM::check_timestep()
     for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
       if (ib[i][2 * k + 1] != INTACT) continue;
       const double *s = db[i] + k * slot::NVALUES;
-      int j = find_atom(ib[i][2 * k]);
+      const int j = find_atom(ib[i][2 * k]);
       const double mj = j >= 0 ? rmass[j] : rmass[i];
-      const double rj = j >= 0 ? radius[j] : radius[i];
-      const double m = MIN(rmass[i], mj);
-      const double inertia = 0.4 * MIN(rmass[i] * radius[i] * radius[i], mj * rj * rj);
-      local[1] = MIN(local[1], spring_step(m, s[slot::KA]));
-      const double krot = s[slot::K4] + std::fabs(s[slot::K2]);
-      if (krot > 0.0) local[2] = MIN(local[2], spring_step(inertia, krot));
+      local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
+      local_kmax = MAX(local_kmax, s[slot::KA]);
     }
   }
-  double all[3];
-  MPI_Allreduce(local, all, 3, MPI_DOUBLE, MPI_MIN, world);
-  const double crit = MIN(all[0], MIN(all[1], all[2]));
+  double all_min[2], kmax;
+  MPI_Allreduce(local_min, all_min, 2, MPI_DOUBLE, MPI_MIN, world);
+  MPI_Allreduce(&local_kmax, &kmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  const double rayleigh = all_min[0] < BIG ? all_min[0] : 0.0;
+  const double bond = kmax > 0.0 ? spring_step(all_min[1], kmax) : 0.0;
+  double crit = rayleigh > 0.0 ? rayleigh : bond;
+  if (bond > 0.0) crit = MIN(crit, bond);
+
+  // the real limit of velocity Verlet: 2 / omega_max of the bonds and contacts
+  int iterations = 0;
+  const double omega2 = stability_omega2(iterations);
+  const double omega = std::sqrt(omega2);
+  const double stable = omega > 0.0 ? 2.0 / omega : 0.0;
+
+  dtlim.rayleigh = rayleigh;
+  dtlim.bond = bond;
+  dtlim.critical = crit;
+  dtlim.stable = stable;
+  dtlim.omega_max = omega;
+  dtlim.m_min = kmax > 0.0 ? all_min[1] : 0.0;
+  dtlim.kb_max = kmax;
+  dtlim.iterations = iterations;
+  dtlim.valid = true;
+
   const double dt = update->dt;
-  if (crit >= BIG) {
+  if (crit == 0.0 && stable == 0.0) {
     if (comm->me == 0)
       utils::logmesg(lmp, "pair tbbm time step check: no contacts and no bonds, nothing to check\n");
     return;
   }
   if (comm->me == 0) {
-    auto show = [](double v) { return v < BIG ? fmt::format("{:.4g} s", v) : std::string("none"); };
+    auto show = [](double v) { return v > 0.0 ? fmt::format("{:.7g} s", v) : std::string("none"); };
+    auto pct = [dt](double v) { return v > 0.0 ? fmt::format("{:.3g}%", 100.0 * dt / v) : std::string("none"); };
+    std::string bondinfo;
+    if (bond > 0.0) bondinfo = fmt::format(" (m_min {:.7g} kg, K_b,max {:.7g} N/m)", all_min[1], kmax);
     utils::logmesg(lmp,
-                   "pair tbbm time step check: Rayleigh {}, bond axial {}, bond rotational {}; critical {}; "
-                   "timestep {:.4g} s = {:.3g}% of critical\n",
-                   show(all[0]), show(all[1]), show(all[2]), show(crit), dt, 100.0 * dt / crit);
+                   "pair tbbm time step check: Rayleigh {}, bond {}{}; critical {} (eqs 18-21); "
+                   "stability limit {} (2/omega_max of the bonds and contacts, {} Lanczos steps); "
+                   "timestep {:.7g} s = {} of critical, {} of the stability limit\n",
+                   show(rayleigh), show(bond), bondinfo, show(crit), show(stable), iterations, dt, pct(crit),
+                   pct(stable));
   }
   if (dt_check == 0) return;
-  if (dt > crit) {
+  if (crit > 0.0 && dt > crit) {
     if (dt_check == 2)
       error->all(FLERR,
-                 "pair_style tbbm: timestep {:.4g} s exceeds the critical step {:.4g} s (use a timestep <= "
-                 "{:.4g} s, 10% of critical, or pair_style tbbm dt_check warn)",
+                 "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:.7g} s (use a timestep <= "
+                 "{:.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
                  dt, crit, 0.1 * crit);
-    error->warning(FLERR, "pair_style tbbm: timestep {:.4g} s exceeds the critical step {:.4g} s", dt, crit);
-  } else if (dt > 0.1 * crit) {
-    error->warning(FLERR, "pair_style tbbm: timestep {:.4g} s is above 10% of the critical step {:.4g} s", dt,
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:.7g} s", dt, crit);
+  } else if (crit > 0.0 && dt > 0.1 * crit) {
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s is above 10% of the critical step {:.7g} s", dt,
                    crit);
+  }
+  if (stable > 0.0 && dt > stable) {
+    if (dt_check == 2)
+      error->all(FLERR,
+                 "pair_style tbbm: timestep {:.7g} s is above the stability limit {:.7g} s of the bonded system "
+                 "(2/omega_max, omega_max = {:.7g} rad/s from the stiffness of the bonds and contacts): the run "
+                 "would diverge; use a timestep below {:.7g} s, or pair_style tbbm dt_check warn",
+                 dt, stable, omega, stable);
+    error->warning(FLERR,
+                   "pair_style tbbm: timestep {:.7g} s is above the stability limit {:.7g} s of the bonded system "
+                   "(2/omega_max): the run will diverge",
+                   dt, stable);
   }
 }
 

@@ -39,6 +39,11 @@ class PairTBBM : public Pair {
   void init_style() override;
   double init_one(int, int) override;
   void setup() override;
+  void *extract(const char *, int &) override;
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   void write_restart(FILE *) override;
   void read_restart(FILE *) override;
   double memory_usage() override;
@@ -69,6 +74,20 @@ class PairTBBM : public Pair {
   bool rolling_enabled() const { return rolling; }
   bool clamp_enabled() const { return clamp; }
   std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
+
+  // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
+  struct TimestepLimits {
+    double rayleigh = 0.0;     // eq 19, smallest particle (contacts yes only)
+    double bond = 0.0;         // eq 20, 2 sqrt(m_min / K_b,max)
+    double critical = 0.0;     // eq 18, min of the two
+    double stable = 0.0;       // linear stability limit 2 / omega_max of bonds and contacts
+    double omega_max = 0.0;    // rad/s
+    double m_min = 0.0;        // lightest bonded particle
+    double kb_max = 0.0;       // largest k_a of the intact bonds
+    int iterations = 0;        // Lanczos iterations behind omega_max
+    bool valid = false;
+  };
+  const TimestepLimits &timestep_limits() const { return dtlim; }
 
  protected:
   // settings
@@ -105,6 +124,11 @@ class PairTBBM : public Pair {
   void compute_bonds(bool increment);
   void compute_contacts(bool increment);
   void check_timestep();
+
+  // stability estimate (pair_tbbm_timestep.cpp): omega_max^2 of M^-1/2 K M^-1/2 by Lanczos
+  TimestepLimits dtlim;
+  double *comm_vec;    // 6 values per atom, moved by the forward/reverse comm above
+  double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;
 };

@@ -7,6 +7,7 @@
 #include "compute_tbbm_bond_local.h"
 #include "compute_tbbm_bonds.h"
 #include "compute_tbbm_breaks.h"
+#include "compute_tbbm_timestep.h"
 #include "create_tbbm_bonds.h"
 #include "fix_tbbm_addtorque.h"
 #include "fix_tbbm_wall.h"
@@ -86,4 +87,6 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory2 *) &make<ComputeTBBMBondLocal>);
   add(reg, lmp, handle, "compute", "tbbm/breaks", "bond failures since the last call", nullptr,
       (lammpsplugin_factory2 *) &make<ComputeTBBMBreaks>);
+  add(reg, lmp, handle, "compute", "tbbm/timestep", "critical step (eqs 18-21) and stability limit", nullptr,
+      (lammpsplugin_factory2 *) &make<ComputeTBBMTimestep>);
 }

@@ -104,19 +104,27 @@ pair_coeff  * * {glass().keywords()} {bond.keywords()}
 
 
 def critical_step(packing: Packing, density: float, particle: ContactMaterial, bonds: BondParams) -> float:
-    """min(Rayleigh, bond) critical step (eqs 18-21, lambda^2 form) of a packing, as the pair
-    style's own check computes it (the rotational bond estimate is not included)."""
+    """The critical step of eqs 18-21 of a packing, as the pair style's time-step check computes it
+    (``compute tbbm/timestep`` value 3): min(Rayleigh, bond) with
+
+    * Rayleigh = pi R_min sqrt(rho / G) / (0.1631 nu + 0.8766), the smallest particle (eq 19);
+    * bond = 2 sqrt(m_min / K_b,max) (eq 20 with its lambda^2 correction), m_min the lightest
+      bonded particle and K_b,max = max E_B pi R_B^2 / L0 over the bonds at ``bonds.multiplier``.
+
+    This is the paper's rule, not the stability limit of the bonded system (which the pair style
+    reports beside it, ``compute tbbm/timestep`` value 4, and which is lower for clusters)."""
     r = packing.radii
     rayleigh = float((math.pi * r * math.sqrt(density / particle.G) / (0.1631 * particle.nu + 0.8766)).min())
     pairs = bond_pairs(packing, bonds.multiplier)
     if len(pairs) == 0:
         return rayleigh
     i, j = pairs[:, 0], pairs[:, 1]
-    l0 = np.linalg.norm(packing.positions[i] - packing.positions[j], axis=1)
+    l0 = np.linalg.norm(packing.positions[j] - packing.positions[i], axis=1)
     rb = bonds.lam * np.minimum(r[i], r[j])
-    ka = bonds.E * math.pi * rb ** 2 / l0
-    m = density * 4.0 / 3.0 * math.pi * np.minimum(r[i], r[j]) ** 3
-    return min(rayleigh, float((2.0 * np.sqrt(m / ka)).min()))
+    ka_max = float((bonds.E * (math.pi * rb * rb) / l0).max())
+    bonded = np.unique(pairs)
+    m_min = float((density * (4.0 * math.pi / 3.0 * r[bonded] * r[bonded] * r[bonded])).min())
+    return min(rayleigh, 2.0 * math.sqrt(m_min / ka_max))
 
 
 @dataclass
