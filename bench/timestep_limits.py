@@ -131,7 +131,7 @@ def bounds(K, M):
     return math.sqrt(w2.max()), math.sqrt(gersh)
 
 
-def energy_after(scene: str, dt: float, steps: int, growth: float = 10.0) -> float:
+def energy_after(scene: str, dt: float, steps: int, growth: float = 1e3) -> float:
     L = tbbm.new_lammps()
     try:
         build(L, scene, dt)
@@ -161,7 +161,7 @@ run 0
     return e1 / e0 if e0 > 0 else float("inf")
 
 
-def measure(scene: str, dt_lo: float, dt_hi: float, steps: int, growth: float = 10.0, tol: float = 0.003):
+def measure(scene: str, dt_lo: float, dt_hi: float, steps: int, growth: float = 1e3, tol: float = 0.001):
     """Bisection: largest dt whose energy grows less than `growth` over `steps` steps."""
     while dt_hi / dt_lo - 1 > tol:
         mid = math.sqrt(dt_lo * dt_hi)

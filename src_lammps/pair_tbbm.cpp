@@ -615,10 +615,10 @@ void PairTBBM::check_timestep()
     return;
   }
   if (comm->me == 0) {
-    auto show = [](double v) { return v > 0.0 ? fmt::format("{:.7g} s", v) : std::string("none"); };
+    auto show = [](double v) { return v > 0.0 ? fmt::format("{:#.7g} s", v) : std::string("none"); };
     auto pct = [dt](double v) { return v > 0.0 ? fmt::format("{:.3g}%", 100.0 * dt / v) : std::string("none"); };
     std::string bondinfo;
-    if (bond > 0.0) bondinfo = fmt::format(" (m_min {:.7g} kg, K_b,max {:.7g} N/m)", all_min[1], kmax);
+    if (bond > 0.0) bondinfo = fmt::format(" (m_min {:#.7g} kg, K_b,max {:#.7g} N/m)", all_min[1], kmax);
     utils::logmesg(lmp,
                    "pair tbbm time step check: Rayleigh {}, bond {}{}; critical {} (eqs 18-21); "
                    "stability limit {} (2/omega_max of the bonds and contacts, {} Lanczos steps); "
@@ -630,23 +630,23 @@ void PairTBBM::check_timestep()
   if (crit > 0.0 && dt > crit) {
     if (dt_check == 2)
       error->all(FLERR,
-                 "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:.7g} s (use a timestep <= "
-                 "{:.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
+                 "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s (use a timestep <= "
+                 "{:#.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
                  dt, crit, 0.1 * crit);
-    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:.7g} s", dt, crit);
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s", dt, crit);
   } else if (crit > 0.0 && dt > 0.1 * crit) {
-    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s is above 10% of the critical step {:.7g} s", dt,
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s is above 10% of the critical step {:#.7g} s", dt,
                    crit);
   }
   if (stable > 0.0 && dt > stable) {
     if (dt_check == 2)
       error->all(FLERR,
-                 "pair_style tbbm: timestep {:.7g} s is above the stability limit {:.7g} s of the bonded system "
-                 "(2/omega_max, omega_max = {:.7g} rad/s from the stiffness of the bonds and contacts): the run "
-                 "would diverge; use a timestep below {:.7g} s, or pair_style tbbm dt_check warn",
+                 "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
+                 "(2/omega_max, omega_max = {:#.7g} rad/s from the stiffness of the bonds and contacts): the run "
+                 "would diverge; use a timestep below {:#.7g} s, or pair_style tbbm dt_check warn",
                  dt, stable, omega, stable);
     error->warning(FLERR,
-                   "pair_style tbbm: timestep {:.7g} s is above the stability limit {:.7g} s of the bonded system "
+                   "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
                    "(2/omega_max): the run will diverge",
                    dt, stable);
   }

@@ -516,26 +516,42 @@ def test_timestep_above_critical(lmp):
     lmp.command("create_tbbm_bonds all")
     lmp.command("run 0")    # default 1e-8 s is fine
     lmp.command("timestep 1e-5")
-    # Rayleigh step of R = 1 mm glass: pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 1.103e-6 s
+    # Rayleigh step of R = 1 mm glass: pi R sqrt(rho/G) / (0.1631 nu + 0.8766) = 1.103106e-6 s
     with pytest.raises(Exception, match=msg("pair_style tbbm: timestep 1e-05 s exceeds the critical step "
-                                            "1.103e-06 s (use a timestep <= 1.103e-07 s, 10% of critical, "
+                                            "1.103106e-06 s (use a timestep <= 1.103106e-07 s, 10% of critical, "
                                             "or pair_style tbbm dt_check warn)")):
         lmp.command("run 0")
 
 
 def test_timestep_above_bond_critical(lmp):
-    """contacts no: the bond axial step governs, 2 sqrt(m / k_a) = 6.821e-6 s."""
+    """contacts no: the bond step governs, 2 sqrt(m_min / K_b,max) = 6.821253e-6 s."""
     two_spheres(lmp, "contacts no")
     lmp.command("create_tbbm_bonds all")
     lmp.command("timestep 1e-5")
     with pytest.raises(Exception, match=msg("pair_style tbbm: timestep 1e-05 s exceeds the critical step "
-                                            "6.821e-06 s")):
+                                            "6.821253e-06 s")):
+        lmp.command("run 0")
+
+
+def test_timestep_above_stability_limit(lmp):
+    """contacts no, between the two limits: the pair's axial mode sqrt(2 k_a / m) puts the
+    stability limit at 2/omega_max = 4.823354e-6 s, below the critical step 6.821253e-6 s."""
+    two_spheres(lmp, "contacts no")
+    lmp.command("create_tbbm_bonds all")
+    lmp.command("timestep 4.8e-6")
+    lmp.command("run 0")    # control: below the stability limit (only the 10% warning)
+    lmp.command("timestep 5e-6")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: timestep 5e-06 s is above the stability limit "
+                                            "4.823354e-06 s of the bonded system (2/omega_max, omega_max = "
+                                            "414649.2 rad/s from the stiffness of the bonds and contacts): the "
+                                            "run would diverge; use a timestep below 4.823354e-06 s, or "
+                                            "pair_style tbbm dt_check warn")):
         lmp.command("run 0")
 
 
 @pytest.mark.parametrize("dt,warning", [
-    ("1e-5", "WARNING: pair_style tbbm: timestep 1e-05 s exceeds the critical step 1.103e-06 s"),
-    ("5e-7", "WARNING: pair_style tbbm: timestep 5e-07 s is above 10% of the critical step 1.103e-06 s"),
+    ("1e-5", "WARNING: pair_style tbbm: timestep 1e-05 s exceeds the critical step 1.103106e-06 s"),
+    ("5e-7", "WARNING: pair_style tbbm: timestep 5e-07 s is above 10% of the critical step 1.103106e-06 s"),
 ])
 def test_timestep_warn_runs(tmp_path, dt, warning):
     log = tmp_path / "log.lammps"
@@ -551,7 +567,7 @@ def test_timestep_warn_runs(tmp_path, dt, warning):
         L.close()
     text = log.read_text()
     assert warning in text
-    assert "pair tbbm time step check: Rayleigh 1.103e-06 s, bond axial 6.821e-06 s" in text
+    assert "pair tbbm time step check: Rayleigh 1.103106e-06 s, bond 6.821253e-06 s" in text
 
 
 def test_timestep_check_no(tmp_path):

@@ -90,8 +90,9 @@ def test_radius_contact_variant(lmp):
 
 
 def test_time_step_check_uses_the_actual_particles_and_bonds(tmp_path):
-    """The printed critical steps equal eq 18 (Rayleigh, smallest particle) and eq 19-20 with the
-    lambda^2 correction (2 sqrt(m_min / k_a) over the actual bonds), computed here with numpy."""
+    """The printed critical step is eq 18: min of eq 19 (Rayleigh, smallest particle) and eq 20
+    with the lambda^2 correction, 2 sqrt(m_min / K_b,max) (lightest bonded particle, stiffest
+    bond), computed here with numpy; 7 significant digits."""
     import re
 
     import tbbm
@@ -105,18 +106,19 @@ def test_time_step_check_uses_the_actual_particles_and_bonds(tmp_path):
     st = scenes.bond_state(L)
     L.close()
     text = log.read_text()
-    m = re.search(r"Rayleigh ([0-9.e+-]+) s, bond axial ([0-9.e+-]+) s, bond rotational ([0-9.e+-]+) s; "
+    m = re.search(r"Rayleigh ([0-9.e+-]+) s, bond ([0-9.e+-]+) s \(m_min [0-9.e+-]+ kg, K_b,max [0-9.e+-]+ N/m\); "
                   r"critical ([0-9.e+-]+) s", text)
     assert m, text[-2000:]
-    rayleigh, axial, rot, crit = (float(g) for g in m.groups())
+    rayleigh, bond, crit = (float(g) for g in m.groups())
     data = lammps_data.read_data(DATA)
     r = data.radii
     G, nu = 26e9, 0.2
     t_r = (math.pi * r * math.sqrt(2650 / G) / (0.1631 * nu + 0.8766)).min()
-    assert rayleigh == pytest.approx(t_r, rel=1e-3)        # printed with 4 digits
+    assert rayleigh == pytest.approx(t_r, rel=1e-6)        # printed with 7 digits
     assert rayleigh == pytest.approx(7.722e-7, rel=2e-3)   # the paper's R_min = 0.70 mm
     mass = dict(zip(data.ids.astype(int), 2650 * 4 / 3 * math.pi * r ** 3))
-    t_b = min(2 * math.sqrt(min(mass[a], mass[b]) / s[SLOT["KA"]]) for (a, b), s in st.items())
-    assert axial == pytest.approx(t_b, rel=1e-3)
-    assert crit == pytest.approx(min(rayleigh, axial, rot), rel=1e-12)
+    bonded = {t for key in st for t in key}
+    t_b = 2 * math.sqrt(min(mass[t] for t in bonded) / max(s[SLOT["KA"]] for s in st.values()))
+    assert bond == pytest.approx(t_b, rel=1e-6)
+    assert crit == min(rayleigh, bond)
     assert "above 10% of the critical step" not in text

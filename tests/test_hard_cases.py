@@ -154,9 +154,10 @@ def test_dt_near_limit_free_pair(tmp_path):
     velocity Verlet's unstable root.  omega_max is the largest eigenfrequency of
     the pair's 12x12 Timoshenko system (here the axial mode sqrt(2 k_a / m)).
 
-    Note: the pair's own check (2 sqrt(m/k_a), single mass on a spring) puts the
-    critical step sqrt(2) higher, so `dt_check error` would accept 1.1 x 2/omega_max;
-    it warns (above 10 % of its critical step), which is asserted here."""
+    Note: the pair's eqs 18-21 check (2 sqrt(m_min/K_b,max), single mass on a spring) puts
+    the critical step sqrt(2) higher; its stability check finds 2/omega_max itself and would
+    refuse 1.1 x with `dt_check error`.  The scene runs with `dt_check warn`: at 0.9 x only the
+    10 % warning, at 1.1 x the stability warning too (asserted here)."""
     wmax = omega_max()
     dt_crit = 2.0 / wmax
     assert dt_crit == pytest.approx(2.0 / math.sqrt(2 * BEAM["ka"] / MASS), rel=1e-9)
@@ -180,11 +181,13 @@ def test_dt_near_limit_free_pair(tmp_path):
     assert second < 1.0, f"energy not bounded at 0.9 dt_crit: max |dE|/E0 = {second:.3g}"
     assert second < 1.5 * first + 0.05, f"energy grows at 0.9 dt_crit: {first:.3g} then {second:.3g}"
     assert "above 10% of the critical step" in log.read_text()
+    assert "above the stability limit" not in log.read_text()
 
     # 1.1 x: the axial mode grows by |lambda| per step, lambda^2 - (2 - x^2) lambda + 1 = 0, x = omega dt
     x = 1.1 * dt_crit * wmax
     lam = abs(((2 - x * x) - math.sqrt((2 - x * x) ** 2 - 4)) / 2)
-    L = tbbm.new_lammps()
+    log = tmp_path / "log-above.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
     try:
         free_pair(L, 1.1 * dt_crit)
         names = energy_probe(L, 1)
@@ -192,6 +195,7 @@ def test_dt_near_limit_free_pair(tmp_path):
         e = probe(L, names, 13)["E"]
     finally:
         L.close()
+    assert f"is above the stability limit {dt_crit:#.7g} s of the bonded system" in log.read_text()
     assert e[12] > 1e6 * e[0], f"no divergence at 1.1 dt_crit: E12/E0 = {e[12] / e[0]:.3g}"
     growth = e[7:13] / e[6:12]
     assert growth == pytest.approx(lam ** 2, rel=0.03), f"growth per step {growth}, Verlet root^2 {lam ** 2:.4f}"
