@@ -185,13 +185,15 @@ def main() -> None:
             build(L, scene, 1e-9)
             L.command("run 0")
             K, M = assemble(L)
+            pair_stable, pair_bond = L.extract_pair("dt_stable"), L.extract_pair("dt_bond")
             nb = len(scenes.bond_state(L))
             n = L.get_natoms()
         finally:
             L.close()
         wmax, wg = bounds(K, M)
         print(f"{scene}: {n} atoms, {nb} bonds; 2/omega_max (eigvalsh) {2 / wmax:.6e} s, "
-              f"Gershgorin {2 / wg:.6e} s ({wmax / wg:.3f} of it)", flush=True)
+              f"Gershgorin {2 / wg:.6e} s ({wmax / wg:.3f} of it); pair style: stability limit "
+              f"{pair_stable:.6e} s, eqs 18-21 bond step {pair_bond:.6e} s", flush=True)
         if not args.no_measure:
             lo, hi = measure(scene, 0.8 * 2 / wmax, 1.2 * 2 / wmax, args.steps)
             print(f"  measured limit ({args.steps} steps): {lo:.5e} .. {hi:.5e} s = "
