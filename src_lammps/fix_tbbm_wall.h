@@ -37,6 +37,9 @@ class FixTBBMWall : public Fix {
   int size_restart(int) override;
   int maxsize_restart() override;
 
+  // tangential spring of each local atom against this wall (write/read_tbbm_bonds)
+  double **tangential_history() { return history; }
+
  private:
   double point[3], normal[3], vwall[3];
   double wall_E, wall_nu, restitution, mu_s, mu_r;

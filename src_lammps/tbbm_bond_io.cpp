@@ -8,6 +8,8 @@
      id_a id_b state  v_0 ... v_{NVALUES-1}     (tbbm::slot layout)
      contacts NC
      id_a id_b xi_x xi_y xi_z
+     wall FIX-ID NW                              (one section per fix tbbm/wall)
+     id xi_x xi_y xi_z
    Records are sorted by (id_a, id_b), so the file does not depend on the
    number of ranks.  read_tbbm_bonds replaces the whole bond and contact
    state of the atoms in the file's records.
@@ -18,6 +20,8 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_tbbm_wall.h"
+#include "modify.h"
 #include "force.h"
 #include "pair_tbbm.h"
 #include "update.h"
@@ -82,7 +86,8 @@ void sort_records(std::vector<double> &v, int w)
 // Read a bond file: records of each section with their line numbers.  Returns the
 // problem ("" if none).
 std::string parse(const char *path, std::vector<double> &bonds, std::vector<long> &bond_line,
-                  std::vector<double> &contacts, std::vector<long> &contact_line)
+                  std::vector<double> &contacts, std::vector<long> &contact_line, std::vector<std::string> &walls,
+                  std::vector<double> &wall_rec, std::vector<long> &wall_line)
 {
   const int wb = 3 + slot::NVALUES, wc = 5;
   FILE *fp = fopen(path, "r");
@@ -115,6 +120,21 @@ std::string parse(const char *path, std::vector<double> &bonds, std::vector<long
                             lineno);
       continue;
     }
+    if (words[0] == "wall") {
+      if (dst && got != expect)
+        problem = fmt::format("line {}: section has {} records, header said {}", lineno, got, expect);
+      else if (words.size() != 3 || !utils::is_integer(words[2]) || std::stol(words[2]) < 0)
+        problem = fmt::format("line {}: expected 'wall FIX-ID COUNT'", lineno);
+      else if (std::find(walls.begin(), walls.end(), words[1]) != walls.end())
+        problem = fmt::format("line {}: a second section for wall {}", lineno, words[1]);
+      if (problem.empty()) walls.push_back(words[1]);
+      dst = &wall_rec;
+      dst_line = &wall_line;
+      width = 4;
+      expect = problem.empty() ? std::stol(words[2]) : -1;
+      got = 0;
+      continue;
+    }
     if (words[0] == "bonds" || words[0] == "contacts") {
       const int which = words[0] == "bonds" ? 0 : 1;
       if (dst && got != expect)
@@ -135,6 +155,7 @@ std::string parse(const char *path, std::vector<double> &bonds, std::vector<long
     else if ((int) words.size() != width)
       problem = fmt::format("line {}: expected {} numbers, found {}", lineno, width, words.size());
     else {
+      if (dst == &wall_rec) dst->push_back((double) (walls.size() - 1));
       for (auto &w : words) {
         if (!utils::is_double(w) && !utils::is_integer(w)) {
           problem = fmt::format("line {}: '{}' is not a number", lineno, w);
@@ -158,8 +179,19 @@ std::string parse(const char *path, std::vector<double> &bonds, std::vector<long
 
 // Every record must be a state the pair style can have produced.
 std::string check_records(const std::vector<double> &bonds, const std::vector<long> &bond_line,
-                          const std::vector<double> &contacts, const std::vector<long> &contact_line)
+                          const std::vector<double> &contacts, const std::vector<long> &contact_line,
+                          const std::vector<double> &wall_rec, const std::vector<long> &wall_line)
 {
+  std::set<std::pair<double, double>> on_wall;
+  for (size_t r = 0; r < wall_rec.size() / 5; r++) {
+    const double *v = &wall_rec[r * 5];
+    for (int m = 1; m < 5; m++)
+      if (!std::isfinite(v[m])) return fmt::format("line {}: value {} is not finite", wall_line[r], m);
+    if (!(v[1] >= 1.0 && v[1] == std::floor(v[1])))
+      return fmt::format("line {}: atom id {} must be a positive integer", wall_line[r], v[1]);
+    if (!on_wall.insert({v[0], v[1]}).second)
+      return fmt::format("line {}: atom {} is listed twice for this wall", wall_line[r], (long) v[1]);
+  }
   const int wb = 3 + slot::NVALUES, wc = 5;
   const double pi = 3.14159265358979323846;
   auto is_id = [](double v) { return v >= 1.0 && v == std::floor(v) && v < 9.0e15; };
@@ -241,6 +273,21 @@ void WriteTBBMBonds::command(int narg, char **arg)
     }
   }
   std::vector<double> ball = gather(lmp, bonds), call = gather(lmp, contacts);
+  // every fix tbbm/wall: the tangential spring of the atoms touching it
+  std::vector<std::string> wall_ids;
+  std::vector<std::vector<double>> wall_all;
+  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) {
+    double **h = static_cast<FixTBBMWall *>(fix)->tangential_history();
+    std::vector<double> mine;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (h[i][0] != 0.0 || h[i][1] != 0.0 || h[i][2] != 0.0) {
+        mine.push_back(tag[i]);
+        mine.push_back(0.0);    // second sort key
+        for (int c = 0; c < 3; c++) mine.push_back(h[i][c]);
+      }
+    wall_ids.push_back(fix->id);
+    wall_all.push_back(gather(lmp, mine));
+  }
 
   int ok = 1;
   if (comm->me == 0) {
@@ -252,7 +299,7 @@ void WriteTBBMBonds::command(int narg, char **arg)
       fmt::print(fp, "# tbbm bond state written by write_tbbm_bonds at timestep {}\n", update->ntimestep);
       fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip) L0 Lprev "
                      "x[3] y[3] N theta_a[3] theta_b[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
-      fmt::print(fp, "# per contact: id_a id_b xi[3]\n");
+      fmt::print(fp, "# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
       fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
       fmt::print(fp, "bonds {}\n", ball.size() / wb);
       for (size_t r = 0; r < ball.size() / wb; r++) {
@@ -266,9 +313,19 @@ void WriteTBBMBonds::command(int narg, char **arg)
         const double *v = &call[r * wc];
         fmt::print(fp, "{} {} {:.17g} {:.17g} {:.17g}\n", (tagint) v[0], (tagint) v[1], v[2], v[3], v[4]);
       }
+      size_t nwall = 0;
+      for (size_t w = 0; w < wall_ids.size(); w++) {
+        std::vector<double> &rec = wall_all[w];
+        sort_records(rec, 5);
+        fmt::print(fp, "wall {} {}\n", wall_ids[w], rec.size() / 5);
+        for (size_t r = 0; r < rec.size() / 5; r++)
+          fmt::print(fp, "{} {:.17g} {:.17g} {:.17g}\n", (tagint) rec[5 * r], rec[5 * r + 2], rec[5 * r + 3],
+                     rec[5 * r + 4]);
+        nwall += rec.size() / 5;
+      }
       fclose(fp);
-      utils::logmesg(lmp, "write_tbbm_bonds: wrote {} bonds and {} contacts to {}\n", ball.size() / wb,
-                     call.size() / wc, arg[0]);
+      utils::logmesg(lmp, "write_tbbm_bonds: wrote {} bonds, {} contacts and {} wall contacts ({} walls) to {}\n",
+                     ball.size() / wb, call.size() / wc, nwall, wall_ids.size(), arg[0]);
     }
   }
   MPI_Bcast(&ok, 1, MPI_INT, 0, world);
@@ -286,12 +343,20 @@ void ReadTBBMBonds::command(int narg, char **arg)
 
   // rank 0 parses and checks every record; everyone gets the records.  Nothing
   // is changed until the whole file has passed.
-  std::vector<double> bonds, contacts;
+  std::vector<double> bonds, contacts, wall_rec;
+  std::vector<std::string> walls;
   std::string problem;
   if (comm->me == 0) {
-    std::vector<long> bond_line, contact_line;
-    problem = parse(arg[0], bonds, bond_line, contacts, contact_line);
-    if (problem.empty()) problem = check_records(bonds, bond_line, contacts, contact_line);
+    std::vector<long> bond_line, contact_line, wall_line;
+    problem = parse(arg[0], bonds, bond_line, contacts, contact_line, walls, wall_rec, wall_line);
+    if (problem.empty()) problem = check_records(bonds, bond_line, contacts, contact_line, wall_rec, wall_line);
+    for (size_t w = 0; problem.empty() && w < walls.size(); w++) {
+      Fix *fix = modify->get_fix_by_id(walls[w]);
+      if (!fix || strcmp(fix->style, "tbbm/wall") != 0)
+        problem = fmt::format("the file has wall contacts of fix {}, which is not a fix tbbm/wall here; define "
+                              "that wall (same ID) before read_tbbm_bonds",
+                              walls[w]);
+    }
   }
   int len = (int) problem.size();
   MPI_Bcast(&len, 1, MPI_INT, 0, world);
@@ -300,12 +365,18 @@ void ReadTBBMBonds::command(int narg, char **arg)
     MPI_Bcast(&problem[0], len, MPI_CHAR, 0, world);
     error->all(FLERR, "read_tbbm_bonds: {}: {}", arg[0], problem);
   }
-  long sizes[2] = {(long) bonds.size(), (long) contacts.size()};
-  MPI_Bcast(sizes, 2, MPI_LONG, 0, world);
+  std::string wall_names = utils::join_words(walls, " ");
+  long sizes[4] = {(long) bonds.size(), (long) contacts.size(), (long) wall_rec.size(), (long) wall_names.size()};
+  MPI_Bcast(sizes, 4, MPI_LONG, 0, world);
   bonds.resize(sizes[0]);
   contacts.resize(sizes[1]);
+  wall_rec.resize(sizes[2]);
+  wall_names.resize(sizes[3]);
   MPI_Bcast(bonds.data(), (int) sizes[0], MPI_DOUBLE, 0, world);
   MPI_Bcast(contacts.data(), (int) sizes[1], MPI_DOUBLE, 0, world);
+  MPI_Bcast(wall_rec.data(), (int) sizes[2], MPI_DOUBLE, 0, world);
+  if (sizes[3]) MPI_Bcast(&wall_names[0], (int) sizes[3], MPI_CHAR, 0, world);
+  walls = utils::split_words(wall_names);
   const size_t nb = bonds.size() / wb, nc = contacts.size() / wc;
 
   int **ib, **ic = atom->iarray[pair->contact_tag_index()];
@@ -326,6 +397,13 @@ void ReadTBBMBonds::command(int narg, char **arg)
   for (size_t r = 0; r < nc; r++)
     for (int e = 0; e < 2; e++) found[2 * (nb + r) + e] = owned(contacts[r * wc + e]) >= 0;
   MPI_Allreduce(found.data(), all_found.data(), (int) found.size(), MPI_INT, MPI_SUM, world);
+  bigint found_wall_local = 0, found_wall = 0;
+  for (size_t r = 0; r < wall_rec.size() / 5; r++)
+    if (owned(wall_rec[5 * r + 1]) >= 0) found_wall_local++;
+  MPI_Allreduce(&found_wall_local, &found_wall, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (found_wall != (bigint) (wall_rec.size() / 5))
+    error->all(FLERR, "read_tbbm_bonds: {}: {} wall contacts name atoms that do not exist", arg[0],
+               (bigint) (wall_rec.size() / 5) - found_wall);
   for (size_t r = 0; r < nb + nc; r++)
     for (int e = 0; e < 2; e++)
       if (all_found[2 * r + e] != 1) {
@@ -374,7 +452,19 @@ void ReadTBBMBonds::command(int narg, char **arg)
     ic[i][k] = (tagint) v[1];
     for (int c = 0; c < 3; c++) dc[i][3 * k + c] = v[2 + c];
   }
+  // the walls named in the file get their tangential springs back (others keep theirs)
+  for (size_t w = 0; w < walls.size(); w++) {
+    double **h = static_cast<FixTBBMWall *>(modify->get_fix_by_id(walls[w]))->tangential_history();
+    for (int i = 0; i < nlocal; i++) h[i][0] = h[i][1] = h[i][2] = 0.0;
+    for (size_t r = 0; r < wall_rec.size() / 5; r++) {
+      const double *v = &wall_rec[5 * r];
+      const int i = owned(v[1]);
+      if ((size_t) v[0] != w || i < 0) continue;
+      for (int c = 0; c < 3; c++) h[i][c] = v[2 + c];
+    }
+  }
   pair->recount_initial_bonds();
   if (comm->me == 0)
-    utils::logmesg(lmp, "read_tbbm_bonds: read {} bonds and {} contacts from {}\n", nb, nc, arg[0]);
+    utils::logmesg(lmp, "read_tbbm_bonds: read {} bonds, {} contacts and {} wall contacts ({} walls) from {}\n",
+                   nb, nc, wall_rec.size() / 5, walls.size(), arg[0]);
 }

@@ -213,3 +213,40 @@ def test_read_tbbm_bonds_validates_every_record(lmp, tmp_path, what, edit, messa
     after = scenes.bond_state(lmp)
     assert after.keys() == before.keys() and all(np.array_equal(after[k], before[k]) for k in after)
     lmp.command(f"read_tbbm_bonds {tmp_path / 'good.bonds'}")
+
+
+def test_wall_contacts_travel_in_the_bond_file(tmp_path):
+    """write_tbbm_bonds writes each fix tbbm/wall's tangential springs ('wall ID N'); reading the
+    file gives them back to the wall of the same ID, and stops with an error if no such wall
+    is defined."""
+    A = tbbm.new_lammps()
+    scenes.box(A)
+    scenes.spheres(A, [(0, 0, 0.74e-3), (1.5e-3, 0, 0.74e-3)], 1.5e-3)
+    scenes.pair(A)
+    A.commands_string(f"""create_tbbm_bonds all
+fix w all tbbm/wall plane 0 0 0 0 0 1 {scenes.STEEL_WALL}
+velocity all set 0.2 0 0 units box
+fix integ all nve/sphere
+timestep 1e-8
+run 20
+""")
+    path = tmp_path / "s.bonds"
+    A.command(f"write_tbbm_bonds {path}")
+    A.close()
+    text = path.read_text()
+    assert "\nwall w 2\n" in text
+    B = tbbm.new_lammps()
+    try:
+        scenes.box(B)
+        scenes.spheres(B, [(0, 0, 0.74e-3), (1.5e-3, 0, 0.74e-3)], 1.5e-3)
+        scenes.pair(B)
+        with pytest.raises(Exception, match=r"read_tbbm_bonds: .*s.bonds: the file has wall contacts of fix w, "
+                                             r"which is not a fix tbbm/wall here; define that wall"):
+            B.command(f"read_tbbm_bonds {path}")
+        B.command(f"fix w all tbbm/wall plane 0 0 0 0 0 1 {scenes.STEEL_WALL}")
+        B.command(f"read_tbbm_bonds {path}")
+        B.command(f"write_tbbm_bonds {tmp_path / 'again.bonds'}")
+    finally:
+        B.close()
+    body = lambda t: [l for l in t.splitlines() if not l.startswith("#")]    # noqa: E731
+    assert body((tmp_path / "again.bonds").read_text()) == body(text)

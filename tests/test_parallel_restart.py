@@ -393,9 +393,10 @@ def test_restart_equals_split_run(files, tmp_path):
 
 
 def test_write_data_read_data_keeps_bond_state(files, tmp_path):
-    """write_data at a step without wall contacts, read_data in a fresh instance:
-    bonds, loads, strengths, broken flags and contact history come back identical,
-    and the next 300 steps agree with the original instance to round-off.
+    """write_data at a step with wall contacts, read_data in a fresh instance:
+    bonds, loads, strengths, broken flags, contact and wall history come back identical,
+    and the next 300 steps agree with the original instance to round-off (without the
+    wall's tangential springs in the file they differed by 1.5e-3 in position).
 
     The bond and contact state cannot travel inside the data file: one atom's
     tbbm_store line would hold 2*16 + 25*16 + 16 + 3*16 numbers (~2700
@@ -410,13 +411,13 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         dynamics(A)
         launch(A)
         A.command(f"run {N_STEPS}")
-        # write at the first step from N_STEPS on without wall contacts (wall history is not in
-        # data files); a few tens of steps at most
-        for _ in range(50):
-            if A.extract_fix("w", 0, 1, 4) == 0.0:
+        # step to a moment with particles on the wall (the wall's tangential springs travel in
+        # the bond file too)
+        for _ in range(100):
+            if A.extract_fix("w", 0, 1, 4) >= 3.0:
                 break
             A.command("run 5 pre no post no")
-        assert A.extract_fix("w", 0, 1, 4) == 0.0, "the write step must have no wall contacts (wall history is not in data files)"
+        assert A.extract_fix("w", 0, 1, 4) >= 3.0, "the write step must have wall contacts"
         before = snapshot(A)
         A.command(f"write_data {data} nocoeff")
         A.command(f"write_tbbm_bonds {bonds}")
@@ -432,6 +433,7 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         B.commands_string(HEADER + f"read_data {data}\n")
         B.command("pair_style tbbm")
         B.command(f"pair_coeff * * {COEFFS}")
+        dynamics(B)    # the wall first: read_tbbm_bonds gives it its tangential springs back
         B.command(f"read_tbbm_bonds {bonds}")
         restored = {k: local_by_id(B, k) for k in ("x", "v", "omega")}
         restored["bonds"], restored["contacts"] = bond_state(B), contact_state(B)
@@ -443,7 +445,6 @@ def test_write_data_read_data_keeps_bond_state(files, tmp_path):
         assert restored["contacts"].keys() == before["contacts"].keys()
         for key, va in before["contacts"].items():
             assert np.array_equal(va, restored["contacts"][key]), f"contact {key} history not identical"
-        dynamics(B)
         B.command(f"run {M}")
         continued = snapshot(B)
     finally:
