@@ -29,7 +29,7 @@ using namespace tbbm;
 /* ---------------------------------------------------------------------- */
 
 FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), overlap_checked(false), last_step(-1)
+    Fix(lmp, narg, arg), history(nullptr), reduced(false), in_setup(false), overlap_checked(false), segment_dt(-1.0), segment_steps(0), last_step(-1)
 {
   bool plane_ok = narg >= 10 && strcmp(arg[3], "plane") == 0;
   for (int m = 4; plane_ok && m < 10; m++) plane_ok = utils::is_double(arg[m]);
@@ -37,7 +37,7 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     error->all(FLERR, "fix tbbm/wall requires atom attributes radius, rmass, omega and torque (atom_style sphere)");
   for (int c = 0; c < 3; c++) {
-    point[c] = utils::numeric(FLERR, arg[4 + c], false, lmp);
+    point[c] = point0[c] = utils::numeric(FLERR, arg[4 + c], false, lmp);
     normal[c] = utils::numeric(FLERR, arg[7 + c], false, lmp);
     vwall[c] = 0.0;
   }
@@ -95,9 +95,10 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
   if (hasG) wall_E = 2.0 * G * (1.0 + wall_nu);
 
   vector_flag = 1;
-  size_vector = 5;
+  size_vector = 8;
   global_freq = 1;
-  extvector = 1;
+  extvector = -1;    // forces and counts extensive, the wall point intensive
+  extlist = new int[8]{1, 1, 1, 1, 1, 0, 0, 0};
   restart_global = 1;
   restart_peratom = 1;
   create_attribute = 1;    // atoms created later start without wall history
@@ -116,6 +117,7 @@ FixTBBMWall::~FixTBBMWall()
   atom->delete_callback(id, Atom::GROW);
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(history);
+  delete[] extlist;
 }
 
 int FixTBBMWall::setmask() { return POST_FORCE; }
@@ -183,7 +185,17 @@ void FixTBBMWall::post_force(int /*vflag*/)
   const bool increment = step != last_step && !in_setup;
   last_step = step;
   const double dt = update->dt;
-  if (increment) axpy3(dt, vwall, point);
+  if (increment) {
+    // exact position of a moving wall: point0 + v n dt (accumulating v dt each step
+    // would add one rounding per step); a new time step starts a new segment
+    if (dt != segment_dt) {
+      copy3(point, point0);
+      segment_dt = dt;
+      segment_steps = 0;
+    }
+    segment_steps++;
+    for (int c = 0; c < 3; c++) point[c] = point0[c] + vwall[c] * ((double) segment_steps * dt);
+  }
 
   double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
   double *radius = atom->radius, *rmass = atom->rmass;
@@ -222,6 +234,7 @@ void FixTBBMWall::post_force(int /*vflag*/)
 
 double FixTBBMWall::compute_vector(int n)
 {
+  if (n >= 5) return point[n - 5];    // the wall's current point
   if (!reduced) {
     MPI_Allreduce(wall_local, wall_all, 5, MPI_DOUBLE, MPI_SUM, world);
     reduced = true;
@@ -244,6 +257,7 @@ void FixTBBMWall::restart(char *buf)
 {
   auto p = (double *) buf;
   for (int c = 0; c < 3; c++) point[c] = p[c];
+  segment_dt = -1.0;    // the next step starts a segment from here
 }
 
 /* ---------------------------------------------------------------------- */

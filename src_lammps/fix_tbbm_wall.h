@@ -42,6 +42,8 @@ class FixTBBMWall : public Fix {
 
  private:
   double point[3], normal[3], vwall[3];
+  double point0[3], segment_dt;    // a moving wall is at point0 + vwall * segment_steps * dt
+  bigint segment_steps;
   double wall_E, wall_nu, restitution, mu_s, mu_r;
   std::vector<tbbm::ContactLaw> law;    // per particle type
   double **history;                     // tangential spring per atom

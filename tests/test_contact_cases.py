@@ -147,3 +147,23 @@ run {int(10e-6 / DT)}
     assert v1[-1] == pytest.approx(-2.0, rel=0.003)
     assert v2[-1] == pytest.approx(2.0, rel=0.003)
     assert abs(v1[-1] + v2[-1]) < 1e-12
+
+
+def test_moving_wall_position_exact_after_1e6_steps(lmp):
+    """A wall moving at 0.7 m/s is, after 1e6 steps, at p0 + v n dt to round-off (adding v dt
+    every step drifted by about one rounding per step: 1e6 of them)."""
+    L = lmp
+    L.commands_string(scenes.HEADER + """boundary f f f
+region box block -0.05 0.05 -0.05 0.05 -0.05 0.05
+create_box 1 box
+create_atoms 1 single 0 0 0.04 units box
+set type 1 diameter 1e-3 density 2650
+""")
+    scenes.pair(L, "contacts no")
+    p0, v, dt, n = 0.0123456789, 0.7, 1.2345e-8, 1_000_000
+    L.command(f"fix w all tbbm/wall plane 0 0 {p0!r} 0 0 1 {scenes.STEEL_WALL} velocity 0 0 {v!r}")
+    L.command(f"timestep {dt!r}")
+    L.command(f"run {n}")
+    z = L.extract_fix("w", 0, 1, 7)
+    exact = p0 + v * (n * dt)
+    assert abs(z - exact) <= 2 * np.spacing(exact), f"wall at {z!r}, exact {exact!r}"
