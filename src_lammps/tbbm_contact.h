@@ -88,9 +88,13 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
                           const ContactBody &a, const ContactBody &b, double dt, bool increment, double *xi,
                           ContactResult &r)
 {
-  // contact velocity of a relative to b
+  // contact velocity of a relative to b.  Between particles at the contact point (lever
+  // arms R - delta/2, so that a rigidly rotating pair has none); against a wall (R = 0)
+  // the particle's radius, as in section 6
+  const bool pair = b.R > 0.0;
+  const double arm_a = pair ? a.R - 0.5 * delta : a.R, arm_b = pair ? b.R - 0.5 * delta : 0.0;
   double wsum[3], u[3];
-  for (int c = 0; c < 3; c++) wsum[c] = a.R * a.w[c] + b.R * b.w[c];
+  for (int c = 0; c < 3; c++) wsum[c] = arm_a * a.w[c] + arm_b * b.w[c];
   cross3(wsum, n, u);
   for (int c = 0; c < 3; c++) u[c] += a.v[c] - b.v[c];
   const double un = dot3(u, n);
@@ -109,7 +113,16 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
   if (law.clamp && fn < 0.0) fn = 0.0;
   r.energy += 0.4 * fel * delta;
 
-  // tangential spring: rotate history into the tangent plane keeping its length
+  // tangential spring, carried with the contact: between particles first turned with
+  // the pair's mean spin (exactly the rigid rotation of a rigidly moving pair), then
+  // into the tangent plane keeping its length (the rest of the turn of the normal; a
+  // plane wall's normal does not turn)
+  if (increment && pair) {
+    double t[3], turned[3];
+    for (int c = 0; c < 3; c++) t[c] = 0.5 * (a.w[c] + b.w[c]) * dt;
+    rotate3(t, xi, turned);
+    copy3(turned, xi);
+  }
   const double xlen = norm3(xi);
   axpy3(-dot3(xi, n), n, xi);
   const double xnew = norm3(xi);
@@ -118,7 +131,9 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
   double ft[3];
   for (int c = 0; c < 3; c++) ft[c] = -St * xi[c] - ct * ut[c];
   const double ftmag = norm3(ft);
-  const double cap = law.mu_s * std::fabs(fn);
+  // Coulomb: friction up to mu_s times the compressive normal force; none while the
+  // contact pulls (damping can make the total normal force attractive as it opens)
+  const double cap = law.mu_s * (fn > 0.0 ? fn : 0.0);
   if (ftmag > cap) {
     const double sc = ftmag > 0.0 ? cap / ftmag : 0.0;
     for (int c = 0; c < 3; c++) {
@@ -131,8 +146,8 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
   cross3(n, ft, tt);
   for (int c = 0; c < 3; c++) {
     r.fa[c] += -fn * n[c] + ft[c];
-    r.ta[c] += a.R * tt[c];
-    r.tb[c] += b.R * tt[c];
+    r.ta[c] += arm_a * tt[c];
+    r.tb[c] += arm_b * tt[c];
   }
   if (law.rolling && law.mu_r > 0.0) {
     const double muF = law.mu_r * fel;

@@ -246,7 +246,7 @@ def compute_states(scene: str | None = None) -> dict:
 
 
 MPI_MEASURE = f"""
-thermo_style custom step pe c_pep c_vir[*] f_wall[*] c_bonds[*]
+thermo_style custom step pe c_pep c_vir[*] f_wall[1] f_wall[2] f_wall[3] f_wall[4] f_wall[5] c_bonds[*]
 thermo_modify format float %.17g
 dump atoms all custom {N_RUN} atoms.dump id fx fy fz tqx tqy tqz c_vatom[*]
 dump_modify atoms sort id format float %.17g

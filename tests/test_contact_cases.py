@@ -167,3 +167,43 @@ set type 1 diameter 1e-3 density 2650
     z = L.extract_fix("w", 0, 1, 7)
     exact = p0 + v * (n * dt)
     assert abs(z - exact) <= 2 * np.spacing(exact), f"wall at {z!r}, exact {exact!r}"
+
+
+@pytest.mark.parametrize("axis", [(0, 0, 1), (1, 2, 3), (1, 0, 0)])
+def test_rigidly_rotating_contact_keeps_its_tangential_force(lmp, axis):
+    """Two unbonded spheres in contact with a loaded tangential spring, then rotated rigidly
+    (fix move rotate) one full turn in 2000 steps about an axis through their midpoint (normal
+    to the contact, oblique, along the normal): the tangential force in the co-rotating frame
+    is unchanged to 1e-9 of its size.  The spring used to be only projected onto the new
+    tangent plane: it stood still under a spin about the normal and drifted under an oblique
+    turn, and the lever arms R (instead of the contact point) made a rigid turn slip."""
+    L = lmp
+    r = 0.75e-3
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(-r + 1e-6, 0, 0), (r - 1e-6, 0, 0)], 2 * r)    # 2 um overlap
+    scenes.pair(L, "rolling no")
+    L.commands_string("""group a id 1
+fix slide a move linear 0 0.05 0.02
+timestep 1e-8
+run 20
+unfix slide
+velocity all set 0 0 0 units box
+run 0 post no
+""")
+    def tangential(f, n):
+        return f - (f @ n) * n
+    x = scenes.by_id(L, "x")
+    n0 = (x[1] - x[0]) / np.linalg.norm(x[1] - x[0])
+    ft0 = tangential(scenes.by_id(L, "f")[0], n0)
+    assert np.linalg.norm(ft0) > 1e-3, "the spring must be loaded"
+    mid = x.mean(0)
+    steps, dt = 2000, 1e-8
+    L.command(f"fix spin all move rotate {mid[0]:.17g} {mid[1]:.17g} {mid[2]:.17g} {axis[0]} {axis[1]} {axis[2]} {steps * dt:.17g}")
+    L.command(f"run {steps // 4}")              # a quarter turn (a second run setup on the way)
+    L.command(f"run {steps - steps // 4}")      # the rest of the turn
+    L.command("run 0 post no")
+    x = scenes.by_id(L, "x")
+    n1 = (x[1] - x[0]) / np.linalg.norm(x[1] - x[0])
+    assert np.allclose(n1, n0, atol=1e-9), "one full turn"
+    ft1 = tangential(scenes.by_id(L, "f")[0], n1)
+    assert np.linalg.norm(ft1 - ft0) <= 1e-9 * np.linalg.norm(ft0), f"tangential force {ft1} vs {ft0}"
