@@ -94,7 +94,7 @@ def test_report(quick_run):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000
     proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "report", str(quick_run.path.parent / "nope")],
                           capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 1 and "is not a finished run" in proc.stderr
+    assert proc.returncode == 2 and "nope: no such folder" in proc.stderr
 
 
 def test_vtk_files(quick_run):

@@ -93,7 +93,7 @@ def test_impact_cli_refuses_bad_arguments_and_used_folders(tmp_path):
     (tmp_path / "used").mkdir()
     (tmp_path / "used" / "in.impact").write_text("# an earlier run\n")
     proc = run_cli("impact", "--quick", "--out", str(tmp_path / "used"), cwd=tmp_path)
-    assert proc.returncode == 1 and "already holds a run" in proc.stderr
+    assert proc.returncode == 2 and "already holds a run" in proc.stderr
 
 
 def test_pack_cli_and_mdanalysis(tmp_path):

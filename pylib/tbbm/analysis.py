@@ -10,12 +10,16 @@ readers here.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+import shutil
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+
+from .errors import UserError
 
 BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_t", "sigma_s", "sigma_c",
                 "str_t", "str_s", "str_c", "state", "nx", "ny", "nz",
@@ -53,6 +57,36 @@ def thermo(log: str | Path) -> dict[str, np.ndarray]:
             header = line.split()
     a = np.array(rows)
     return {name: a[:, k] for k, name in enumerate(header)}
+
+
+def dump_frames(path: str | Path) -> list[tuple[int, int]]:
+    """(step, byte offset just past the frame) of every complete frame of a LAMMPS dump (atom or
+    local): a frame counts once all its rows are written, newline included.  An interrupted or
+    killed run can leave an incomplete last frame; this finds where the complete ones end."""
+    out: list[tuple[int, int]] = []
+    try:
+        fh = open(path, "rb")
+    except FileNotFoundError:
+        return out
+    with fh:
+        while True:
+            line = fh.readline()
+            if not line:
+                return out
+            if not line.startswith(b"ITEM: TIMESTEP"):
+                continue
+            head = [fh.readline() for _ in range(8)]   # step, NUMBER, n, BOX, 3 bounds, ITEM: ATOMS/ENTRIES
+            if not head[-1].endswith(b"\n") or not head[7].startswith(b"ITEM: "):
+                return out
+            try:
+                step, n = int(head[0]), int(head[2])
+            except ValueError:
+                return out
+            for _ in range(n):
+                last = fh.readline()
+                if not last.endswith(b"\n"):
+                    return out
+            out.append((step, fh.tell()))
 
 
 def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
@@ -203,18 +237,77 @@ def fragments(ids: np.ndarray, masses: np.ndarray, id_a: np.ndarray, id_b: np.nd
 
 @dataclass
 class Run:
-    """A finished run folder."""
+    """A run folder: a finished run, or with ``open(..., partial=True)`` the finished part of an
+    interrupted one (everything read stops at its last complete frame, ``last_frame_step``)."""
 
     path: Path
     params: dict
+    status: dict = field(default_factory=lambda: {"finished": True})
+    _tmp: object = field(default=None, repr=False, compare=False)
 
     @classmethod
-    def open(cls, path: str | Path) -> "Run":
+    def open(cls, path: str | Path, partial: bool = False) -> "Run":
+        """Open a finished run.  With `partial`, also an unfinished one that recorded a last
+        complete frame (an interrupted run); anything else is refused with a UserError."""
         path = Path(path)
-        status = path / "status.json"
-        if not status.exists() or not json.loads(status.read_text()).get("finished"):
-            raise ValueError(f"tbbm analysis: {path} is not a finished run (status.json missing or not finished)")
-        return cls(path, json.loads((path / "params.json").read_text()))
+        if not path.exists():
+            raise UserError(f"{path}: no such folder")
+        if not path.is_dir():
+            raise UserError(f"{path} is not a folder (give a run folder from tbbm impact)")
+        status_file = path / "status.json"
+        if not status_file.exists():
+            raise UserError(f"{path} is not a finished run: no status.json (not a tbbm impact folder, or the run "
+                            "is still going)")
+        try:
+            status = json.loads(status_file.read_text())
+        except ValueError as exc:
+            raise UserError(f"{status_file}: not readable ({exc})") from None
+        if not status.get("finished"):
+            frame = status.get("last_frame")
+            why = ("interrupted" if status.get("interrupted") else "it failed") + \
+                (f", last complete frame at step {frame['step']}" if frame else ", no complete frame")
+            if not partial or not frame:
+                raise UserError(f"{path} is not a finished run ({why})")
+            if frame["frames"] < 2:
+                raise UserError(f"{path} is not a finished run ({why}: nothing after the start to report)")
+        return cls(path, json.loads((path / "params.json").read_text()), status)
+
+    @property
+    def partial(self) -> bool:
+        """An interrupted run opened for its finished part."""
+        return not self.status.get("finished", True)
+
+    @property
+    def last_frame_step(self) -> float:
+        """The last step read (the last complete frame of a partial run; no limit otherwise)."""
+        return float(self.status["last_frame"]["step"]) if self.partial else float("inf")
+
+    def describe_partial(self) -> str:
+        """One line on what a partial run holds ("" for a finished run)."""
+        if not self.partial:
+            return ""
+        s, frame = self.status, self.status["last_frame"]
+        reached = s.get("last_step", frame["step"])
+        how = "interrupted" if s.get("interrupted") else "failed"
+        return (f"partial: {how} at step {reached} of {self.params['steps'] * self.params['scenario']['impacts']} "
+                f"(t = {(reached * self.dt - self.t0) * 1e3:.4f} ms after first contact); numbers and figures "
+                f"up to its last complete frame, step {frame['step']} (t = {frame['time'] * 1e3:.4f} ms)")
+
+    def _file(self, name: str) -> Path:
+        """The file to read: for a partial run whose dump ends in an incomplete frame, a copy
+        holding only its complete frames."""
+        path = self.path / name
+        limit = self.status.get("dump_bytes", {}).get(name) if self.partial else None
+        if limit is None or not path.exists() or path.stat().st_size <= limit:
+            return path
+        if self._tmp is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="tbbm-partial-")
+        copy = Path(self._tmp.name) / name
+        if not copy.exists():
+            with open(path, "rb") as src, open(copy, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+                dst.truncate(limit)
+        return copy
 
     @property
     def dt(self) -> float:
@@ -228,17 +321,42 @@ class Run:
         return s["gap"] / vn
 
     def thermo(self) -> dict[str, np.ndarray]:
-        return thermo(self.path / "log.lammps")
+        th = thermo(self.path / "log.lammps")
+        if self.partial:
+            keep = th["Step"] <= self.last_frame_step
+            th = {k: v[keep] for k, v in th.items()}
+        return th
 
     def breaks(self) -> np.ndarray:
-        return breaks(self.path / "breaks.dump")
+        b = breaks(self._file("breaks.dump"))
+        return b[b.step <= self.last_frame_step] if self.partial else b
 
     def bond_snapshots(self) -> list[tuple[float, np.ndarray]]:
         """(time after contact, rows with BOND_COLUMNS) of each per-bond dump."""
-        return [(step * self.dt - self.t0, a) for step, a in read_local_dump(self.path / "bonds.dump")]
+        return [(step * self.dt - self.t0, a) for step, a in read_local_dump(self._file("bonds.dump"))
+                if step <= self.last_frame_step]
 
     def final_bonds(self) -> BondTable:
-        return read_bonds(self.path / "final.bonds")
+        """The bond state at the end: `final.bonds`; for a partial run the state at its last
+        complete frame (the bonds of final.bonds, or of the first per-bond dump if LAMMPS did not
+        get to write it, broken as the break records up to that frame say)."""
+        if not self.partial:
+            return read_bonds(self.path / "final.bonds")
+        table = None
+        if self.status.get("input_completed") and (self.path / "final.bonds").exists():
+            table = read_bonds(self.path / "final.bonds")
+        else:
+            snaps = read_local_dump(self._file("bonds.dump"))
+            if not snaps or snaps[0][1].size == 0:
+                raise UserError(f"{self.path}: neither final.bonds nor a per-bond dump to read the bonds from")
+            a = snaps[0][1]
+            table = BondTable(a[:, 0].astype(np.int64), a[:, 1].astype(np.int64), np.zeros(len(a), int),
+                              np.full((len(a), 25), np.nan))
+        b = self.breaks()
+        mode = {(min(int(i), int(j)), max(int(i), int(j))): int(m) for i, j, m in zip(b.id_a, b.id_b, b.mode)}
+        state = np.array([mode.get((min(int(i), int(j)), max(int(i), int(j))), 0)
+                          for i, j in zip(table.id_a, table.id_b)], dtype=int)
+        return BondTable(table.id_a, table.id_b, state, table.values)
 
     def fragments(self) -> Fragments:
         from . import lammps_data  # noqa: PLC0415
@@ -251,7 +369,7 @@ class Run:
         """Lower box bounds of each atom-dump frame (MDAnalysis shifts positions by them, and a
         shrink-wrapped box moves from frame to frame)."""
         lows = []
-        with open(self.path / "atoms.dump") as fh:
+        with open(self._file("atoms.dump")) as fh:
             for line in fh:
                 if line.startswith("ITEM: BOX BOUNDS"):
                     lows.append(np.array([float(next(fh).split()[0]) for _ in range(3)]))
@@ -260,19 +378,25 @@ class Run:
     def frames(self, columns: tuple[str, ...] = ("damage",)):
         """Yield (time after first contact, positions, {column: values}) for each atom-dump frame
         (MDAnalysis; positions are float32 there, put back into the simulation's coordinates)."""
+        u = self._universe(columns)
+        lows = self._box_lows()
+        for ts in u.trajectory:
+            if ts.data.get("step", 0) > self.last_frame_step:
+                break
+            t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
+            x = ts.positions.astype(float) + lows[ts.frame]
+            yield t, x, {c: np.asarray(ts.data[c], dtype=float) for c in columns}
+
+    def _universe(self, columns):
+        """The atom dump as an MDAnalysis Universe with `columns` as extra per-atom data."""
         import warnings  # noqa: PLC0415
 
         import MDAnalysis as mda  # noqa: PLC0415
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)    # masses are not in the dump
-            u = mda.Universe(str(self.path / "atoms.dump"), format="LAMMPSDUMP",
-                             additional_columns=list(columns), dt=1.0)
-        lows = self._box_lows()
-        for ts in u.trajectory:
-            t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
-            x = ts.positions.astype(float) + lows[ts.frame]
-            yield t, x, {c: np.asarray(ts.data[c], dtype=float) for c in columns}
+            return mda.Universe(str(self._file("atoms.dump")), format="LAMMPSDUMP",
+                                additional_columns=list(columns), dt=1.0)
 
     def series(self) -> dict[str, np.ndarray]:
         """Per atom-dump frame (Fig 13): time after contact, mean damage ratio, mean vertical
@@ -297,16 +421,11 @@ class Run:
 
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
         """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
-        import warnings  # noqa: PLC0415
-
-        import MDAnalysis as mda  # noqa: PLC0415
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)    # masses are not in the dump
-            u = mda.Universe(str(self.path / "atoms.dump"), format="LAMMPSDUMP",
-                             additional_columns=["damage"], dt=1.0)
+        u = self._universe(("damage",))
         t, d = [], []
         for ts in u.trajectory:
+            if ts.data.get("step", 0) > self.last_frame_step:
+                break
             t.append(ts.data["step"] * self.dt - self.t0 if "step" in ts.data else ts.frame)
             d.append(float(np.mean(ts.data["damage"])))
         return np.array(t), np.array(d)

@@ -8,9 +8,13 @@ code.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
+from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+from .errors import UserError
 
 Handler = Callable[[argparse.Namespace], int]
 Configure = Callable[[argparse.ArgumentParser], None]
@@ -58,13 +62,61 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _pack_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("out", help="LAMMPS data file to write (atom_style sphere)")
+    p.add_argument("out", help="LAMMPS data file to write (atom_style sphere); its folder is made if missing")
     p.add_argument("--n", type=int, default=None, help="particle count (paper: 4104)")
     p.add_argument("--porosity", type=float, default=None, help="target porosity in (0, 1) (paper: 0.43)")
     p.add_argument("--mould", type=float, default=None, help="mould diameter, m (give at most two of n/porosity/mould)")
-    p.add_argument("--seed", type=int, default=12345, help="random seed")
-    p.add_argument("--density", type=float, default=2650.0, help="particle density, kg/m^3")
-    p.add_argument("--multiplier", type=float, default=1.2, help="contact-radius multiplier for the bond count")
+    p.add_argument("--seed", type=int, default=12345,
+                   help="random seed, an integer in [1, 2147483647] (the rule of tbbm impact and create_tbbm_bonds)")
+    p.add_argument("--density", type=float, default=2650.0, help="particle density, kg/m^3 (finite, > 0)")
+    p.add_argument("--multiplier", type=float, default=1.2,
+                   help="contact-radius multiplier for the bond count, in [1, 3] (as create_tbbm_bonds)")
+
+
+def _check_seed(seed: int) -> None:
+    """One seed rule for pack and impact: the one create_tbbm_bonds applies."""
+    from .packing import check_seed  # noqa: PLC0415
+
+    try:
+        check_seed(seed, "--seed")
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
+def _writable_folder(folder: Path, what: str) -> List[Path]:
+    """Make `folder` (and missing parents) and check that a file can be written in it; `what`
+    names it in messages.  Returns the folders it made (so a later refusal can take them away)."""
+    made: List[Path] = []
+    missing = []
+    p = folder
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    if p.exists() and not p.is_dir():
+        raise UserError(f"cannot use {what}: {p} is not a folder")
+    for q in reversed(missing):
+        try:
+            q.mkdir()
+        except OSError as exc:
+            _remove_made(made)
+            raise UserError(f"cannot write {what}: cannot make {q} ({exc.strerror or exc})") from None
+        made.append(q)
+    probe = folder / ".tbbm-write-test"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        _remove_made(made)
+        raise UserError(f"cannot write {what}: {folder} is not writable ({exc.strerror or exc})") from None
+    return made
+
+
+def _remove_made(made: List[Path]) -> None:
+    for q in reversed(made):
+        try:
+            q.rmdir()
+        except OSError:
+            pass
 
 
 @subcommand("pack", "pack a spherical agglomerate and write it as a LAMMPS data file", _pack_args)
@@ -73,56 +125,97 @@ def _pack(args: argparse.Namespace) -> int:
 
     from . import lammps_data  # noqa: PLC0415
     from . import packing as pk  # noqa: PLC0415
+    from .scenarios import check_multiplier  # noqa: PLC0415
 
+    # everything is checked before packing
+    _check_seed(args.seed)
     try:
         params = pk.PackingParams(n_particles=args.n, porosity=args.porosity, mould_diameter=args.mould,
                                   seed=args.seed)
+        check_multiplier(args.multiplier, "--multiplier")
     except ValueError as exc:
-        print(f"tbbm pack: {exc}", file=sys.stderr)
-        return 2
-    if not args.density > 0:
-        print(f"tbbm pack: --density must be > 0 kg/m^3, got {args.density}", file=sys.stderr)
-        return 2
+        raise UserError(str(exc)) from None
+    if not 0 < args.density < math.inf:
+        raise UserError(f"--density must be finite and > 0 kg/m^3, got {args.density}")
+    out = Path(args.out)
+    if out.is_dir():
+        raise UserError(f"{out} is a folder; give the data file to write")
+    made = _writable_folder(out.parent, str(out))
     t0 = _time.time()
     try:
         packing = pk.pack(params, progress=True)
     except (ValueError, RuntimeError) as exc:
+        _remove_made(made)
         print(f"tbbm pack: {exc}", file=sys.stderr)
         return 1
-    lammps_data.write_data(args.out, packing, density=args.density, box_margin=1e-3)
+    except KeyboardInterrupt:
+        _remove_made(made)
+        raise
+    lammps_data.write_data(out, packing, density=args.density, box_margin=1e-3)
     print(pk.report(packing, args.multiplier))
-    print(f"written to {args.out} ({_time.time() - t0:.1f} s in all)")
+    print(f"written to {out} ({_time.time() - t0:.1f} s in all)")
     return 0
 
 
+#: runs longer than this many steps are refused unless --force (see README, "Limits")
+STEP_BUDGET = 5_000_000
+
+
 def _impact_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", default=None, help="run folder (default runs/impact-<date-time>); must not hold a run")
+    from .scenarios import VELOCITY_MAX  # noqa: PLC0415
+
+    p.add_argument("--out", default=None,
+                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
+                        "hold a run")
     p.add_argument("--quick", action="store_true",
                    help="a small agglomerate (400 particles, porosity 0.45) for 0.2 ms: a first look in seconds")
     p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
-    p.add_argument("--velocity", type=float, default=4.0, help="impact speed, m/s (> 0; default 4)")
+    p.add_argument("--velocity", type=float, default=4.0,
+                   help=f"impact speed, m/s, in (0, {VELOCITY_MAX:g}] (default 4)")
     p.add_argument("--angle", type=float, default=0.0, help="angle from the plane's normal, degrees [0, 90)")
-    p.add_argument("--duration", type=float, default=None, help="simulated time after first contact, s")
-    p.add_argument("--seed", type=int, default=12345, help="packing and bond-strength seed (> 0)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="simulated time after first contact, s (default 4e-3, 2e-4 with --quick); at least one "
+                        "atom-dump interval (1e-4 s, 2e-5 s with --quick)")
+    p.add_argument("--seed", type=int, default=12345,
+                   help="packing and bond-strength seed, an integer in [1, 2147483647] (as tbbm pack)")
     p.add_argument("--impacts", type=int, default=1, help="repeated impacts, each relaunched from the gap (>= 1)")
+    p.add_argument("--max-steps", type=int, default=STEP_BUDGET,
+                   help=f"step budget: refuse a run of more steps (default {STEP_BUDGET}, about 100 times the "
+                        "paper's case)")
+    p.add_argument("--force", action="store_true", help="run even above the step budget")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
+    p.epilog = ("Everything is checked before packing; the run's step count is printed before it starts. "
+                "Ctrl-C stops a run within a second (LAMMPS checks every 10 steps): exit status 130, status.json "
+                "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
+                "marked partial.")
+
+
+def _sim_time(seconds: float) -> str:
+    """Simulated time in ms (s above one second)."""
+    return f"{seconds:.4g} s" if seconds >= 1 else f"{seconds * 1e3:.4g} ms"
+
+
+def _over_budget(steps: str, args: argparse.Namespace) -> UserError:
+    return UserError(f"{steps} are over the budget of {args.max_steps} steps (--max-steps); check --velocity and "
+                     "--duration, or add --force to run it anyway")
 
 
 @subcommand("impact", "run an agglomerate impact on a steel plane (the paper's case by default)", _impact_args)
 def _impact(args: argparse.Namespace) -> int:
+    import shutil  # noqa: PLC0415
     import time as _time  # noqa: PLC0415
 
     from . import packing as pk  # noqa: PLC0415
-    from .run import run_impact  # noqa: PLC0415
+    from .run import EXIT_INTERRUPTED, RunInterrupted, _mpi_command, run_impact  # noqa: PLC0415
     from .scenarios import BondParams, ImpactScenario  # noqa: PLC0415
 
+    # everything is checked before packing: arguments, MPI, the output folder, the step budget
     if args.nprocs < 1:
-        print(f"tbbm impact: --np must be >= 1, got {args.nprocs}", file=sys.stderr)
-        return 2
-    if args.seed <= 0:
-        print(f"tbbm impact: --seed must be a positive integer, got {args.seed}", file=sys.stderr)
-        return 2
+        raise UserError(f"--np must be >= 1, got {args.nprocs}")
+    _check_seed(args.seed)
+    if args.max_steps < 1:
+        raise UserError(f"--max-steps must be >= 1, got {args.max_steps}")
     try:
         params = (pk.PackingParams(n_particles=400, porosity=0.45, seed=args.seed) if args.quick
                   else pk.PackingParams(seed=args.seed))
@@ -132,17 +225,41 @@ def _impact(args: argparse.Namespace) -> int:
                                   dump_every=0.02e-3 if args.quick else 0.1e-3,
                                   bond_dump_every=0.06e-3 if args.quick else 0.5e-3)
     except ValueError as exc:
-        print(f"tbbm impact: {exc}", file=sys.stderr)
-        return 2
-    out = args.out or os.path.join("runs", _time.strftime("impact-%Y%m%d-%H%M%S"))
-    if os.path.exists(os.path.join(out, "in.impact")):
-        print(f"tbbm impact: {out} already holds a run; choose another --out folder", file=sys.stderr)
-        return 1
+        raise UserError(str(exc)) from None
+    if args.nprocs > 1:
+        mpirun = _mpi_command(args.nprocs, "in.impact")[0]
+        if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
+            raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
+    least = scenario.min_total_steps(params)
+    if least > args.max_steps and not args.force:
+        raise _over_budget(f"at least {least} steps ({_sim_time(scenario.impacts * scenario.simulated_time())} "
+                           f"simulated at dt <= {scenario.max_timestep(params):.4g} s)", args)
+    out = Path(args.out or os.path.join("runs", _time.strftime("impact-%Y%m%d-%H%M%S")))
+    if (out / "in.impact").exists() or (out / "status.json").exists():
+        raise UserError(f"{out} already holds a run; choose another --out folder")
+    made = _writable_folder(out, f"--out {out}")
+
     print(f"tbbm impact: packing {params.n_particles or pk.DEFAULT_N} particles ...", flush=True)
-    packing = pk.pack(params)
-    print(f"  {packing.summary()}")
     try:
-        folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress)
+        packing = pk.pack(params)
+    except KeyboardInterrupt:
+        _remove_made(made)
+        raise
+    print(f"  {packing.summary()}")
+    dt = scenario.timestep(packing)
+    steps = scenario.total_steps(dt)
+    what = (f"{steps} steps ({_sim_time(steps * dt)} simulated at dt = {dt:.4g} s"
+            + (f"; {scenario.impacts} impacts of {scenario.steps(dt)}" if scenario.impacts > 1 else "") + ")")
+    if steps > args.max_steps and not args.force:
+        _remove_made(made)
+        raise _over_budget(what, args)
+    print(f"tbbm impact: {what}", flush=True)
+    try:
+        folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
+                            hard_exit=True)
+    except RunInterrupted as exc:
+        print(f"tbbm impact: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except (FileExistsError, RuntimeError) as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return 1
@@ -155,23 +272,18 @@ def _impact(args: argparse.Namespace) -> int:
 
 
 def _analyze_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", help="a finished run folder (from tbbm impact)")
+    p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part)")
 
 
-@subcommand("analyze", "print the headline numbers of a finished run (and write RUN_DIR/analysis.json)",
-            _analyze_args)
+@subcommand("analyze", "print the headline numbers of a run (and write RUN_DIR/analysis.json)", _analyze_args)
 def _analyze(args: argparse.Namespace) -> int:
     import json  # noqa: PLC0415
 
     from .analysis import Run  # noqa: PLC0415
     from .report import headline  # noqa: PLC0415
 
-    try:
-        run = Run.open(args.run_dir)
-        rows = headline(run)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"tbbm analyze: {exc}", file=sys.stderr)
-        return 1
+    run = Run.open(args.run_dir, partial=True)
+    rows = headline(run)
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
@@ -180,27 +292,30 @@ def _analyze(args: argparse.Namespace) -> int:
 
 
 def _report_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_dir", help="a finished run folder (from tbbm impact)")
+    p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part, marked "
+                                   "partial)")
 
 
 @subcommand("report", "write RUN_DIR/report/report.md with figures and the headline numbers", _report_args)
 def _report(args: argparse.Namespace) -> int:
     from .report import write_report  # noqa: PLC0415
 
-    try:
-        path = write_report(args.run_dir)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"tbbm report: {exc}", file=sys.stderr)
-        return 1
-    print(f"tbbm report: {path}")
+    print(f"tbbm report: {write_report(args.run_dir)}")
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line, like every other user error."""
+
+    def error(self, message: str):  # noqa: D102
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tbbm", description="Timoshenko beam bond model for LAMMPS: helper commands"
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name, (help_text, configure, handler) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -210,8 +325,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run a subcommand.  User errors (UserError, and OSError on a path) and Ctrl-C outside a run
+    come out as one line, ``tbbm <command>: ...``; anything else is a bug and keeps its traceback."""
     args = build_parser().parse_args(argv)
-    return int(args._handler(args))
+    name = f"tbbm {args.command}"
+    try:
+        return int(args._handler(args))
+    except UserError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if exc.filename is None:
+            raise
+        print(f"{name}: cannot use {exc.filename}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:    # outside a run (a run reports its own interruption)
+        print(f"\n{name}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -61,6 +61,18 @@ __all__ = [
 DEFAULT_N = 4104
 DEFAULT_POROSITY = 0.43
 
+#: Seeds are 32-bit positive integers: ``create_tbbm_bonds ... seed`` reads them with LAMMPS'
+#: ``inumeric`` (an ``int``) and refuses 0 and negatives; the packing uses the same rule so that
+#: one seed works for both (``tbbm pack`` and ``tbbm impact`` alike).
+SEED_MAX = 2**31 - 1
+
+
+def check_seed(seed, name: str = "seed") -> None:
+    """Raise ``ValueError`` unless `seed` is an integer in [1, SEED_MAX] (`name` starts the message)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 1 <= seed <= SEED_MAX:
+        raise ValueError(f"{name} must be an integer in [1, {SEED_MAX}] (create_tbbm_bonds reads a "
+                         f"positive 32-bit integer), got {seed}")
+
 
 @dataclass
 class PackingParams:
@@ -100,10 +112,11 @@ class PackingParams:
             raise ValueError(f"PackingParams: n_particles must be >= 1, got {self.n_particles}")
         if self.porosity is not None and not (0.0 < self.porosity < 1.0):
             raise ValueError(f"PackingParams: porosity must be in (0, 1), got {self.porosity}")
-        if self.mould_diameter is not None and not self.mould_diameter > 0:
+        if self.mould_diameter is not None and not 0 < self.mould_diameter < math.inf:
             raise ValueError(
-                f"PackingParams: mould_diameter must be > 0 m, got {self.mould_diameter}"
+                f"PackingParams: mould_diameter must be finite and > 0 m, got {self.mould_diameter}"
             )
+        check_seed(self.seed, "PackingParams: seed")
         if not (0 < self.d_min <= self.d_mean <= self.d_max):
             raise ValueError(
                 "PackingParams: need 0 < d_min <= d_mean <= d_max, got "

@@ -167,9 +167,11 @@ def headline(run: Run) -> list[tuple[str, str]]:
     n_bonds = len(b.id_a)
     modes = {m: int((b.state == k).sum()) for k, m in ((1, "tension"), (2, "shear"), (3, "compression"), (4, "flip"))}
     peak_t = float(th["c_bonds[5]"].max())
-    rows = [
+    rows = [("run", run.describe_partial())] if run.partial else []
+    rows += [
         ("impact", f"{s['velocity']} m/s at {s['angle']} deg"),
-        ("simulated time after first contact", f"{(th['Step'][-1] * run.dt - run.t0) * 1e3:.3f} ms"),
+        ("simulated time after first contact",
+         f"{((run.last_frame_step if run.partial else th['Step'][-1]) * run.dt - run.t0) * 1e3:.3f} ms"),
         ("bonds created", f"{n_bonds}"),
         ("broken: tension / shear / compression / flip",
          f"{modes['tension']} / {modes['shear']} / {modes['compression']} / {modes['flip']}"),
@@ -190,14 +192,18 @@ def headline(run: Run) -> list[tuple[str, str]]:
     return rows
 
 
-def write_report(run_dir: str | Path) -> Path:
-    """`<run>/report/report.md` with the headline numbers and the figures."""
-    run = Run.open(run_dir)
+def write_report(run_dir: str | Path, partial: bool = True) -> Path:
+    """`<run>/report/report.md` with the headline numbers and the figures.  An interrupted run
+    (with `partial`) is reported up to its last complete frame, marked partial in the title."""
+    run = Run.open(run_dir, partial=partial)
     outdir = run.path / "report"
     figs = figures(run, outdir)
     rows = headline(run)
     fr = run.fragments()
-    lines = [f"# tbbm impact report: {run.path.name}", "", "| quantity | value |", "|---|---|"]
+    lines = [f"# tbbm impact report: {run.path.name}" + (" (partial)" if run.partial else ""), ""]
+    if run.partial:
+        lines += [f"**{run.describe_partial()}.**", ""]
+    lines += ["| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
     lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "

@@ -2,6 +2,15 @@
 parameters, the data file, the log and the dumps, so a run is reproducible from
 its folder.  In-process through ``lammps.lammps`` or as ``mpirun -np N lmp``;
 either way a progress bar follows the log (simulated time, steps/s, ETA).
+
+Ctrl-C (SIGINT, or SIGTERM) during a run stops it cleanly: tbbm makes the file
+``tbbm.stop`` in the run folder, which the input's ``fix halt`` checks every 10
+steps; LAMMPS ends the run there, still writes ``final.bonds`` and exits.  Under
+mpirun (started in its own session, so the terminal's Ctrl-C reaches tbbm only)
+the ranks are killed if they have not stopped within ``GRACE_S``; in-process, the
+CLI quits at that point too (``hard_exit``).  Either way ``status.json`` says
+``"finished": false, "interrupted": true`` and records the last complete frame,
+which ``tbbm report`` then reports up to (marked partial).
 """
 
 from __future__ import annotations
@@ -9,8 +18,11 @@ from __future__ import annotations
 import json
 import os
 import re
+import select
+import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from contextlib import contextmanager
@@ -19,10 +31,24 @@ from pathlib import Path
 import numpy as np
 
 from . import lammps_data
+from .analysis import dump_frames
 from .packing import Packing
-from .scenarios import ImpactScenario
+from .scenarios import STOP_FILE, ImpactScenario
 
 STATUS = "status.json"
+#: seconds a run gets to stop cleanly after Ctrl-C before it is killed
+GRACE_S = 1.0
+#: exit status of a run stopped by Ctrl-C (128 + SIGINT, the shell's convention)
+EXIT_INTERRUPTED = 130
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C; its folder holds the finished part (`status` is status.json)."""
+
+    def __init__(self, folder: Path, status: dict, time_after_contact: float):
+        self.folder, self.status = folder, status
+        super().__init__(f"interrupted at step {status['last_step']} (t = {time_after_contact * 1e3:.4f} ms "
+                         f"after first contact); partial results in {folder}")
 
 
 @contextmanager
@@ -45,6 +71,16 @@ def _last_step(log: Path) -> int:
     return int(steps[-1]) if steps else 0
 
 
+def _reached_step(log: Path) -> int:
+    """The last step LAMMPS reached: where fix halt stopped it, else the last thermo row."""
+    try:
+        text = log.read_text(errors="replace")
+    except FileNotFoundError:
+        return 0
+    halts = re.findall(r"Fix halt condition for fix-id tbbm_stop met on step (\d+)", text)
+    return max([int(h) for h in halts] + [_last_step(log)])
+
+
 def _follow(log: Path, total: int, dt: float, stop: threading.Event, enabled: bool) -> None:
     """Progress bar from the log until `stop` is set."""
     if not enabled:
@@ -60,7 +96,142 @@ def _follow(log: Path, total: int, dt: float, stop: threading.Event, enabled: bo
                 bar.update(step - done)
                 done = step
                 bar.set_postfix_str(f"t = {step * dt * 1e3:.4f} ms")
-        bar.update(max(0, _last_step(log) - done))
+        bar.update(max(0, min(total, _last_step(log)) - done))
+
+
+class _StopOnSignal:
+    """SIGINT/SIGTERM during a run -> make the stop file (once), note the time.
+
+    In-process, LAMMPS holds the main thread inside C, where no Python handler runs; but the
+    interpreter's C-level handler still writes the signal number to the wakeup fd at once, and a
+    helper thread reading it makes the stop file.  If the run has not ended `GRACE_S` after the
+    first signal, `on_stuck` is called from that thread (the CLI quits there)."""
+
+    def __init__(self, stop_file: Path, on_stuck=None):
+        self.stop_file, self.on_stuck = stop_file, on_stuck
+        self.requested = threading.Event()
+        self.done = threading.Event()
+        self.at: float | None = None
+        self._lock = threading.Lock()
+
+    def request(self) -> None:
+        with self._lock:
+            if self.requested.is_set():
+                return
+            self.at = time.time()
+            try:
+                self.stop_file.touch()
+            except OSError:
+                pass
+            self.requested.set()
+        if self.on_stuck is not None:
+            threading.Thread(target=self._watchdog, daemon=True).start()
+
+    def _watchdog(self) -> None:
+        if not self.done.wait(GRACE_S):
+            self.on_stuck()
+
+    def _listen(self, fd: int) -> None:
+        while not self.done.is_set():
+            ready, _, _ = select.select([fd], [], [], 0.2)
+            if not ready:
+                continue
+            try:
+                data = os.read(fd, 64)
+            except BlockingIOError:
+                continue
+            except OSError:
+                return
+            if any(b in (signal.SIGINT, signal.SIGTERM) for b in data):
+                self.request()
+
+    @contextmanager
+    def installed(self):
+        """Catch SIGINT/SIGTERM while inside (only from the main thread: elsewhere Python cannot
+        install handlers, and the caller's own handling stays)."""
+        if threading.current_thread() is not threading.main_thread():
+            yield self
+            return
+        r, w = os.pipe()
+        os.set_blocking(r, False)
+        os.set_blocking(w, False)
+        old_fd = signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+        old = {sig: signal.signal(sig, lambda s, f: None) for sig in (signal.SIGINT, signal.SIGTERM)}
+        listener = threading.Thread(target=self._listen, args=(r,), daemon=True)
+        listener.start()
+        try:
+            yield self
+        finally:
+            self.done.set()
+            signal.set_wakeup_fd(old_fd)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+            listener.join()
+            os.close(r)
+            os.close(w)
+
+
+def _mpi_command(nprocs: int, infile: str) -> list[str]:
+    binary = Path(sys.executable).parent
+    mpirun = binary / "mpirun" if (binary / "mpirun").exists() else "mpirun"
+    lmp = binary / "lmp" if (binary / "lmp").exists() else "lmp"
+    return [str(mpirun), "-np", str(nprocs), str(lmp), "-in", infile, "-log", "log.lammps", "-screen", "none"]
+
+
+def _run_mpi(nprocs: int, infile: Path, outdir: Path, stopper: _StopOnSignal) -> tuple[int, bool, str]:
+    """mpirun -np N lmp in its own session (the terminal's Ctrl-C goes to tbbm, which stops the run
+    through the stop file); killed as a group if it has not stopped GRACE_S after the request.
+    Returns (exit status, killed, the tail of its output)."""
+    with tempfile.TemporaryFile(mode="w+") as output:
+        proc = subprocess.Popen(_mpi_command(nprocs, infile.name), cwd=outdir, stdout=output,
+                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        killed = False
+        try:
+            while True:
+                try:
+                    rc = proc.wait(timeout=0.05)
+                    break
+                except subprocess.TimeoutExpired:
+                    pass
+                if stopper.requested.is_set() and time.time() - stopper.at > GRACE_S:
+                    killed = True
+                    _kill_group(proc)
+                    rc = proc.wait()
+                    break
+        finally:
+            if proc.poll() is None:    # an exception here: leave no ranks behind
+                killed = True
+                _kill_group(proc)
+        output.seek(0)
+        return rc, killed, output.read()[-2000:]
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    for sig, wait in ((signal.SIGTERM, 0.5), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def last_complete_frame(outdir: Path, dt: float, t0: float) -> tuple[dict | None, dict]:
+    """The last step with a complete atom frame and a complete break record (both are dumped every
+    dump interval), as {"step", "time" (after first contact), "frames"}, or None if there is none;
+    and, per dump file, the byte length of its complete frames up to that step."""
+    frames = {name: dump_frames(outdir / name) for name in ("atoms.dump", "breaks.dump", "bonds.dump")}
+    if not frames["atoms.dump"]:
+        return None, {}
+    step = frames["atoms.dump"][-1][0]
+    if frames["breaks.dump"]:
+        step = min(step, frames["breaks.dump"][-1][0])
+    sizes = {name: max([end for s, end in f if s <= step], default=0) for name, f in frames.items()}
+    count = sum(1 for s, _ in frames["atoms.dump"] if s <= step)
+    return {"step": step, "time": step * dt - t0, "frames": count}, sizes
 
 
 def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path) -> tuple[Path, float, int]:
@@ -87,40 +258,79 @@ def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path) -> tuple[P
 
 
 def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, nprocs: int = 1,
-               progress: bool = True) -> Path:
+               progress: bool = True, hard_exit: bool = False) -> Path:
     """Prepare and run an impact in `outdir`; returns the folder.  `status.json` is written
-    last, with "finished": true only when LAMMPS completed."""
-    outdir = Path(outdir)
+    last, with "finished": true only when LAMMPS completed.
+
+    Ctrl-C (from the main thread) stops the run cleanly (see the module's notes) and raises
+    `RunInterrupted` once status.json is written.  With `hard_exit` (the CLI), an in-process run
+    that has not stopped `GRACE_S` after Ctrl-C (LAMMPS still setting up) ends the process there,
+    exit status 130, after writing status.json."""
+    shown = Path(outdir)            # as given, for messages
+    outdir = shown.resolve()        # for everything else: the in-process run changes the working folder
     infile, dt, nsteps = prepare(scenario, packing, outdir)
+    total = scenario.total_steps(dt)
+    vn = scenario.velocity * np.cos(np.radians(scenario.angle))
+    t0 = scenario.gap / vn
     log = outdir / "log.lammps"
     status = {"finished": False, "nprocs": nprocs, "started": time.time()}
     stop = threading.Event()
-    watcher = threading.Thread(target=_follow, args=(log, nsteps, dt, stop, progress), daemon=True)
-    watcher.start()
-    try:
-        if nprocs == 1:
-            import tbbm  # noqa: PLC0415
+    watcher = threading.Thread(target=_follow, args=(log, total, dt, stop, progress), daemon=True)
 
-            with _cwd(outdir):
-                L = tbbm.new_lammps(["-log", "log.lammps"])
-                try:
-                    L.file(infile.name)
-                finally:
-                    L.close()
-        else:
-            binary = Path(sys.executable).parent
-            mpirun = binary / "mpirun" if (binary / "mpirun").exists() else "mpirun"
-            lmp = binary / "lmp" if (binary / "lmp").exists() else "lmp"
-            proc = subprocess.run([str(mpirun), "-np", str(nprocs), str(lmp), "-in", infile.name,
-                                   "-log", "log.lammps", "-screen", "none"], cwd=outdir,
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"tbbm run: mpirun -np {nprocs} lmp failed (exit {proc.returncode}); "
-                                   f"see {log}\n{proc.stderr[-2000:]}")
-        status["finished"] = True
+    def finish(input_completed: bool, killed: bool, reached: int) -> None:
+        status["wall_seconds"] = time.time() - status["started"]
+        status["input_completed"] = input_completed
+        if stopper.requested.is_set() and reached < total:
+            status["interrupted"] = True
+            status["killed"] = killed
+        status["last_step"] = reached
+        if not status["finished"]:
+            status["last_frame"], status["dump_bytes"] = last_complete_frame(outdir, dt, t0)
+        try:
+            (outdir / STOP_FILE).unlink()
+        except FileNotFoundError:
+            pass
+        (outdir / STATUS).write_text(json.dumps(status, indent=2))
+
+    def stuck() -> None:    # in-process, LAMMPS did not stop in time (hard_exit only)
+        stop.set()
+        status["finished"] = False
+        finish(False, True, _reached_step(log))
+        sys.stdout.flush()
+        print(f"\ntbbm impact: {RunInterrupted(shown, status, status['last_step'] * dt - t0)} "
+              "(quit before LAMMPS stopped: the dumps may end in an incomplete frame, which tbbm report skips)",
+              file=sys.stderr, flush=True)
+        os._exit(EXIT_INTERRUPTED)
+
+    stopper = _StopOnSignal(outdir / STOP_FILE, on_stuck=stuck if (hard_exit and nprocs == 1) else None)
+    watcher.start()
+    input_completed, killed, reached = False, False, 0
+    try:
+        with stopper.installed():
+            if nprocs == 1:
+                import tbbm  # noqa: PLC0415
+
+                with _cwd(outdir):
+                    L = tbbm.new_lammps(["-log", "log.lammps"])
+                    try:
+                        L.file(infile.name)
+                        input_completed = True
+                        reached = int(L.extract_global("ntimestep"))
+                    finally:
+                        L.close()
+            else:
+                rc, killed, tail = _run_mpi(nprocs, infile, outdir, stopper)
+                reached = _reached_step(log)
+                if rc != 0 and not stopper.requested.is_set():
+                    raise RuntimeError(f"tbbm run: mpirun -np {nprocs} lmp failed (exit {rc}); see {log}\n{tail}")
+                input_completed = rc == 0 and not killed
+        status["finished"] = input_completed and reached >= total
     finally:
         stop.set()
         watcher.join()
-        status["wall_seconds"] = time.time() - status["started"]
-        (outdir / STATUS).write_text(json.dumps(status, indent=2))
-    return outdir
+        if not reached:
+            reached = _reached_step(log)
+        finish(input_completed, killed, reached)
+    if status.get("interrupted"):
+        raise RunInterrupted(shown, status, reached * dt - t0)
+    return shown

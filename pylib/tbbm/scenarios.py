@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .packing import Packing, bond_pairs
+from .packing import Packing, bond_pairs, check_seed
 
 
 @dataclass
@@ -48,6 +48,13 @@ def steel() -> ContactMaterial:
     return ContactMaterial(G=81e9, nu=0.3, e=0.9, mu_s=0.5, mu_r=0.045)
 
 
+def check_multiplier(multiplier: float, name: str = "multiplier") -> None:
+    """The contact-radius multiplier rule of ``create_tbbm_bonds``, for every caller (``tbbm pack``
+    counts bonds with it, ``tbbm impact`` makes them): in [1, 3]."""
+    if not 1 <= multiplier <= 3:
+        raise ValueError(f"{name} must be in [1, 3], got {multiplier} (the range create_tbbm_bonds accepts)")
+
+
 @dataclass
 class BondParams:
     """Binder bonds (Table 4): beam modulus, Poisson, radius factor, strengths and scatter."""
@@ -70,8 +77,8 @@ class BondParams:
             raise ValueError(f"BondParams: nu must be in (-1, 0.5), got {self.nu}")
         if self.cov < 0:
             raise ValueError(f"BondParams: cov must be >= 0, got {self.cov}")
-        if not 1 <= self.multiplier <= 3:
-            raise ValueError(f"BondParams: multiplier must be in [1, 3], got {self.multiplier}")
+        check_multiplier(self.multiplier, "BondParams: multiplier")
+        check_seed(self.seed, "BondParams: seed")
 
     def keywords(self) -> str:
         return (f"bond_E {self.E:.17g} bond_nu {self.nu:.17g} lambda {self.lam:.17g} "
@@ -103,11 +110,16 @@ pair_coeff  * * {glass().keywords()} {bond.keywords()}
 """
 
 
+def rayleigh_step(radius, density: float, particle: ContactMaterial):
+    """The Rayleigh critical step of spheres of `radius` (eq 18): pi R sqrt(rho / G) / (0.1631 nu + 0.8766)."""
+    return math.pi * radius * math.sqrt(density / particle.G) / (0.1631 * particle.nu + 0.8766)
+
+
 def critical_step(packing: Packing, density: float, particle: ContactMaterial, bonds: BondParams) -> float:
     """min(Rayleigh, bond) critical step (eqs 18-21, lambda^2 form) of a packing, as the pair
     style's own check computes it (the rotational bond estimate is not included)."""
     r = packing.radii
-    rayleigh = float((math.pi * r * math.sqrt(density / particle.G) / (0.1631 * particle.nu + 0.8766)).min())
+    rayleigh = float(rayleigh_step(r, density, particle).min())
     pairs = bond_pairs(packing, bonds.multiplier)
     if len(pairs) == 0:
         return rayleigh
@@ -117,6 +129,14 @@ def critical_step(packing: Packing, density: float, particle: ContactMaterial, b
     ka = bonds.E * math.pi * rb ** 2 / l0
     m = density * 4.0 / 3.0 * math.pi * np.minimum(r[i], r[j]) ** 3
     return min(rayleigh, float((2.0 * np.sqrt(m / ka)).min()))
+
+
+#: impact speeds above this are refused (see ImpactScenario)
+VELOCITY_MAX = 100.0
+#: the run stops at the next multiple of this many steps once STOP_FILE exists
+STOP_CHECK_EVERY = 10
+#: made next to the input to end a run cleanly (tbbm.run makes it on Ctrl-C)
+STOP_FILE = "tbbm.stop"
 
 
 @dataclass
@@ -129,6 +149,12 @@ class ImpactScenario:
     (fragments and debris too) is lifted so that the lowest is ``gap`` above the plane and
     launched again, keeping spins and bond damage (the paper's fatigue outlook); times in the
     analysis stay relative to the first contact.
+
+    Limits: ``velocity`` in (0, VELOCITY_MAX] m/s (the time step is fixed by the particles, not the
+    speed: at 100 m/s a sphere already moves 1 % of the smallest radius per step); ``duration`` at
+    least one atom-dump interval ``dump_every``, so the run holds a frame after first contact.
+    The rendered input stops cleanly (``fix halt ... error soft``, checked every STOP_CHECK_EVERY
+    steps) once a file STOP_FILE appears next to it, then still writes ``final.bonds``.
     """
 
     velocity: float = 4.0
@@ -149,12 +175,20 @@ class ImpactScenario:
     def __post_init__(self) -> None:
         if not (isinstance(self.impacts, int) and self.impacts >= 1):
             raise ValueError(f"ImpactScenario: impacts must be an integer >= 1, got {self.impacts}")
-        if not self.velocity > 0:
-            raise ValueError(f"ImpactScenario: velocity must be > 0 m/s, got {self.velocity}")
+        if not 0 < self.velocity <= VELOCITY_MAX:
+            raise ValueError(f"ImpactScenario: velocity must be > 0 m/s and at most {VELOCITY_MAX:g} m/s (beyond, "
+                             "a sphere moves more than 1 % of its radius per time step and the Hertz contact "
+                             f"lasts under ~20 steps), got {self.velocity}")
         if not 0 <= self.angle < 90:
             raise ValueError(f"ImpactScenario: angle must be in [0, 90) degrees, got {self.angle}")
-        if not self.duration > 0 or not self.gap >= 0:
-            raise ValueError("ImpactScenario: duration must be > 0 s and gap >= 0 m")
+        if not 0 < self.dump_every < math.inf or not 0 < self.bond_dump_every < math.inf:
+            raise ValueError(f"ImpactScenario: dump_every and bond_dump_every must be finite and > 0 s, got "
+                             f"{self.dump_every}, {self.bond_dump_every}")
+        if not self.duration < math.inf or not self.duration >= self.dump_every:
+            raise ValueError(f"ImpactScenario: duration must be >= {self.dump_every:g} s (one atom-dump interval: "
+                             f"the run must hold a frame after first contact) and finite, got {self.duration:g}")
+        if not 0 <= self.gap < math.inf:
+            raise ValueError(f"ImpactScenario: gap must be finite and >= 0 m, got {self.gap}")
         if not 0 < self.dt_fraction <= 1:
             raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}")
 
@@ -174,6 +208,23 @@ class ImpactScenario:
         n = int(math.ceil((self.gap / vn + self.duration) / dt))
         k = self.dump_steps(dt)
         return int(math.ceil(n / k)) * k
+
+    def total_steps(self, dt: float) -> int:
+        """Steps of the whole run: `steps(dt)` for each of the `impacts`."""
+        return self.steps(dt) * self.impacts
+
+    def simulated_time(self) -> float:
+        """Simulated seconds of one impact: the fall through the gap, then `duration`."""
+        return self.gap / (self.velocity * math.cos(math.radians(self.angle))) + self.duration
+
+    def max_timestep(self, packing_params) -> float:
+        """An upper bound of `timestep` before packing: `dt_fraction` of the Rayleigh step of the
+        largest sphere the size distribution allows (d_max / 2)."""
+        return self.dt_fraction * rayleigh_step(0.5 * packing_params.d_max, self.density, self.particle)
+
+    def min_total_steps(self, packing_params) -> int:
+        """A lower bound of `total_steps` before packing (from `max_timestep`)."""
+        return int(self.simulated_time() / self.max_timestep(packing_params)) * self.impacts
 
     def place(self, packing: Packing) -> np.ndarray:
         """Positions with the agglomerate centred in x, y and its lowest point `gap` above z = 0."""
@@ -215,7 +266,7 @@ velocity all set {vt:.17g} 0 {-vn:.17g}
 timestep {dt:.17g}
 
 thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
-thermo_modify norm no format float %.10g
+thermo_modify norm no format float %.10g flush yes
 thermo {self.thermo_every}
 
 dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3] &
@@ -228,6 +279,10 @@ dump_modify brk format float %.17g
 compute bl all tbbm/bond/local
 dump bnd all local {dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))} bonds.dump c_bl[*]
 dump_modify bnd format float %.10g
+
+# a file {STOP_FILE} next to this input (tbbm makes it on Ctrl-C) ends the run cleanly
+variable tbbm_stop equal is_file({STOP_FILE})
+fix tbbm_stop all halt {STOP_CHECK_EVERY} v_tbbm_stop > 0.5 error soft message yes
 
 {self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
 """
@@ -244,12 +299,14 @@ variable impact loop {self.impacts}
 label next_impact
 print "tbbm impact ${{impact}} of {self.impacts}"
 run {n}
+if "$(step) < $(v_impact*{n})" then "jump SELF tbbm_end"
 if "${{impact}} < {self.impacts}" then &
   "variable lift equal {self.gap:.17g}-c_zlow" &
   "displace_atoms all move 0 0 $(v_lift) units box" &
   "velocity all set {vt:.17g} 0 {-vn:.17g}"
 next impact
 jump SELF next_impact
+label tbbm_end
 """
 
 
