@@ -52,6 +52,7 @@ class FixTBBMWall : public Fix {
   bool overlap_checked;
   bigint last_step;
   void warn_initial_overlap();
+  class PairTBBM *pair = nullptr;
 };
 
 }    // namespace LAMMPS_NS

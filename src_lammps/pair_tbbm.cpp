@@ -849,7 +849,10 @@ void PairTBBM::compute(int eflag, int vflag)
   last_step = step;
 
   compute_bonds(increment);
-  if (contacts) compute_contacts(increment);
+  if (contacts)
+    compute_contacts(increment);
+  else
+    roll_applied.clear();
 }
 
 /* ----------------------------------------------------------------------
@@ -1046,6 +1049,8 @@ void PairTBBM::compute_contacts(bool increment)
   const double *xf = atom->x[0];
 
   // take the old contact lists aside; the new ones are rebuilt from this step's contacts
+  roll_sum.assign(nlocal + atom->nghost, 0.0);
+  roll_applied.assign(nlocal, 0.0);
   old_count.assign(nlocal, 0);
   new_count.assign(nlocal, 0);
   old_tag.resize((size_t) nlocal * maxcontact);
@@ -1123,9 +1128,36 @@ void PairTBBM::compute_contacts(bool increment)
         torque[a][c] += res.ta[c];
         torque[b][c] += res.tb[c];
       }
+      roll_sum[a] += res.roll;
+      roll_sum[b] += res.roll;
       if (evflag)
         ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
     }
+  }
+  if (rolling) apply_rolling();
+}
+
+/* ----------------------------------------------------------------------
+   rolling resistance (eq 8): every contact's rolling torque on a particle is
+   along the particle's own spin, so they add to -sum(mu_r F_el) R w_hat; the
+   sums of ghost partners go to their owners, then each particle's total is
+   capped at I |w| / dt (several contacts, each capped alone, could reverse
+   the spin)
+------------------------------------------------------------------------- */
+
+void PairTBBM::apply_rolling()
+{
+  double *saved = comm_vec;
+  comm_vec = roll_sum.data();
+  comm_width = 1;
+  comm->reverse_comm(this);
+  comm_vec = saved;
+  comm_width = 6;
+  double **omega = atom->omega, **torque = atom->torque;
+  double *radius = atom->radius, *rmass = atom->rmass;
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double R = radius[i];
+    roll_applied[i] = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, torque[i]);
   }
 }
 

@@ -77,6 +77,9 @@ class PairTBBM : public Pair {
   double type_poisson(int itype) const { return poisson[itype]; }
   bool rolling_enabled() const { return rolling; }
   bool clamp_enabled() const { return clamp; }
+  // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
+  // the rest of the cap I |omega| / dt)
+  double rolling_applied(int i) const { return i < (int) roll_applied.size() ? roll_applied[i] : 0.0; }
   std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
@@ -131,11 +134,16 @@ class PairTBBM : public Pair {
   void check_timestep();
   void warn_translation_only_integrators();
   void check_atom_ids();
+  void apply_rolling();
   void report_moved_bonds(const double *moved);
 
   // stability estimate (pair_tbbm_timestep.cpp): omega_max^2 of M^-1/2 K M^-1/2 by Lanczos
   TimestepLimits dtlim;
-  double *comm_vec;    // 6 values per atom, moved by the forward/reverse comm above
+  double *comm_vec;    // comm_width values per atom, moved by the forward/reverse comm above
+  int comm_width = 6;
+  // contacts' rolling resistance: per atom the sum of mu_r F_el over its contacts (local and
+  // ghost, summed on the owner), and the magnitude of the capped torque applied
+  std::vector<double> roll_sum, roll_applied;
   double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;

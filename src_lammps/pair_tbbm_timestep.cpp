@@ -199,14 +199,15 @@ double PairTBBM::stability_omega2(int &iterations)
 }
 
 /* ----------------------------------------------------------------------
-   communication of the Lanczos vector (6 values per atom)
+   communication of comm_vec, comm_width values per atom: the Lanczos vector
+   (6) and the contacts' rolling sums (1, compute_contacts)
 ------------------------------------------------------------------------- */
 
 int PairTBBM::pack_forward_comm(int n, int *list_, double *buf, int, int *)
 {
   int m = 0;
   for (int k = 0; k < n; k++)
-    for (int c = 0; c < 6; c++) buf[m++] = comm_vec[6 * (size_t) list_[k] + c];
+    for (int c = 0; c < comm_width; c++) buf[m++] = comm_vec[comm_width * (size_t) list_[k] + c];
   return m;
 }
 
@@ -214,14 +215,14 @@ void PairTBBM::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int c = 0; c < 6; c++) comm_vec[6 * (size_t) i + c] = buf[m++];
+    for (int c = 0; c < comm_width; c++) comm_vec[comm_width * (size_t) i + c] = buf[m++];
 }
 
 int PairTBBM::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int c = 0; c < 6; c++) buf[m++] = comm_vec[6 * (size_t) i + c];
+    for (int c = 0; c < comm_width; c++) buf[m++] = comm_vec[comm_width * (size_t) i + c];
   return m;
 }
 
@@ -229,7 +230,7 @@ void PairTBBM::unpack_reverse_comm(int n, int *list_, double *buf)
 {
   int m = 0;
   for (int k = 0; k < n; k++)
-    for (int c = 0; c < 6; c++) comm_vec[6 * (size_t) list_[k] + c] += buf[m++];
+    for (int c = 0; c < comm_width; c++) comm_vec[comm_width * (size_t) list_[k] + c] += buf[m++];
 }
 
 /* ----------------------------------------------------------------------

@@ -67,17 +67,24 @@ struct ContactResult {
   double ta[3];    // torque on a
   double tb[3];    // torque on b
   double energy;   // Hertz normal elastic energy
+  double roll;     // mu_r F_el: each particle's rolling torque is -roll R w_hat (summed over
+                   // its contacts and capped by the caller, rolling_torque)
 };
 
-// Rolling torque -mu_r F R w_hat, limited so it cannot reverse the spin within a step.
-inline void rolling_torque(double muF, const ContactBody &p, double dt, double *t)
+// Rolling torque of one particle over all its contacts: -sum(mu_r F_el) R w_hat (every
+// contact's torque is along the particle's own spin), limited to I |w| / dt minus what is
+// already applied, so that all contacts together cannot reverse the spin within a step.
+// Adds to t; returns the magnitude applied.
+inline double rolling_torque(double roll_sum, double R, double inertia, const double *w, double dt,
+                             double applied, double *t)
 {
-  const double w = norm3(p.w);
-  if (w <= 1e-300 || p.inertia <= 0.0) return;
-  double mag = muF * p.R;
-  const double cap = p.inertia * w / dt;
-  if (mag > cap) mag = cap;
-  axpy3(-mag / w, p.w, t);
+  const double wn = norm3(w);
+  if (wn <= 1e-300 || inertia <= 0.0 || roll_sum <= 0.0) return 0.0;
+  double mag = roll_sum * R;
+  const double cap = inertia * wn / dt - applied;
+  if (mag > cap) mag = cap > 0.0 ? cap : 0.0;
+  axpy3(-mag / wn, w, t);
+  return mag;
 }
 
 // n: unit normal from a to b; delta > 0: overlap; Rstar, mstar: effective radius
@@ -149,11 +156,7 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
     r.ta[c] += arm_a * tt[c];
     r.tb[c] += arm_b * tt[c];
   }
-  if (law.rolling && law.mu_r > 0.0) {
-    const double muF = law.mu_r * fel;
-    rolling_torque(muF, a, dt, r.ta);
-    rolling_torque(muF, b, dt, r.tb);
-  }
+  if (law.rolling) r.roll += law.mu_r * fel;
 }
 
 }    // namespace tbbm
