@@ -1025,6 +1025,41 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.compression = st.compression;
   b.shear = st.shear;
   breaks.push_back(b);
+
+  // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
+  // energy at that overlap can be far above what the bond held: count what appears
+  const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[slot::LPREV];
+  if (contacts && delta > 0.0) {
+    const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
+    const double Rs = Ra * Rb / (Ra + Rb);
+    const double hertz = 8.0 / 15.0 * l.Estar * std::sqrt(Rs) * std::pow(delta, 2.5);
+    const double gain = hertz - beam_energy(s, beam_opt);
+    if (gain > 0.0) {
+      handover[0] += 1.0;
+      handover[1] += gain;
+      handover[2] = MAX(handover[2], gain);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   end of a run: report the energy that bonds breaking under overlap handed
+   to their Hertz contacts (the paper's model; large at large overlaps)
+------------------------------------------------------------------------- */
+
+void PairTBBM::finish()
+{
+  double sums[2] = {handover[0], handover[1]}, all_sums[2], largest;
+  MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(&handover[2], &largest, 1, MPI_DOUBLE, MPI_MAX, world);
+  handover[0] = handover[1] = handover[2] = 0.0;
+  if (all_sums[0] == 0.0 || comm->me != 0) return;
+  error->warning(FLERR,
+                 "pair_style tbbm: {} bonds broke while their particles overlapped; the Hertz contacts that "
+                 "took over held {:.6g} J more elastic energy than the bonds (largest {:.6g} J). This is the "
+                 "model's hand-over (bond to Hertz contact), not an error; it is large when bonds fail in "
+                 "compression at large overlaps",
+                 (bigint) all_sums[0], all_sums[1], largest);
 }
 
 /* ----------------------------------------------------------------------

@@ -39,6 +39,7 @@ class PairTBBM : public Pair {
   void init_style() override;
   double init_one(int, int) override;
   void setup() override;
+  void finish() override;
   void *extract(const char *, int &) override;
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
@@ -144,6 +145,7 @@ class PairTBBM : public Pair {
   // contacts' rolling resistance: per atom the sum of mu_r F_el over its contacts (local and
   // ghost, summed on the owner), and the magnitude of the capped torque applied
   std::vector<double> roll_sum, roll_applied;
+  double handover[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
   std::string store_command() const;

@@ -17,6 +17,7 @@ mechanical energy: "E <= E0" is still the test of no spurious energy.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
+from scenes import by_id as local_by_id, PAPER_COEFFS, SLOT, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
 RHO = 2650.0
@@ -646,3 +647,41 @@ set atom * x 0 y 0 z 0
         assert np.isfinite(local_by_id(lmp, k)).all(), f"{k} is not finite"
     (state,) = bond_state(lmp).values()
     assert np.isfinite(state).all(), f"stored bond state has NaN: {state}"
+
+
+def test_compression_failure_hands_energy_to_hertz(tmp_path):
+    """A bonded pair driven together until the bond fails in compression (sigma_C = 300 MPa at
+    0.2 mm overlap, 10 % of a radius): the Hertz contact that takes over is 14x stiffer there
+    and holds 0.2 J more than the bond did.  That is the paper's model; the run ends with a
+    warning that gives the energy, equal to 8/15 E* sqrt(R*) delta^2.5 - N^2 / 2 k_a at the
+    break (to 1e-4)."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        box(L, -0.01, 0.01)
+        spheres(L, [(0, 0, 0), (2e-3, 0, 0)], 2e-3)
+        pair(L, "rolling no", PAPER_COEFFS)
+        L.commands_string("""create_tbbm_bonds all
+group b id 2
+fix push b move linear -1 0 0
+compute br all tbbm/breaks
+compute bl all tbbm/bond/local
+timestep 1e-8
+thermo_style custom step
+run 25000
+""")
+        row = np.array(L.numpy.extract_compute("br", 2, 2)).reshape(-1, 11)[0]
+        (bond,) = bond_state(L).values()
+    finally:
+        L.close()
+    assert row[7] == 3, "the bond fails in compression"
+    length, n_axial, ka = bond[SLOT["LPREV"]], bond[SLOT["N"]], bond[SLOT["KA"]]
+    delta, rstar = 2e-3 - length, 0.5e-3
+    estar = 1.0 / (2 * (1 - 0.2 ** 2) / (2 * 26e9 * 1.2))      # glass-glass, E = 2 G (1 + nu)
+    expected = 8 / 15 * estar * math.sqrt(rstar) * delta ** 2.5 - n_axial ** 2 / (2 * ka)
+    assert delta == pytest.approx(2.0e-4, rel=0.05) and expected > 0.1
+    text = log.read_text()
+    m = re.search(r"pair_style tbbm: 1 bonds broke while their particles overlapped; the Hertz contacts that "
+                  r"took over held (\S+) J more", text)
+    assert m, "the run must end with the hand-over warning"
+    assert float(m.group(1)) == pytest.approx(expected, rel=1e-4)
