@@ -952,11 +952,13 @@ void PairTBBM::compute_bonds(bool increment)
       } else {
         // run setup: no increment; atoms moved since the last step (set,
         // displace_atoms, read_tbbm_bonds) carry the frame with the chord
-        const double L = norm3(d), dx = dot3(d, s + slot::X) / L;
-        if (std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || dx < 1.0 - 1e-15) {
+        double cr[3];
+        cross3(s + slot::X, d, cr);
+        const double L = norm3(d), sine = norm3(cr) / L, cosine = dot3(d, s + slot::X) / L;
+        if (std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || sine > 1e-12 || cosine < 0.0) {
           moved[0] += 1.0;
           moved[1] = MAX(moved[1], std::fabs(L - s[slot::LPREV]) / s[slot::L0]);
-          moved[2] = MAX(moved[2], std::acos(MAX(-1.0, MIN(1.0, dx))));
+          moved[2] = MAX(moved[2], std::atan2(sine, cosine));
           if (beam_follow_chord(s, d)) {
             double ma[3], mb[3];
             beam_moments(s, beam_opt, ma, mb);
