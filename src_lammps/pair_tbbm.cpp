@@ -55,6 +55,23 @@ constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
 // (end rotations, section 2b); files of the incremental law start with 0 or 1
 constexpr int RESTART_MAGIC = 0x7bb20002;
+
+// the IDs of all ranks together, sorted
+std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tagint> &mine)
+{
+  int n = (int) mine.size();
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int total = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = total;
+    total += counts[p];
+  }
+  std::vector<tagint> all(total);
+  MPI_Allgatherv(mine.data(), n, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
+  std::sort(all.begin(), all.end());
+  return all;
+}
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -461,17 +478,7 @@ void PairTBBM::recount_initial_bonds()
       mine.push_back(tag[i]);
       mine.push_back(ib[i][2 * k]);
     }
-  int n = (int) mine.size();
-  std::vector<int> counts(nprocs), displs(nprocs);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int total = 0;
-  for (int p = 0; p < nprocs; p++) {
-    displs[p] = total;
-    total += counts[p];
-  }
-  std::vector<tagint> ends(total);
-  MPI_Allgatherv(mine.data(), n, MPI_LMP_TAGINT, ends.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
-  std::sort(ends.begin(), ends.end());
+  const std::vector<tagint> ends = all_sorted(world, nprocs, mine);
   for (int i = 0; i < nlocal; i++) {
     const auto range = std::equal_range(ends.begin(), ends.end(), tag[i]);
     n0[i] = (int) (range.second - range.first);
@@ -513,17 +520,7 @@ void PairTBBM::check_atom_ids()
 
   if (all[0] && atom->natoms < natoms_seen) {
     // every ID that exists, on every rank (only after a deletion)
-    int n = nlocal, nprocs = comm->nprocs;
-    std::vector<int> counts(nprocs), displs(nprocs);
-    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-    int total = 0;
-    for (int p = 0; p < nprocs; p++) {
-      displs[p] = total;
-      total += counts[p];
-    }
-    std::vector<tagint> ids(total);
-    MPI_Allgatherv(tag, n, MPI_LMP_TAGINT, ids.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
-    std::sort(ids.begin(), ids.end());
+    const std::vector<tagint> ids = all_sorted(world, comm->nprocs, std::vector<tagint>(tag, tag + nlocal));
     auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
     bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
     for (int i = 0; i < nlocal; i++) {
