@@ -220,8 +220,8 @@ void FixTBBMWall::post_force(int /*vflag*/)
     ContactBody b{vwall, zero, 0.0, 0.0};
     ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
     hertz_mindlin(law[type[i]], n, delta, R, m, a, b, dt, increment, history[i], res);
-    // rolling: what the particle contacts left of the cap I |w| / dt
-    rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, pair->rolling_applied(i), res.ta);
+    // rolling: what the particle contacts (and walls before this one) left of the cap I |w| / dt
+    pair->add_rolling_applied(i, rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, pair->rolling_applied(i), res.ta));
     for (int c = 0; c < 3; c++) {
       f[i][c] += res.fa[c];
       torque[i][c] += res.ta[c];

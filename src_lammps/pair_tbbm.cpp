@@ -849,7 +849,7 @@ void PairTBBM::compute(int eflag, int vflag)
   if (contacts)
     compute_contacts(increment);
   else
-    roll_applied.clear();
+    roll_applied.assign(atom->nlocal, 0.0);
 }
 
 /* ----------------------------------------------------------------------

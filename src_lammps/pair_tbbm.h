@@ -81,6 +81,12 @@ class PairTBBM : public Pair {
   // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
   // the rest of the cap I |omega| / dt)
   double rolling_applied(int i) const { return i < (int) roll_applied.size() ? roll_applied[i] : 0.0; }
+  // a wall adds what it applied, so that the next wall sees the whole
+  void add_rolling_applied(int i, double mag)
+  {
+    if (roll_applied.size() < (size_t) atom->nlocal) roll_applied.resize(atom->nlocal, 0.0);
+    roll_applied[i] += mag;
+  }
   std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up

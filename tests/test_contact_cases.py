@@ -209,18 +209,18 @@ run 0 post no
     assert np.linalg.norm(ft1 - ft0) <= 1e-9 * np.linalg.norm(ft0), f"tangential force {ft1} vs {ft0}"
 
 
-@pytest.mark.parametrize("wall", [False, True])
+@pytest.mark.parametrize("wall", [0, 1, 2])
 def test_rolling_on_several_contacts_stops_without_reversing(lmp, wall):
     """A sphere spinning slowly (1e-3 rad/s) on three contacts with strong rolling friction
     (mu_r 0.5, no sliding friction): every contact's torque alone exceeds I |w| / dt.  It comes
     to rest and stays there; capped per contact, the three together reversed and doubled the
-    spin every step.  With `wall`, one of the three contacts is a fix tbbm/wall plane."""
+    spin every step.  With `wall` = 1 or 2, that many of the three contacts are fix tbbm/wall
+    planes."""
     L = lmp
     R = 1e-3
     d = 2 * R - 2e-6                           # 2 um overlaps
     others = [(d * math.cos(a), d * math.sin(a), 0.0) for a in (0.0, 2 * math.pi / 3, 4 * math.pi / 3)]
-    if wall:
-        others = others[:2]
+    walls, others = others[3 - wall:], others[:3 - wall]
     scenes.box(L, -0.01, 0.01)
     scenes.spheres(L, [(0, 0, 0)] + others, 2 * R)
     coeffs = "G 26e9 nu 0.2 e 1 mu_s 0 mu_r 0.5"
@@ -231,10 +231,10 @@ fix hold centre setforce 0 0 0
 set atom 1 omega 1e-3 2e-3 -1e-3
 timestep 1e-8
 """)
-    if wall:    # the plane 2 um into the centre sphere, normal (-1/2, -sqrt3/2, 0) towards it
-        n = np.array([math.cos(4 * math.pi / 3), math.sin(4 * math.pi / 3), 0.0])
+    for k, c in enumerate(walls):    # a plane 2 um into the centre sphere where that neighbour was
+        n = np.asarray(c) / np.linalg.norm(c)
         p = n * (R - 2e-6)
-        L.command(f"fix w all tbbm/wall plane {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} {-n[0]:.17g} {-n[1]:.17g} "
+        L.command(f"fix w{k} all tbbm/wall plane {p[0]:.17g} {p[1]:.17g} {p[2]:.17g} {-n[0]:.17g} {-n[1]:.17g} "
                   f"{-n[2]:.17g} G 81e9 nu 0.3 e 1 mu_s 0 mu_r 0.5")
     w0 = np.array([1e-3, 2e-3, -1e-3])
     for step in range(20):
