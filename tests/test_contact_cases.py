@@ -209,12 +209,12 @@ run 0 post no
     assert np.linalg.norm(ft1 - ft0) <= 1e-9 * np.linalg.norm(ft0), f"tangential force {ft1} vs {ft0}"
 
 
-@pytest.mark.parametrize("wall", [0, 1, 2])
+@pytest.mark.parametrize("wall", [0, 1, 3])
 def test_rolling_on_several_contacts_stops_without_reversing(lmp, wall):
     """A sphere spinning slowly (1e-3 rad/s) on three contacts with strong rolling friction
     (mu_r 0.5, no sliding friction): every contact's torque alone exceeds I |w| / dt.  It comes
     to rest and stays there; capped per contact, the three together reversed and doubled the
-    spin every step.  With `wall` = 1 or 2, that many of the three contacts are fix tbbm/wall
+    spin every step.  With `wall` = 1 or 3, that many of the three contacts are fix tbbm/wall
     planes."""
     L = lmp
     R = 1e-3
