@@ -73,12 +73,12 @@ def _pack_args(p: argparse.ArgumentParser) -> None:
                    help="contact-radius multiplier for the bond count, in [1, 3] (as create_tbbm_bonds)")
 
 
-def _check_seed(seed: int) -> None:
+def _check_seed(seed: int, name: str = "--seed") -> None:
     """One seed rule for pack and impact: the one create_tbbm_bonds applies."""
     from .packing import check_seed  # noqa: PLC0415
 
     try:
-        check_seed(seed, "--seed")
+        check_seed(seed, name)
     except ValueError as exc:
         raise UserError(str(exc)) from None
 
@@ -161,34 +161,105 @@ def _pack(args: argparse.Namespace) -> int:
 STEP_BUDGET = 5_000_000
 
 
-def _impact_args(p: argparse.ArgumentParser) -> None:
+#: what --quick changes (before --scenario, the flags and --set)
+QUICK = {"packing.n_particles": 400, "packing.porosity": 0.45, "duration": 0.2e-3, "dump_every": 0.02e-3,
+         "bond_dump_every": 0.06e-3}
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    """The options that make the scenario (shared by impact and sweep)."""
     from .scenarios import VELOCITY_MAX  # noqa: PLC0415
 
-    p.add_argument("--out", default=None,
-                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
-                        "hold a run")
     p.add_argument("--quick", action="store_true",
                    help="a small agglomerate (400 particles, porosity 0.45) for 0.2 ms: a first look in seconds")
-    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
-    p.add_argument("--velocity", type=float, default=4.0,
+    p.add_argument("--scenario", metavar="FILE.toml", default=None,
+                   help="a TOML file of parameters (keys as --set; tables for sections, e.g. [bonds] sigma_s = 20e6)")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
+                   help="set a parameter (repeatable): a field name such as sigma_s, cov, dt_fraction, porosity, "
+                        "beam, or a dotted path such as bonds.sigma_s, particle.G, wall.e, pair.rolling "
+                        "(see --list-params); applied after --quick, --scenario and the flags below")
+    p.add_argument("--list-params", action="store_true", help="list every parameter with its default and exit")
+    p.add_argument("--velocity", type=float, default=None,
                    help=f"impact speed, m/s, in (0, {VELOCITY_MAX:g}] (default 4)")
-    p.add_argument("--angle", type=float, default=0.0, help="angle from the plane's normal, degrees [0, 90)")
+    p.add_argument("--angle", type=float, default=None, help="angle from the plane's normal, degrees [0, 90)")
     p.add_argument("--duration", type=float, default=None,
                    help="simulated time after first contact, s (default 4e-3, 2e-4 with --quick); at least one "
                         "atom-dump interval (1e-4 s, 2e-5 s with --quick)")
-    p.add_argument("--seed", type=int, default=12345,
-                   help="packing and bond-strength seed, an integer in [1, 2147483647] (as tbbm pack)")
-    p.add_argument("--impacts", type=int, default=1, help="repeated impacts, each relaunched from the gap (>= 1)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="shorthand for --packing-seed and --strength-seed together (default 12345), an integer in "
+                        "[1, 2147483647] (as tbbm pack)")
+    p.add_argument("--packing-seed", type=int, default=None, help="seed of the packing (packing.seed)")
+    p.add_argument("--strength-seed", type=int, default=None,
+                   help="seed of the bond-strength draw of create_tbbm_bonds (bonds.seed)")
+    p.add_argument("--impacts", type=int, default=None, help="repeated impacts, each relaunched from the gap (>= 1)")
+    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
     p.add_argument("--max-steps", type=int, default=STEP_BUDGET,
                    help=f"step budget: refuse a run of more steps (default {STEP_BUDGET}, about 100 times the "
                         "paper's case)")
     p.add_argument("--force", action="store_true", help="run even above the step budget")
+
+
+def _impact_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=None,
+                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
+                        "hold a run")
+    _scenario_args(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
-    p.epilog = ("Everything is checked before packing; the run's step count is printed before it starts. "
+    p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
+                "--set, each over the one before. Everything is checked before packing; the run's step count is "
+                "printed before it starts. "
                 "Ctrl-C stops a run within a second (LAMMPS checks every 10 steps): exit status 130, status.json "
                 "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
                 "marked partial.")
+
+
+def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = None) -> Dict[str, object]:
+    """The layered overrides of the scenario options, in order: --quick, --scenario, flags, --set;
+    `sources`, if given, gets where each key came from (for messages)."""
+    from .overrides import parse_assignments, read_toml  # noqa: PLC0415
+
+    merged: Dict[str, object] = {}
+    where: Dict[str, str] = {} if sources is None else sources
+    if args.quick:
+        merged.update(QUICK)
+        where.update({k: "--quick" for k in QUICK})
+    if args.scenario:
+        doc = read_toml(args.scenario)
+        merged.update(doc)
+        where.update({k: f"--scenario {args.scenario}" for k in doc})
+    for flag, key in (("velocity", "velocity"), ("angle", "angle"), ("duration", "duration"),
+                      ("impacts", "impacts"), ("seed", "seed"), ("packing_seed", "packing_seed"),
+                      ("strength_seed", "strength_seed")):
+        value = getattr(args, flag)
+        if value is not None:
+            if flag.endswith("seed"):
+                _check_seed(value, "--" + flag.replace("_", "-"))
+            merged[key] = value
+            where[key] = "--" + flag.replace("_", "-")
+    sets = parse_assignments(args.overrides)
+    merged.update(sets)
+    where.update({k: "--set" for k in sets})
+    return merged
+
+
+def scenario_of(args: argparse.Namespace, extra: Optional[Dict[str, object]] = None):
+    """The ImpactScenario the options ask for (UserError on a bad one)."""
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    sources: Dict[str, str] = {}
+    merged = overrides_of(args, sources)
+    merged.update(extra or {})
+    sources.update({k: "--vary" for k in (extra or {})})
+    return ImpactScenario().with_overrides(merged, source=sources)
+
+
+def _list_params() -> int:
+    from .overrides import describe_keys  # noqa: PLC0415
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    print("\n".join(describe_keys(ImpactScenario())))
+    return 0
 
 
 def _sim_time(seconds: float) -> str:
@@ -208,24 +279,16 @@ def _impact(args: argparse.Namespace) -> int:
 
     from . import packing as pk  # noqa: PLC0415
     from .run import EXIT_INTERRUPTED, RunInterrupted, _mpi_command, run_impact  # noqa: PLC0415
-    from .scenarios import BondParams, ImpactScenario  # noqa: PLC0415
 
+    if args.list_params:
+        return _list_params()
     # everything is checked before packing: arguments, MPI, the output folder, the step budget
     if args.nprocs < 1:
         raise UserError(f"--np must be >= 1, got {args.nprocs}")
-    _check_seed(args.seed)
     if args.max_steps < 1:
         raise UserError(f"--max-steps must be >= 1, got {args.max_steps}")
-    try:
-        params = (pk.PackingParams(n_particles=400, porosity=0.45, seed=args.seed) if args.quick
-                  else pk.PackingParams(seed=args.seed))
-        duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
-        scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
-                                  bonds=BondParams(seed=args.seed), impacts=args.impacts,
-                                  dump_every=0.02e-3 if args.quick else 0.1e-3,
-                                  bond_dump_every=0.06e-3 if args.quick else 0.5e-3)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    scenario = scenario_of(args)
+    params = scenario.packing
     if args.nprocs > 1:
         mpirun = _mpi_command(args.nprocs, "in.impact")[0]
         if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
@@ -256,7 +319,7 @@ def _impact(args: argparse.Namespace) -> int:
     print(f"tbbm impact: {what}", flush=True)
     try:
         folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
-                            hard_exit=True)
+                            hard_exit=True, overrides=overrides_of(args))
     except RunInterrupted as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED

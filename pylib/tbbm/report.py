@@ -192,6 +192,23 @@ def headline(run: Run) -> list[tuple[str, str]]:
     return rows
 
 
+def parameter_lines(run: Run) -> list[str]:
+    """The report's header: every parameter of the run (params.json), as a Markdown table."""
+    from .overrides import flatten  # noqa: PLC0415
+
+    p = run.params
+    values = p.get("values") or flatten(p["scenario"])
+    asked = p.get("overrides") or {}
+    lines = ["## Parameters", "",
+             f"packing seed {p.get('packing_seed', p.get('packing', {}).get('seed'))}, strength seed "
+             f"{p.get('strength_seed', p['scenario']['bonds']['seed'])}; time step {p['timestep']:.6g} s, "
+             f"{p['steps']} steps per impact" + (f"; set for this run: "
+                                                  + ", ".join(f"`{k}={v}`" for k, v in asked.items()) if asked else ""),
+             "", "| parameter | value |", "|---|---|"]
+    lines += [f"| {k} | {v!r} |" if isinstance(v, str) else f"| {k} | {v} |" for k, v in values.items()]
+    return lines
+
+
 def write_report(run_dir: str | Path, partial: bool = True) -> Path:
     """`<run>/report/report.md` with the headline numbers and the figures.  An interrupted run
     (with `partial`) is reported up to its last complete frame, marked partial in the title."""
@@ -203,7 +220,8 @@ def write_report(run_dir: str | Path, partial: bool = True) -> Path:
     lines = [f"# tbbm impact report: {run.path.name}" + (" (partial)" if run.partial else ""), ""]
     if run.partial:
         lines += [f"**{run.describe_partial()}.**", ""]
-    lines += ["| quantity | value |", "|---|---|"]
+    lines += parameter_lines(run) + [""]
+    lines += ["## Results", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
     lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "

@@ -234,9 +234,14 @@ def last_complete_frame(outdir: Path, dt: float, t0: float) -> tuple[dict | None
     return {"step": step, "time": step * dt - t0, "frames": count}, sizes
 
 
-def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path) -> tuple[Path, float, int]:
+def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides: dict | None = None
+            ) -> tuple[Path, float, int]:
     """Write the data file, the input and the parameters into `outdir` (which must not hold
-    a run already).  Returns (input path, time step, steps)."""
+    a run already).  Returns (input path, time step, steps).
+
+    params.json holds every value used: ``scenario`` (nested, as ``ImpactScenario.to_dict``),
+    ``values`` (the same flat, by dotted key), the seeds, ``overrides`` (what was asked for, if
+    given), the packing's parameters and summary, the time step and the steps."""
     outdir = Path(outdir)
     if (outdir / STATUS).exists() or (outdir / "in.impact").exists():
         raise FileExistsError(f"tbbm run: {outdir} already holds a run; choose another --out folder")
@@ -251,14 +256,19 @@ def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path) -> tuple[P
     dt = scenario.timestep(packing)
     text = scenario.render("agglomerate.data", dt)
     (outdir / "in.impact").write_text(text)
-    params = {"scenario": scenario.to_dict(), "packing": packing.params.to_dict(),
+    from .overrides import flat_values  # noqa: PLC0415
+
+    params = {"scenario": scenario.to_dict(), "values": flat_values(scenario),
+              "packing_seed": packing.params.seed, "strength_seed": scenario.bonds.seed,
+              "overrides": {k: v for k, v in (overrides or {}).items()},
+              "packing": packing.params.to_dict(),
               "packing_summary": packing.summary(), "timestep": dt, "steps": scenario.steps(dt)}
     (outdir / "params.json").write_text(json.dumps(params, indent=2, default=float))
     return outdir / "in.impact", dt, scenario.steps(dt)
 
 
 def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, nprocs: int = 1,
-               progress: bool = True, hard_exit: bool = False) -> Path:
+               progress: bool = True, hard_exit: bool = False, overrides: dict | None = None) -> Path:
     """Prepare and run an impact in `outdir`; returns the folder.  `status.json` is written
     last, with "finished": true only when LAMMPS completed.
 
@@ -268,7 +278,7 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
     exit status 130, after writing status.json."""
     shown = Path(outdir)            # as given, for messages
     outdir = shown.resolve()        # for everything else: the in-process run changes the working folder
-    infile, dt, nsteps = prepare(scenario, packing, outdir)
+    infile, dt, nsteps = prepare(scenario, packing, outdir, overrides)
     total = scenario.total_steps(dt)
     vn = scenario.velocity * np.cos(np.radians(scenario.angle))
     t0 = scenario.gap / vn

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .packing import Packing, bond_pairs, check_seed
+from .packing import Packing, PackingParams, bond_pairs, check_seed
 
 
 @dataclass
@@ -67,7 +67,7 @@ class BondParams:
     sigma_s: float = 10e6
     cov: float = 0.1
     multiplier: float = 1.2
-    seed: int = 12345
+    seed: int = 12345    # the strength draw's seed (create_tbbm_bonds); `strength_seed` in overrides
 
     def __post_init__(self) -> None:
         for name in ("E", "lam", "sigma_c", "sigma_t", "sigma_s"):
@@ -86,6 +86,48 @@ class BondParams:
         return (f"bond_E {self.E:.17g} bond_nu {self.nu:.17g} lambda {self.lam:.17g} "
                 f"sigma_c {self.sigma_c:.17g} sigma_t {self.sigma_t:.17g} sigma_s {self.sigma_s:.17g} "
                 f"cov {self.cov:.17g}")
+
+
+@dataclass
+class PairOptions:
+    """The switches of ``pair_style tbbm`` (docs/pair_tbbm.md); the defaults are the style's, and
+    only the values that differ from them are written into the input."""
+
+    beam: str = "timoshenko"
+    bending: bool = True
+    twisting: bool = True
+    rolling: bool = True
+    contacts: bool = True
+    clamp: bool = False
+    shear_factor: float = 4.0 / 3.0
+    max_bonds: int = 16
+    max_contacts: int = 16
+    dt_check: str = "error"
+
+    def __post_init__(self) -> None:
+        if self.beam not in ("timoshenko", "euler"):
+            raise ValueError(f"PairOptions: beam must be timoshenko or euler, got {self.beam!r}")
+        if self.dt_check not in ("error", "warn", "no"):
+            raise ValueError(f"PairOptions: dt_check must be error, warn or no, got {self.dt_check!r}")
+        for name in ("bending", "twisting", "rolling", "contacts", "clamp"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"PairOptions: {name} must be yes or no (a bool), got {getattr(self, name)!r}")
+        if not 0 < self.shear_factor < math.inf:
+            raise ValueError(f"PairOptions: shear_factor must be finite and > 0, got {self.shear_factor}")
+        for name in ("max_bonds", "max_contacts"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 64:
+                raise ValueError(f"PairOptions: {name} must be an integer in [1, 64], got {v}")
+
+    def keywords(self) -> str:
+        """The ``pair_style tbbm`` keywords that differ from the defaults ("" for the defaults)."""
+        out = []
+        for f in dataclasses.fields(self):
+            v, d = getattr(self, f.name), f.default
+            if v == d:
+                continue
+            out.append(f"{f.name} {('yes' if v else 'no') if isinstance(v, bool) else (f'{v:.17g}' if isinstance(v, float) else v)}")
+        return " ".join(out)
 
 
 # the settings every tbbm input needs
@@ -181,8 +223,12 @@ class ImpactScenario:
     bond_dump_every: float = 0.5e-3    # between per-bond dumps (force rose); rounded to atom dumps
     thermo_every: int = 200
     impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
+    pair: PairOptions = field(default_factory=PairOptions)
+    packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
 
     def __post_init__(self) -> None:
+        if isinstance(self.thermo_every, bool) or not (isinstance(self.thermo_every, int) and self.thermo_every >= 1):
+            raise ValueError(f"ImpactScenario: thermo_every must be an integer >= 1 (steps), got {self.thermo_every}")
         if not (isinstance(self.impacts, int) and self.impacts >= 1):
             raise ValueError(f"ImpactScenario: impacts must be an integer >= 1, got {self.impacts}")
         if not 0 < self.velocity <= VELOCITY_MAX:
@@ -204,6 +250,30 @@ class ImpactScenario:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def with_overrides(self, overrides, source="--set") -> "ImpactScenario":
+        """A copy with `overrides` ({key: value}, keys as `tbbm impact --set`: field names, flat
+        where unique, or dotted paths such as ``bonds.sigma_s``; values typed or strings) applied;
+        a ``UserError`` (one line) for an unknown key, a bad value or a value out of range."""
+        from .overrides import apply_overrides  # noqa: PLC0415
+
+        return apply_overrides(self, overrides, source)
+
+    @classmethod
+    def from_toml(cls, path, base: "ImpactScenario | None" = None) -> "ImpactScenario":
+        """The scenario of a TOML file (keys as `with_overrides`; tables for the sections, e.g.
+        ``[bonds] sigma_s = 20e6``) applied to `base` (default: the paper's case)."""
+        from .overrides import read_toml  # noqa: PLC0415
+
+        return (base or cls()).with_overrides(read_toml(path), source=str(path))
+
+    @property
+    def packing_seed(self) -> int:
+        return self.packing.seed
+
+    @property
+    def strength_seed(self) -> int:
+        return self.bonds.seed
 
     def timestep(self, packing: Packing) -> float:
         return self.dt_fraction * critical_step(packing, self.density, self.particle, self.bonds)
@@ -256,7 +326,7 @@ neighbor    0.2e-3 bin
 
 read_data   {data_file}
 
-pair_style  tbbm
+pair_style  tbbm{(" " + self.pair.keywords()) if self.pair.keywords() else ""}
 pair_coeff  * * {self.particle.keywords()} &
             {self.bonds.keywords()}
 create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
