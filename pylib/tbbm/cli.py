@@ -305,6 +305,10 @@ def _impact(args: argparse.Namespace) -> int:
     print(f"tbbm impact: packing {params.n_particles or pk.DEFAULT_N} particles ...", flush=True)
     try:
         packing = pk.pack(params)
+    except (ValueError, RuntimeError) as exc:
+        _remove_made(made)
+        print(f"tbbm impact: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         _remove_made(made)
         raise
@@ -334,6 +338,77 @@ def _impact(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=None,
+                   help="sweep folder (default runs/sweep-<date-time>); the same options again resume it")
+    p.add_argument("--vary", metavar="KEY=V1,V2,...", action="append", default=[],
+                   help="a parameter and its values (keys as --set); repeat for a grid (the product)")
+    p.add_argument("--seeds", type=int, default=1,
+                   help="strength seeds per grid point: the base strength seed and the next ones (default 1)")
+    p.add_argument("--packing-seeds", type=int, default=1,
+                   help="packing seeds per grid point, likewise (default 1: one packing)")
+    p.add_argument("--jobs", type=int, default=1, help="runs at once, each with its own --np ranks (default 1)")
+    _scenario_args(p)
+    p.epilog = ("Each run is a tbbm impact in OUT/runs/NAME (log in OUT/logs), analysed into its analysis.json; "
+                "finished runs are kept when the sweep is started again, cut-off ones redone. The comparison: "
+                "OUT/comparison.csv and .md (mean and standard deviation over seeds), OUT/outcome.png, "
+                "OUT/series.png.")
+
+
+@subcommand("sweep", "run a parameter study: values (or a grid) times seeds, then compare", _sweep_args)
+def _sweep(args: argparse.Namespace) -> int:
+    import json  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+    import time as _time  # noqa: PLC0415
+
+    from .packing import SEED_MAX  # noqa: PLC0415
+    from .run import _mpi_command  # noqa: PLC0415
+    from .sweep import comparison, parse_vary, plan, run_sweep  # noqa: PLC0415
+
+    if args.list_params:
+        return _list_params()
+    for name in ("seeds", "packing_seeds", "jobs", "nprocs", "max_steps"):
+        if getattr(args, name) < 1:
+            raise UserError(f"--{name.replace('_', '-').replace('nprocs', 'np')} must be >= 1, got {getattr(args, name)}")
+    vary = parse_vary(args.vary)
+    base = scenario_of(args)
+    ss = [base.bonds.seed + k for k in range(args.seeds)]
+    ps = [base.packing.seed + k for k in range(args.packing_seeds)]
+    if max(ss + ps) > SEED_MAX:
+        raise UserError(f"seeds up to {max(ss + ps)} are over {SEED_MAX}; start from a lower seed")
+    points = plan(vary, ss, ps)
+    for p in points:    # every run is checked before any starts
+        sc = scenario_of(args, p.overrides)
+        least = sc.min_total_steps(sc.packing)
+        if least > args.max_steps and not args.force:
+            raise _over_budget(f"{p.name}: at least {least} steps", args)
+    if args.nprocs > 1:
+        mpirun = _mpi_command(args.nprocs, "in.impact")[0]
+        if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
+            raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
+    out = Path(args.out or os.path.join("runs", _time.strftime("sweep-%Y%m%d-%H%M%S")))
+    _writable_folder(out, f"--out {out}")
+    merged = {k: v for k, v in overrides_of(args).items() if k not in ("seed", "packing_seed", "strength_seed")}
+    base_args = ["--np", str(args.nprocs), "--max-steps", str(args.max_steps)] + (["--force"] if args.force else [])
+    from .sweep import _set_args  # noqa: PLC0415
+
+    base_args += _set_args(merged)
+    manifest = json.loads(json.dumps({
+        "plan": {"vary": [[k, v] for k, v in vary], "strength_seeds": ss, "packing_seeds": ps,
+                 "base": {k: str(v) for k, v in merged.items()}},
+        "points": [{"name": p.name, "values": p.values, "strength_seed": p.strength_seed,
+                    "packing_seed": p.packing_seed} for p in points]}))
+    results = run_sweep(out, points, base_args, args.jobs, manifest)
+    made = comparison(out)
+    print(f"tbbm sweep: comparison {made['md']} and {made['csv']}")
+    failed = [n for n, rc in results if rc != 0]
+    if failed:
+        print(f"tbbm sweep: {len(failed)} runs failed: {', '.join(failed)}; start the sweep again to retry them",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def _analyze_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part)")
 
@@ -343,14 +418,16 @@ def _analyze(args: argparse.Namespace) -> int:
     import json  # noqa: PLC0415
 
     from .analysis import Run  # noqa: PLC0415
-    from .report import headline  # noqa: PLC0415
+    from .report import headline, numbers  # noqa: PLC0415
 
     run = Run.open(args.run_dir, partial=True)
     rows = headline(run)
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
-    (run.path / "analysis.json").write_text(json.dumps(dict(rows), indent=2))
+    out = dict(rows)
+    out["numbers"] = numbers(run)
+    (run.path / "analysis.json").write_text(json.dumps(out, indent=2))
     return 0
 
 

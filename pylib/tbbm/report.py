@@ -209,6 +209,50 @@ def parameter_lines(run: Run) -> list[str]:
     return lines
 
 
+#: the numbers of `numbers` a sweep compares, with what each is
+NUMBERS = {
+    "bonds_created": "bonds created",
+    "broken_bonds": "broken bonds (all modes)",
+    "broken_tension": "broken bonds in tension",
+    "broken_shear": "broken bonds in shear",
+    "broken_compression": "broken bonds in compression",
+    "bond_damage": "bond damage: broken / created bonds",
+    "particle_damage": "mean particle damage ratio at the end (Fig 13a)",
+    "first_failure_us": "first failure after contact (us)",
+    "peak_near_tensile": "peak bonds above 80 % of tensile strength",
+    "fragments": "fragments (intact-bond clusters)",
+    "largest_fraction": "largest survived cluster (mass fraction)",
+    "t10": "t10 (mass fraction below 1/10 of the parent size)",
+    "ke_end_mJ": "translational kinetic energy at the end (mJ)",
+}
+
+
+def numbers(run: Run) -> dict[str, float]:
+    """The run's outcome as numbers (keys and meanings: NUMBERS), for analysis.json and sweeps."""
+    th = run.thermo()
+    b = run.final_bonds()
+    fr = run.fragments()
+    brk = run.breaks()
+    _, dmg = run.damage()
+    created = len(b.id_a)
+    out = {
+        "bonds_created": float(created),
+        "broken_bonds": float(created - int(b.intact.sum())),
+        "broken_tension": float((b.state == 1).sum()),
+        "broken_shear": float((b.state == 2).sum()),
+        "broken_compression": float((b.state == 3).sum()),
+        "bond_damage": (created - int(b.intact.sum())) / max(created, 1),
+        "particle_damage": float(dmg[-1]) if len(dmg) else 0.0,
+        "first_failure_us": float((brk.time.min() - run.t0) * 1e6) if len(brk) else float("nan"),
+        "peak_near_tensile": float(th["c_bonds[5]"].max()),
+        "fragments": float(fr.count),
+        "largest_fraction": fr.largest_fraction,
+        "t10": fr.t10(),
+        "ke_end_mJ": float(th["KinEng"][-1] * 1e3),
+    }
+    return out
+
+
 def write_report(run_dir: str | Path, partial: bool = True) -> Path:
     """`<run>/report/report.md` with the headline numbers and the figures.  An interrupted run
     (with `partial`) is reported up to its last complete frame, marked partial in the title."""

@@ -1,0 +1,78 @@
+"""`tbbm sweep`: a parameter times strength seeds, --jobs, resume, the comparison."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+# a tiny quick run: 120 spheres, one dump interval after contact (a few seconds each)
+TINY = ["--quick", "--set", "n_particles=120", "--set", "porosity=0.5", "--set", "duration=2e-5"]
+
+
+def run_cli(*args, cwd, timeout=300):
+    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_sweep_runs_resumes_and_compares(tmp_path):
+    out = tmp_path / "sw"
+    args = ["sweep", *TINY, "--vary", "sigma_s=5e6,20e6", "--seeds", "2", "--jobs", "2", "--out", str(out)]
+    proc = run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "4 runs, 0 done already, 4 to run (2 at once)" in proc.stdout
+    names = sorted(p.name for p in (out / "runs").iterdir())
+    assert names == ["sigma_s=20e6_ss12345_ps12345", "sigma_s=20e6_ss12346_ps12345",
+                     "sigma_s=5e6_ss12345_ps12345", "sigma_s=5e6_ss12346_ps12345"]
+    numbers = {}
+    for n in names:
+        p = json.loads((out / "runs" / n / "params.json").read_text())
+        sigma, ss = n.split("_ss")[0].split("=")[1], int(n.split("_ss")[1].split("_")[0])
+        assert p["values"]["bonds.sigma_s"] == float(sigma) and p["strength_seed"] == ss
+        assert p["packing_seed"] == 12345 and p["values"]["packing.n_particles"] == 120
+        numbers[n] = json.loads((out / "runs" / n / "analysis.json").read_text())["numbers"]
+    # the two strength seeds differ (else the spread over seeds means nothing)
+    assert numbers[names[0]]["broken_bonds"] != numbers[names[1]]["broken_bonds"] or \
+        numbers[names[0]]["first_failure_us"] != numbers[names[1]]["first_failure_us"]
+    rows = list(csv.DictReader(open(out / "comparison.csv")))
+    assert [r["sigma_s"] for r in rows] == ["5e6", "20e6"] and all(r["runs"] == "2" for r in rows)
+    for r in rows:
+        vals = [numbers[n]["bond_damage"] for n in names if n.startswith(f"sigma_s={r['sigma_s']}_")]
+        assert float(r["bond_damage_mean"]) == pytest.approx(np.mean(vals), rel=1e-5)
+        assert float(r["bond_damage_std"]) == pytest.approx(np.std(vals, ddof=1), rel=1e-5, abs=1e-9)
+    md = (out / "comparison.md").read_text()
+    assert "| 5e6 | 2 |" in md and "±" in md and "broken / created bonds" in md
+    assert (out / "outcome.png").stat().st_size > 1000 and (out / "series.png").stat().st_size > 1000
+
+    # cut off: one run lost its status (killed mid-run); the others are kept as they are
+    cut = out / "runs" / names[2]
+    (cut / "status.json").unlink()
+    kept = {n: (out / "runs" / n / "status.json").stat().st_mtime_ns for n in names if n != names[2]}
+    proc = run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "4 runs, 3 done already, 1 to run" in proc.stdout and names[2] in proc.stdout
+    assert json.loads((cut / "status.json").read_text())["finished"] is True
+    assert {n: (out / "runs" / n / "status.json").stat().st_mtime_ns for n in kept} == kept
+
+    # another plan in the same folder is refused
+    proc = run_cli("sweep", *TINY, "--vary", "sigma_s=1e6", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2 and "holds another sweep" in proc.stderr and "\n" not in proc.stderr.strip()
+
+
+@pytest.mark.parametrize("args,text", [
+    (["--vary", "sigma=1,2"], "--vary: unknown parameter 'sigma'; closest: sigma_t, sigma_s"),
+    (["--vary", "cov=0.1,2"], "--vary: BondParams: cov must be in [0, 1]"),
+    (["--vary", "cov"], "--vary: expected KEY=V1,V2,..., got 'cov'"),
+    (["--seeds", "0"], "--seeds must be >= 1"),
+    (["--jobs", "0"], "--jobs must be >= 1"),
+])
+def test_sweep_refuses_before_running(tmp_path, args, text):
+    proc = run_cli("sweep", "--quick", *args, "--out", "sw", cwd=tmp_path, timeout=60)
+    err = proc.stderr.strip()
+    assert proc.returncode == 2 and "\n" not in err and "Traceback" not in err, proc.stderr
+    assert err.startswith("tbbm sweep: ") and text in err, err
+    assert not (tmp_path / "sw").exists()
