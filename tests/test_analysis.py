@@ -87,7 +87,8 @@ def test_report(quick_run):
     text = rep.read_text()
     b = quick_run.final_bonds()
     assert f"| bonds created | {len(b.id_a)} |" in text
-    assert "damage ratio (broken / created)" in text
+    assert "| bond damage (broken / created bonds) |" in text
+    assert "| mean particle damage ratio at the end (Fig 13a" in text
     for png in ("damage_energy.png", "bonds.png", "fields.png", "snapshots.png", "force_rose.png",
                 "fragments.png", "bond_network.png"):
         data = (rep.parent / png).read_bytes()
@@ -181,3 +182,88 @@ def test_fracture_zone_of_a_known_cone():
     assert z.base_radius == pytest.approx(0.95 ** 0.5 * 5e-3, rel=0.03)
     assert z.half_angle == pytest.approx(np.degrees(np.arctan2(z.base_radius, z.height)))
     assert analysis.FractureZone.of(x, np.zeros(len(x))).count == 0
+
+
+def test_elevation_rose_of_known_bonds():
+    """The rose's angle is the elevation of the bond axis from the plane (Fig 19), in 3D: bonds
+    along x and along -y are both horizontal (sector of 0-10 deg), one along z vertical (80-90),
+    opposite axes at 45 deg the same sector (40-50)."""
+    n = np.array([[1.0, 0, 0], [0, -1.0, 0], [0, 0, 1.0], [1, 0, 1], [-1, 0, -1], [0, 1, -1]]) * 1.0
+    n[3:] /= np.sqrt(2)
+    f = np.array([2.0, 4.0, -3.0, 1.0, 5.0, -2.0])
+    centres, mt, mc = analysis.elevation_rose(n, f, bins=9)
+    np.testing.assert_allclose(np.degrees(centres), np.arange(5, 90, 10))
+    assert mt[0] == pytest.approx(3.0) and mc[0] == 0
+    assert mc[8] == pytest.approx(3.0) and mt[8] == 0
+    assert mt[4] == pytest.approx(3.0) and mc[4] == pytest.approx(2.0)
+    assert mt.sum() == pytest.approx(6.0) and mc.sum() == pytest.approx(5.0)
+
+
+def test_cone_in_initial_coordinates(quick_run):
+    """The fracture zone is the last frame's damage on the first frame's positions, where it is a
+    cone inside the agglomerate; on the flattened debris it is wider than the agglomerate."""
+    frames = list(quick_run.frames(("damage",)))
+    x0, x1, d = frames[0][1], frames[-1][1], frames[-1][2]["damage"]
+    z = quick_run.fracture_zone()
+    assert z == analysis.FractureZone.of(x0, d)
+    radius = 0.5 * (x0[:, 0].max() - x0[:, 0].min())
+    assert 0 < z.base_radius < radius and z.height < 2 * radius
+    assert quick_run.fracture_zone(initial=False) == analysis.FractureZone.of(x1, d)
+
+
+def test_report_items(quick_run, tmp_path):
+    """The report names each damage measure, gives peaks with their times, writes the time series
+    as CSV, and puts the force rose at the per-bond dump nearest the time asked for."""
+    from tbbm.report import headline, rose_snapshots, write_report, write_series_csv
+
+    r = quick_run
+    th = r.thermo()
+    t = th["Step"] * r.dt - r.t0
+    rows = dict(headline(r))
+    k = int(np.argmax(np.abs(th["f_wall[3]"])))
+    assert rows["peak wall force (normal)"] == f"{th['f_wall[3]'][k]:.4g} N at t = {t[k] * 1e3:.4f} ms"
+    k = int(np.argmax(th["c_rot"]))
+    assert rows["peak rotational kinetic energy"].endswith(f"uJ at t = {t[k] * 1e3:.4f} ms")
+    b = r.final_bonds()
+    assert rows["bond damage (broken / created bonds)"] == f"{(~b.intact).sum() / len(b.id_a):.4f}"
+    key = next(q for q in rows if q.startswith("mean particle damage ratio at the end (Fig 13a"))
+    assert rows[key] == f"{r.damage()[1][-1]:.4f}"
+
+    p1, p2 = write_series_csv(r, tmp_path)
+    a = np.genfromtxt(p1, delimiter=",", names=True)
+    np.testing.assert_allclose(a["time_s"], t, rtol=1e-9)
+    np.testing.assert_allclose(a["rotational_ke_J"], th["c_rot"], rtol=1e-9)
+    np.testing.assert_allclose(a["broken_tension"], th["c_bonds[2]"])
+    f = np.genfromtxt(p2, delimiter=",", names=True)
+    np.testing.assert_allclose(f["mean_particle_damage"], r.damage()[1], rtol=1e-9, atol=1e-12)
+
+    snaps = r.bond_snapshots()
+    assert len(snaps) >= 3
+    want = 0.5 * (snaps[1][0] + snaps[2][0]) - 1e-9    # nearer the second snapshot
+    assert [s[0] for s in rose_snapshots(r, want)] == [snaps[1][0]]
+    assert len(rose_snapshots(r, None)) == len(snaps)
+
+
+def test_report_reads_each_file_once(quick_run, monkeypatch):
+    """A report reads the log, each dump, the bonds file and the data file once."""
+    from tbbm import lammps_data
+    from tbbm import report as rep
+
+    calls = {}
+
+    def counted(mod, name):
+        real = getattr(mod, name)
+
+        def wrapper(*a, **k):
+            calls[name] = calls.get(name, 0) + 1
+            return real(*a, **k)
+        monkeypatch.setattr(mod, name, wrapper)
+
+    for mod, name in ((analysis, "thermo"), (analysis, "read_local_dump"), (analysis, "read_bonds"),
+                      (lammps_data, "read_data"), (analysis.Run, "_universe"), (analysis.Run, "_box_lows")):
+        counted(mod, name)
+    r = analysis.Run.open(quick_run.path)    # a fresh Run: nothing read yet
+    monkeypatch.setattr(analysis.Run, "open", classmethod(lambda cls, *a, **k: r))
+    rep.write_report(r.path)
+    assert calls == {"thermo": 1, "read_local_dump": 2, "read_bonds": 1, "read_data": 1, "_universe": 1,
+                     "_box_lows": 1}, calls    # read_local_dump: bonds.dump and breaks.dump

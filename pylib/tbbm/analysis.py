@@ -30,13 +30,16 @@ MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
 
 def thermo(log: str | Path) -> dict[str, np.ndarray]:
-    """All thermo rows of a LAMMPS log, column by column (runs concatenated)."""
+    """All thermo rows of a LAMMPS log, column by column (runs concatenated; the columns of the
+    first thermo header)."""
     cols: list[str] | None = None
+    header: list[str] | None = None
     rows: list[list[float]] = []
     for line in Path(log).read_text(errors="replace").splitlines():
         words = line.split()
         if words[:1] == ["Step"]:
             cols = words
+            header = header or words
             continue
         if cols is None:
             continue
@@ -51,10 +54,6 @@ def thermo(log: str | Path) -> dict[str, np.ndarray]:
             rows.append(vals)
     if not rows:
         raise ValueError(f"thermo: no thermo rows in {log}")
-    header = None
-    for line in Path(log).read_text(errors="replace").splitlines():
-        if line.split()[:1] == ["Step"]:
-            header = line.split()
     a = np.array(rows)
     return {name: a[:, k] for k, name in enumerate(header)}
 
@@ -90,7 +89,7 @@ def dump_frames(path: str | Path) -> list[tuple[int, int]]:
 
 
 def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
-    """(step, rows) for every snapshot of a LAMMPS `dump local`."""
+    """(step, rows) for every snapshot of a LAMMPS `dump local` (each snapshot parsed by numpy)."""
     out: list[tuple[int, np.ndarray]] = []
     lines = Path(path).read_text().splitlines()
     k = 0
@@ -99,8 +98,10 @@ def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
             step = int(lines[k + 1])
             n = int(lines[k + 3])
             start = k + 9    # TIMESTEP, value, NUMBER, n, BOX (4 lines), ENTRIES
-            rows = [[float(v) for v in l.split()] for l in lines[start:start + n]]
-            a = np.array(rows) if rows else np.zeros((0, 0))
+            if n:
+                a = np.array(" ".join(lines[start:start + n]).split(), dtype=float).reshape(n, -1)
+            else:
+                a = np.zeros((0, 0))
             out.append((step, a))
             k = start + n
         else:
@@ -113,6 +114,22 @@ def breaks(path: str | Path) -> np.ndarray:
     parts = [a for _, a in read_local_dump(path) if len(a)]
     a = np.vstack(parts) if parts else np.zeros((0, len(BREAK_COLUMNS)))
     return np.rec.fromarrays(list(a.T), names=",".join(BREAK_COLUMNS))
+
+
+def elevation_rose(n: np.ndarray, force: np.ndarray, bins: int = 9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bond force rose by elevation from the plane (the paper's angle, Fig 19): the angle of the
+    bond axis above the horizontal plane, arcsin |n_z| in [0, pi/2] (a bond has no direction), in
+    `bins` sectors of [0, pi/2]; returns (sector centres in rad, mean tensile force, mean
+    compressive force magnitude) per sector (0 where none)."""
+    elev = np.arcsin(np.clip(np.abs(n[:, 2]) / np.linalg.norm(n, axis=1), 0.0, 1.0))
+    k = np.minimum((elev / (0.5 * np.pi) * bins).astype(int), bins - 1)
+    cnt_t = np.bincount(k, weights=(force > 0).astype(float), minlength=bins)
+    cnt_c = np.bincount(k, weights=(force < 0).astype(float), minlength=bins)
+    mean_t = np.divide(np.bincount(k, weights=np.where(force > 0, force, 0.0), minlength=bins), cnt_t,
+                       out=np.zeros(bins), where=cnt_t > 0)
+    mean_c = np.divide(np.bincount(k, weights=np.where(force < 0, -force, 0.0), minlength=bins), cnt_c,
+                       out=np.zeros(bins), where=cnt_c > 0)
+    return (np.arange(bins) + 0.5) * 0.5 * np.pi / bins, mean_t, mean_c
 
 
 def force_rose(n: np.ndarray, force: np.ndarray, bins: int = 18) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -244,6 +261,13 @@ class Run:
     params: dict
     status: dict = field(default_factory=lambda: {"finished": True})
     _tmp: object = field(default=None, repr=False, compare=False)
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def _cached(self, key: str, make):
+        """Each file is read once per Run: the result of `make()` is kept under `key`."""
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
 
     @classmethod
     def open(cls, path: str | Path, partial: bool = False) -> "Run":
@@ -321,6 +345,9 @@ class Run:
         return s["gap"] / vn
 
     def thermo(self) -> dict[str, np.ndarray]:
+        return self._cached("thermo", self._thermo)
+
+    def _thermo(self) -> dict[str, np.ndarray]:
         th = thermo(self.path / "log.lammps")
         if self.partial:
             keep = th["Step"] <= self.last_frame_step
@@ -328,25 +355,33 @@ class Run:
         return th
 
     def breaks(self) -> np.ndarray:
+        return self._cached("breaks", self._breaks)
+
+    def _breaks(self) -> np.ndarray:
         b = breaks(self._file("breaks.dump"))
         return b[b.step <= self.last_frame_step] if self.partial else b
 
     def bond_snapshots(self) -> list[tuple[float, np.ndarray]]:
         """(time after contact, rows with BOND_COLUMNS) of each per-bond dump."""
-        return [(step * self.dt - self.t0, a) for step, a in read_local_dump(self._file("bonds.dump"))
-                if step <= self.last_frame_step]
+        return [(step * self.dt - self.t0, a) for step, a in self._bond_dump() if step <= self.last_frame_step]
+
+    def _bond_dump(self) -> list[tuple[int, np.ndarray]]:
+        return self._cached("bonds.dump", lambda: read_local_dump(self._file("bonds.dump")))
 
     def final_bonds(self) -> BondTable:
         """The bond state at the end: `final.bonds`; for a partial run the state at its last
         complete frame (the bonds of final.bonds, or of the first per-bond dump if LAMMPS did not
         get to write it, broken as the break records up to that frame say)."""
+        return self._cached("final_bonds", self._final_bonds)
+
+    def _final_bonds(self) -> BondTable:
         if not self.partial:
             return read_bonds(self.path / "final.bonds")
         table = None
         if self.status.get("input_completed") and (self.path / "final.bonds").exists():
             table = read_bonds(self.path / "final.bonds")
         else:
-            snaps = read_local_dump(self._file("bonds.dump"))
+            snaps = self._bond_dump()
             if not snaps or snaps[0][1].size == 0:
                 raise UserError(f"{self.path}: neither final.bonds nor a per-bond dump to read the bonds from")
             a = snaps[0][1]
@@ -358,12 +393,19 @@ class Run:
                           for i, j in zip(table.id_a, table.id_b)], dtype=int)
         return BondTable(table.id_a, table.id_b, state, table.values)
 
-    def fragments(self) -> Fragments:
+    def data(self):
+        """The run's data file (tbbm.lammps_data.read_data), read once."""
         from . import lammps_data  # noqa: PLC0415
 
-        data = lammps_data.read_data(self.path / "agglomerate.data")
-        b = self.final_bonds()
-        return fragments(data.ids, data.masses, b.id_a[b.intact], b.id_b[b.intact])
+        return self._cached("data", lambda: lammps_data.read_data(self.path / "agglomerate.data"))
+
+    def fragments(self) -> Fragments:
+        def make():
+            data = self.data()
+            b = self.final_bonds()
+            return fragments(data.ids, data.masses, b.id_a[b.intact], b.id_b[b.intact])
+
+        return self._cached("fragments", make)
 
     def _box_lows(self) -> list[np.ndarray]:
         """Lower box bounds of each atom-dump frame (MDAnalysis shifts positions by them, and a
@@ -377,15 +419,34 @@ class Run:
 
     def frames(self, columns: tuple[str, ...] = ("damage",)):
         """Yield (time after first contact, positions, {column: values}) for each atom-dump frame
-        (MDAnalysis; positions are float32 there, put back into the simulation's coordinates)."""
-        u = self._universe(columns)
-        lows = self._box_lows()
-        for ts in u.trajectory:
-            if ts.data.get("step", 0) > self.last_frame_step:
-                break
-            t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
-            x = ts.positions.astype(float) + lows[ts.frame]
-            yield t, x, {c: np.asarray(ts.data[c], dtype=float) for c in columns}
+        (MDAnalysis; positions are float32 there, put back into the simulation's coordinates).
+        The dump is read once per Run, every column at once."""
+        for t, x, c in self._all_frames():
+            yield t, x, {k: c[k] for k in columns}
+
+    def dump_columns(self) -> list[str]:
+        """The per-atom columns of the atom dump besides id, type and x y z."""
+        with open(self._file("atoms.dump")) as fh:
+            for line in fh:
+                if line.startswith("ITEM: ATOMS"):
+                    return [c for c in line.split()[2:] if c not in ("id", "type", "x", "y", "z")]
+        return []
+
+    def _all_frames(self) -> list:
+        def make():
+            cols = self.dump_columns()
+            u = self._universe(tuple(cols))
+            lows = self._box_lows()
+            out = []
+            for ts in u.trajectory:
+                if ts.data.get("step", 0) > self.last_frame_step:
+                    break
+                t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
+                x = ts.positions.astype(float) + lows[ts.frame]
+                out.append((t, x, {c: np.asarray(ts.data[c], dtype=float) for c in cols}))
+            return out
+
+        return self._cached("frames", make)
 
     def _universe(self, columns):
         """The atom dump as an MDAnalysis Universe with `columns` as extra per-atom data."""
@@ -414,18 +475,15 @@ class Run:
         res["displacement"] = res["z_com"][0] - res["z_com"]
         return res
 
-    def fracture_zone(self, threshold: float = 0.1) -> FractureZone:
-        """The fracture zone of the last atom-dump frame."""
-        *_, (_, x, c) = self.frames(("damage",))
-        return FractureZone.of(x, c["damage"], threshold)
+    def fracture_zone(self, threshold: float = 0.1, initial: bool = True) -> FractureZone:
+        """The fracture zone of the last atom-dump frame's damage, measured in the initial
+        coordinates (the first frame, where the damaged region is a cone standing on the plane,
+        Fig 12), or with `initial` False on the deformed positions of the last frame."""
+        frames = self._all_frames()
+        x = frames[0][1] if initial else frames[-1][1]
+        return FractureZone.of(x, frames[-1][2]["damage"], threshold)
 
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
         """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
-        u = self._universe(("damage",))
-        t, d = [], []
-        for ts in u.trajectory:
-            if ts.data.get("step", 0) > self.last_frame_step:
-                break
-            t.append(ts.data["step"] * self.dt - self.t0 if "step" in ts.data else ts.frame)
-            d.append(float(np.mean(ts.data["damage"])))
-        return np.array(t), np.array(d)
+        frames = self._all_frames()
+        return (np.array([f[0] for f in frames]), np.array([float(np.mean(f[2]["damage"])) for f in frames]))

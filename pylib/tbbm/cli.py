@@ -206,6 +206,7 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
+    _rose_time(p)
     p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
                 "--set, each over the one before. Everything is checked before packing; the run's step count is "
                 "printed before it starts. "
@@ -287,6 +288,8 @@ def _impact(args: argparse.Namespace) -> int:
         raise UserError(f"--np must be >= 1, got {args.nprocs}")
     if args.max_steps < 1:
         raise UserError(f"--max-steps must be >= 1, got {args.max_steps}")
+    if args.rose_time is not None and not 0 <= args.rose_time < math.inf:
+        raise UserError(f"--rose-time must be finite and >= 0 s (after first contact), got {args.rose_time}")
     scenario = scenario_of(args)
     params = scenario.packing
     if args.nprocs > 1:
@@ -334,7 +337,7 @@ def _impact(args: argparse.Namespace) -> int:
     if not args.no_report:
         from .report import write_report  # noqa: PLC0415
 
-        print(f"tbbm impact: report {write_report(folder)}")
+        print(f"tbbm impact: report {write_report(folder, rose_time=args.rose_time)}")
     return 0
 
 
@@ -431,16 +434,25 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rose_time(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rose-time", type=float, default=None, metavar="SECONDS",
+                   help="time after first contact of the force rose (Fig 19; the paper's is 0.26e-3): the nearest "
+                        "per-bond dump (their interval is bond_dump_every); default: every per-bond dump")
+
+
 def _report_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part, marked "
                                    "partial)")
+    _rose_time(p)
 
 
 @subcommand("report", "write RUN_DIR/report/report.md with figures and the headline numbers", _report_args)
 def _report(args: argparse.Namespace) -> int:
     from .report import write_report  # noqa: PLC0415
 
-    print(f"tbbm report: {write_report(args.run_dir)}")
+    if args.rose_time is not None and not 0 <= args.rose_time < math.inf:
+        raise UserError(f"--rose-time must be finite and >= 0 s (after first contact), got {args.rose_time}")
+    print(f"tbbm report: {write_report(args.run_dir, rose_time=args.rose_time)}")
     return 0
 
 

@@ -63,9 +63,8 @@ def bond_network(run: Run, path: Path, slab: float | None = None) -> Path:
     import matplotlib.pyplot as plt  # noqa: PLC0415
     from matplotlib.collections import LineCollection  # noqa: PLC0415
 
-    from . import lammps_data  # noqa: PLC0415
 
-    data = lammps_data.read_data(run.path / "agglomerate.data")
+    data = run.data()
     x = data.positions
     index = {int(i): k for k, i in enumerate(data.ids)}
     b = run.final_bonds()
@@ -98,7 +97,6 @@ def bond_network(run: Run, path: Path, slab: float | None = None) -> Path:
 def write_vtk(run: Run, outdir: Path) -> tuple[Path, Path]:
     """`particles.vtk` (points with radius and damage of the last dump frame) and `bonds.vtk`
     (lines between bonded particles of the data file's positions, with state 0 intact, 1-4 broken)."""
-    from . import lammps_data  # noqa: PLC0415
 
     outdir.mkdir(parents=True, exist_ok=True)
     *_, (t, x, c) = run.frames(("radius", "damage"))
@@ -115,7 +113,7 @@ def write_vtk(run: Run, outdir: Path) -> tuple[Path, Path]:
         fh.write("SCALARS damage double 1\nLOOKUP_TABLE default\n")
         np.savetxt(fh, c["damage"], fmt="%.9g")
 
-    data = lammps_data.read_data(run.path / "agglomerate.data")
+    data = run.data()
     index = {int(i): k for k, i in enumerate(data.ids)}
     b = run.final_bonds()
     ia = np.array([index[int(i)] for i in b.id_a], dtype=int)

@@ -19,8 +19,9 @@ def _plt():
     return plt
 
 
-def figures(run: Run, outdir: Path) -> dict[str, Path]:
-    """PNG figures; returns name -> path."""
+def figures(run: Run, outdir: Path, rose_time: float | None = None) -> dict[str, Path]:
+    """PNG figures; returns name -> path.  `rose_time`: the time after first contact of the
+    force rose (the nearest per-bond dump; None: every per-bond dump)."""
     plt = _plt()
     outdir.mkdir(parents=True, exist_ok=True)
     th = run.thermo()
@@ -32,10 +33,9 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     fig, ax = plt.subplots(2, 3, figsize=(13, 6.4))
     ax[0, 0].plot(ts, ser["damage"], "o-", ms=3)
     ax[0, 0].set(xlabel="time after first contact (ms)", ylabel="mean damage ratio", title="damage (Fig 13a)")
-    ax[0, 1].plot(t_ms, th["KinEng"] * 1e3, label="translational")
-    ax[0, 1].plot(t_ms, th["c_rot"] * 1e3, label="rotational")
-    ax[0, 1].set(xlabel="time after first contact (ms)", ylabel="kinetic energy (mJ)", title="energies (Fig 13b-c)")
-    ax[0, 1].legend()
+    ax[0, 1].plot(t_ms, th["KinEng"] * 1e3)
+    ax[0, 1].set(xlabel="time after first contact (ms)", ylabel="translational kinetic energy (mJ)",
+                 title="translational energy (Fig 13b)")
     ax[0, 2].plot(ts, ser["vz"], label="mean vertical velocity")
     ax[0, 2].plot(ts, ser["vh"], label="mean horizontal speed")
     ax[0, 2].set(xlabel="time after first contact (ms)", ylabel="m/s", title="velocities (Fig 13d)")
@@ -45,7 +45,9 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     rate = np.gradient(ser["damage"], ser["t"]) if len(ts) > 2 else np.zeros_like(ts)
     ax[1, 1].plot(ser["displacement"] * 1e3, rate, "o-", ms=3)
     ax[1, 1].set(xlabel="displacement of the centre of mass (mm)", ylabel="damage rate (1/s)", title="Fig 14")
-    ax[1, 2].axis("off")
+    ax[1, 2].plot(t_ms, th["c_rot"] * 1e6, color="tab:orange")
+    ax[1, 2].set(xlabel="time after first contact (ms)", ylabel="rotational kinetic energy (uJ)",
+                 title="rotational energy (Fig 13c)")
     fig.tight_layout()
     made["damage_energy"] = outdir / "damage_energy.png"
     fig.savefig(made["damage_energy"], dpi=110)
@@ -67,7 +69,7 @@ def figures(run: Run, outdir: Path) -> dict[str, Path]:
     plt.close(fig)
 
     made["fields"] = fields_figure(run, outdir / "fields.png")
-    made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png")
+    made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png", rose_time)
     made["fragments"] = fragment_figure(run, outdir / "fragments.png")
     from .export import bond_network, damage_snapshots, write_vtk  # noqa: PLC0415
 
@@ -97,27 +99,38 @@ def fragment_figure(run: Run, path: Path) -> Path:
     return path
 
 
-def force_rose_figure(run: Run, path: Path) -> Path:
-    """Fig 19: mean tensile and compressive bond force by axis orientation (x-z plane), for the
-    per-bond dumps of the run."""
-    from .analysis import force_rose  # noqa: PLC0415
+def rose_snapshots(run: Run, rose_time: float | None = None) -> list[tuple[float, np.ndarray]]:
+    """The per-bond dumps of the force rose: the one nearest `rose_time` after first contact
+    (the paper's Fig 19 is at 0.26 ms), or all with None."""
+    snaps = run.bond_snapshots()
+    if rose_time is None or not snaps:
+        return snaps
+    k = int(np.argmin([abs(t - rose_time) for t, _ in snaps]))
+    return [snaps[k]]
+
+
+def force_rose_figure(run: Run, path: Path, rose_time: float | None = None) -> Path:
+    """Fig 19: mean tensile and compressive force of the intact bonds by the elevation of their
+    axis from the plane (0: horizontal, 90 deg: vertical), for the per-bond dump nearest
+    `rose_time` after first contact (None: every per-bond dump)."""
+    from .analysis import elevation_rose  # noqa: PLC0415
 
     plt = _plt()
-    snaps = run.bond_snapshots()
-    fig, axes = plt.subplots(1, len(snaps), figsize=(3.2 * len(snaps), 3.4), squeeze=False,
+    snaps = rose_snapshots(run, rose_time)
+    fig, axes = plt.subplots(1, len(snaps), figsize=(max(5.0, 3.4 * len(snaps)), 3.6), squeeze=False,
                              subplot_kw={"projection": "polar"})
     for ax, (t, a) in zip(axes[0], snaps):
         intact = a[:, 13] == 0
-        centres, mt, mc = force_rose(a[intact][:, 14:17], a[intact][:, 3])
-        width = np.pi / len(centres)
-        for off in (0.0, np.pi):    # a bond axis and its opposite
-            ax.bar(centres + off, mt, width=width, color="tab:red", alpha=0.7, label="tension" if off == 0 else None)
-            ax.bar(centres + off, mc, width=width, color="tab:blue", alpha=0.5,
-                   label="compression" if off == 0 else None)
-        ax.set_title(f"t = {t * 1e3:.2f} ms", fontsize=9)
+        centres, mt, mc = elevation_rose(a[intact][:, 14:17], a[intact][:, 3])
+        width = 0.5 * np.pi / len(centres)
+        ax.bar(centres, mt, width=width, color="tab:red", alpha=0.7, label="tension")
+        ax.bar(centres, mc, width=width, color="tab:blue", alpha=0.5, label="compression")
+        ax.set_thetamin(0)
+        ax.set_thetamax(90)
+        ax.set_title(f"t = {t * 1e3:.3f} ms", fontsize=9)
         ax.tick_params(labelsize=7)
-    axes[0][0].legend(loc="lower left", fontsize=7)
-    fig.suptitle("mean bond force (N) by axis orientation, x-z plane (Fig 19)", fontsize=10)
+    axes[0][0].legend(loc="upper right", fontsize=7)
+    fig.suptitle("mean bond force (N) by elevation of the bond axis from the plane (Fig 19)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -157,8 +170,18 @@ def fields_figure(run: Run, path: Path, t_stress: float = 0.26e-3) -> Path:
     return path
 
 
+def _peak(t: np.ndarray, v: np.ndarray, fmt: str, scale: float = 1.0, absolute: bool = False, unit: str = "") -> str:
+    """'<peak> <unit> at t = <time> ms' of a series (the largest |v| with `absolute`)."""
+    if not len(v):
+        return "none"
+    k = int(np.argmax(np.abs(v) if absolute else v))
+    return f"{v[k] * scale:{fmt}}{' ' + unit if unit else ''} at t = {t[k] * 1e3:.4f} ms"
+
+
 def headline(run: Run) -> list[tuple[str, str]]:
-    """The report's table: (quantity, value) rows."""
+    """The report's table: (quantity, value) rows.  The two damage measures are named: the bond
+    damage (broken / created bonds, of the whole agglomerate) and the mean particle damage ratio
+    (each particle's broken / initial bonds, averaged over particles: Fig 13a)."""
     th = run.thermo()
     b = run.final_bonds()
     fr = run.fragments()
@@ -166,30 +189,114 @@ def headline(run: Run) -> list[tuple[str, str]]:
     s = run.params["scenario"]
     n_bonds = len(b.id_a)
     modes = {m: int((b.state == k).sum()) for k, m in ((1, "tension"), (2, "shear"), (3, "compression"), (4, "flip"))}
-    peak_t = float(th["c_bonds[5]"].max())
+    t = th["Step"] * run.dt - run.t0
+    td, dmg = run.damage()
     rows = [("run", run.describe_partial())] if run.partial else []
     rows += [
         ("impact", f"{s['velocity']} m/s at {s['angle']} deg"),
         ("simulated time after first contact",
          f"{((run.last_frame_step if run.partial else th['Step'][-1]) * run.dt - run.t0) * 1e3:.3f} ms"),
         ("bonds created", f"{n_bonds}"),
-        ("broken: tension / shear / compression / flip",
+        ("broken bonds: tension / shear / compression / flip",
          f"{modes['tension']} / {modes['shear']} / {modes['compression']} / {modes['flip']}"),
-        ("damage ratio (broken / created)", f"{(n_bonds - int(b.intact.sum())) / max(n_bonds, 1):.4f}"),
+        ("bond damage (broken / created bonds)", f"{(n_bonds - int(b.intact.sum())) / max(n_bonds, 1):.4f}"),
+        ("mean particle damage ratio at the end (Fig 13a: per particle broken / initial bonds, averaged)",
+         f"{dmg[-1]:.4f}" if len(dmg) else "none"),
         ("first failure after contact", f"{(brk.time.min() - run.t0) * 1e6:.2f} us" if len(brk) else "none"),
-        ("peak bonds above 80 % of tensile strength", f"{peak_t:.0f}"),
+        ("peak bonds above 80 % of tensile strength", _peak(t, th["c_bonds[5]"], ".0f")),
+        ("peak bonds above 80 % of shear strength", _peak(t, th["c_bonds[6]"], ".0f")),
+        ("peak wall force (normal)", _peak(t, th["f_wall[3]"], ".4g", absolute=True, unit="N")),
+        ("peak rotational kinetic energy", _peak(t, th["c_rot"], ".4g", 1e6, unit="uJ")),
+    ]
+    if len(td) > 2:
+        rate = np.gradient(dmg, td)
+        rows.append(("peak rate of the mean particle damage ratio", _peak(td, rate, ".4g", unit="1/s")))
+    rows += [
         ("fragments (intact-bond clusters)", f"{fr.count}"),
         ("largest survived cluster (mass fraction)", f"{fr.largest_fraction:.4f}"),
         ("t10 (mass fraction below 1/10 of the parent size)", f"{fr.t10():.4f}"),
-        ("kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
+        ("translational kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
     ]
     z = run.fracture_zone()
     rows += [
-        ("fracture zone (damage >= 0.1): particles, mean damage", f"{z.count}, {z.mean_damage:.3f}"),
-        ("fracture zone: height / base radius / cone half-angle",
+        ("fracture zone (particle damage >= 0.1): particles, mean particle damage", f"{z.count}, {z.mean_damage:.3f}"),
+        ("fracture zone in the initial coordinates (Fig 12): height / base radius / cone half-angle",
          f"{z.height * 1e3:.2f} mm / {z.base_radius * 1e3:.2f} mm / {z.half_angle:.1f} deg"),
     ]
     return rows
+
+
+def write_series_csv(run: Run, outdir: Path) -> list[Path]:
+    """The time series as CSV: `thermo.csv` (every thermo row: time after first contact, energies,
+    bond counts, wall force) and `frames.csv` (every atom-dump frame: the Fig 13 series)."""
+    th = run.thermo()
+    t = th["Step"] * run.dt - run.t0
+    names = {"Step": "step", "KinEng": "translational_ke_J", "c_rot": "rotational_ke_J", "c_bonds[1]": "intact_bonds",
+             "c_bonds[2]": "broken_tension", "c_bonds[3]": "broken_shear", "c_bonds[4]": "broken_compression",
+             "c_bonds[5]": "near_tensile_strength", "c_bonds[6]": "near_shear_strength", "f_wall[3]": "wall_force_z_N"}
+    cols = [k for k in names if k in th]
+    a = np.column_stack([t] + [th[k] for k in cols])
+    p1 = outdir / "thermo.csv"
+    np.savetxt(p1, a, delimiter=",", header=",".join(["time_s"] + [names[k] for k in cols]), comments="", fmt="%.10g")
+    ser = run.series()
+    keys = ("t", "damage", "vz", "vh", "z_com", "displacement")
+    heads = ("time_s", "mean_particle_damage", "mean_vz_m_s", "mean_horizontal_speed_m_s", "z_com_m",
+             "displacement_m")
+    p2 = outdir / "frames.csv"
+    np.savetxt(p2, np.column_stack([ser[k] for k in keys]), delimiter=",", header=",".join(heads), comments="",
+               fmt="%.10g")
+    return [p1, p2]
+
+
+#: the numbers of `numbers` a sweep compares, with what each is
+NUMBERS = {
+    "bonds_created": "bonds created",
+    "broken_bonds": "broken bonds (all modes)",
+    "broken_tension": "broken bonds in tension",
+    "broken_shear": "broken bonds in shear",
+    "broken_compression": "broken bonds in compression",
+    "bond_damage": "bond damage: broken / created bonds",
+    "particle_damage": "mean particle damage ratio at the end (Fig 13a)",
+    "first_failure_us": "first failure after contact (us)",
+    "peak_near_tensile": "peak bonds above 80 % of tensile strength",
+    "peak_near_tensile_t_ms": "time of that peak after first contact (ms)",
+    "peak_wall_force_N": "peak normal wall force (N, magnitude)",
+    "peak_wall_force_t_ms": "time of that peak after first contact (ms)",
+    "fragments": "fragments (intact-bond clusters)",
+    "largest_fraction": "largest survived cluster (mass fraction)",
+    "t10": "t10 (mass fraction below 1/10 of the parent size)",
+    "ke_end_mJ": "translational kinetic energy at the end (mJ)",
+}
+
+
+def numbers(run: Run) -> dict[str, float]:
+    """The run's outcome as numbers (keys and meanings: NUMBERS), for analysis.json and sweeps."""
+    th = run.thermo()
+    b = run.final_bonds()
+    fr = run.fragments()
+    brk = run.breaks()
+    _, dmg = run.damage()
+    t = th["Step"] * run.dt - run.t0
+    created = len(b.id_a)
+    out = {
+        "bonds_created": float(created),
+        "broken_bonds": float(created - int(b.intact.sum())),
+        "broken_tension": float((b.state == 1).sum()),
+        "broken_shear": float((b.state == 2).sum()),
+        "broken_compression": float((b.state == 3).sum()),
+        "bond_damage": (created - int(b.intact.sum())) / max(created, 1),
+        "particle_damage": float(dmg[-1]) if len(dmg) else 0.0,
+        "first_failure_us": float((brk.time.min() - run.t0) * 1e6) if len(brk) else float("nan"),
+        "peak_near_tensile": float(th["c_bonds[5]"].max()),
+        "peak_near_tensile_t_ms": float(t[int(np.argmax(th["c_bonds[5]"]))] * 1e3),
+        "peak_wall_force_N": float(np.abs(th["f_wall[3]"]).max()),
+        "peak_wall_force_t_ms": float(t[int(np.argmax(np.abs(th["f_wall[3]"])))] * 1e3),
+        "fragments": float(fr.count),
+        "largest_fraction": fr.largest_fraction,
+        "t10": fr.t10(),
+        "ke_end_mJ": float(th["KinEng"][-1] * 1e3),
+    }
+    return out
 
 
 def parameter_lines(run: Run) -> list[str]:
@@ -209,56 +316,13 @@ def parameter_lines(run: Run) -> list[str]:
     return lines
 
 
-#: the numbers of `numbers` a sweep compares, with what each is
-NUMBERS = {
-    "bonds_created": "bonds created",
-    "broken_bonds": "broken bonds (all modes)",
-    "broken_tension": "broken bonds in tension",
-    "broken_shear": "broken bonds in shear",
-    "broken_compression": "broken bonds in compression",
-    "bond_damage": "bond damage: broken / created bonds",
-    "particle_damage": "mean particle damage ratio at the end (Fig 13a)",
-    "first_failure_us": "first failure after contact (us)",
-    "peak_near_tensile": "peak bonds above 80 % of tensile strength",
-    "fragments": "fragments (intact-bond clusters)",
-    "largest_fraction": "largest survived cluster (mass fraction)",
-    "t10": "t10 (mass fraction below 1/10 of the parent size)",
-    "ke_end_mJ": "translational kinetic energy at the end (mJ)",
-}
-
-
-def numbers(run: Run) -> dict[str, float]:
-    """The run's outcome as numbers (keys and meanings: NUMBERS), for analysis.json and sweeps."""
-    th = run.thermo()
-    b = run.final_bonds()
-    fr = run.fragments()
-    brk = run.breaks()
-    _, dmg = run.damage()
-    created = len(b.id_a)
-    out = {
-        "bonds_created": float(created),
-        "broken_bonds": float(created - int(b.intact.sum())),
-        "broken_tension": float((b.state == 1).sum()),
-        "broken_shear": float((b.state == 2).sum()),
-        "broken_compression": float((b.state == 3).sum()),
-        "bond_damage": (created - int(b.intact.sum())) / max(created, 1),
-        "particle_damage": float(dmg[-1]) if len(dmg) else 0.0,
-        "first_failure_us": float((brk.time.min() - run.t0) * 1e6) if len(brk) else float("nan"),
-        "peak_near_tensile": float(th["c_bonds[5]"].max()),
-        "fragments": float(fr.count),
-        "largest_fraction": fr.largest_fraction,
-        "t10": fr.t10(),
-        "ke_end_mJ": float(th["KinEng"][-1] * 1e3),
-    }
-    return out
-
-
-def write_report(run_dir: str | Path, partial: bool = True) -> Path:
+def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | None = None) -> Path:
     """`<run>/report/report.md` with the headline numbers and the figures.  An interrupted run
     (with `partial`) is reported up to its last complete frame, marked partial in the title."""
     run = Run.open(run_dir, partial=partial)
     outdir = run.path / "report"
-    figs = figures(run, outdir)
+    figs = figures(run, outdir, rose_time)
+    csvs = write_series_csv(run, outdir)
     rows = headline(run)
     fr = run.fragments()
     lines = [f"# tbbm impact report: {run.path.name}" + (" (partial)" if run.partial else ""), ""]
@@ -267,7 +331,12 @@ def write_report(run_dir: str | Path, partial: bool = True) -> Path:
     lines += parameter_lines(run) + [""]
     lines += ["## Results", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in rows]
-    lines += [""] + [f"![{name}]({p.name})" for name, p in figs.items()]
+    roses = rose_snapshots(run, rose_time)
+    lines += ["", "Time series: " + " and ".join(f"`{p.name}`" for p in csvs) + " (CSV). Force rose (by elevation "
+              "of the bond axis from the plane) at t = " + ", ".join(f"{t * 1e3:.4f}" for t, _ in roses) + " ms"
+              + (f" (the per-bond dump nearest the {rose_time * 1e3:.4g} ms asked for)" if rose_time is not None
+                 else "") + ".", ""]
+    lines += [f"![{name}]({p.name})" for name, p in figs.items()]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "
               "OVITO.", ""]
     report = outdir / "report.md"
