@@ -31,15 +31,19 @@ MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
 def thermo(log: str | Path) -> dict[str, np.ndarray]:
     """All thermo rows of a LAMMPS log, column by column (runs concatenated; the columns of the
-    first thermo header)."""
+    first thermo header).  Where a later run starts at or before the last step so far (a run
+    continued from a restart file, or the setup row of the next impact), its rows replace the
+    earlier ones from that step on."""
     cols: list[str] | None = None
     header: list[str] | None = None
     rows: list[list[float]] = []
+    fresh = False
     for line in Path(log).read_text(errors="replace").splitlines():
         words = line.split()
         if words[:1] == ["Step"]:
             cols = words
             header = header or words
+            fresh = True
             continue
         if cols is None:
             continue
@@ -51,6 +55,9 @@ def thermo(log: str | Path) -> dict[str, np.ndarray]:
         except ValueError:
             continue
         if len(vals) == len(cols):
+            if fresh:    # a run continued from a restart repeats steps: its rows replace the earlier ones
+                rows = [r for r in rows if r[0] < vals[0]]
+                fresh = False
             rows.append(vals)
     if not rows:
         raise ValueError(f"thermo: no thermo rows in {log}")

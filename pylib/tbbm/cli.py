@@ -412,6 +412,44 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _continue_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", help="a run folder of tbbm impact that was cut off (Ctrl-C, killed, out of time)")
+    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (need not be the first run's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report")
+    _rose_time(p)
+    p.epilog = ("Continues from the last restart file the run went past (restart.<step>.tbbm, every "
+                "restart_every s of simulated time, default 1e-3): the dumps are cut back to that step and "
+                "appended to, the log is appended to; status.json records continued_from. One impact only.")
+
+
+@subcommand("continue", "continue a cut-off run from its last restart file", _continue_args)
+def _continue(args: argparse.Namespace) -> int:
+    from .run import EXIT_INTERRUPTED, RunInterrupted, continue_impact  # noqa: PLC0415
+
+    if args.nprocs < 1:
+        raise UserError(f"--np must be >= 1, got {args.nprocs}")
+    folder = Path(args.run_dir)
+    if not folder.is_dir():
+        raise UserError(f"{folder}: no such folder")
+    try:
+        continue_impact(folder, nprocs=args.nprocs, progress=not args.no_progress, hard_exit=True)
+    except RunInterrupted as exc:
+        print(f"tbbm continue: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"tbbm continue: {exc}", file=sys.stderr)
+        return 1
+    print(f"tbbm continue: done; {folder}")
+    if not args.no_report:
+        from .report import write_report  # noqa: PLC0415
+
+        print(f"tbbm continue: report {write_report(folder, rose_time=args.rose_time)}")
+    return 0
+
+
 def _analyze_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part)")
 

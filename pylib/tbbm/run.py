@@ -77,6 +77,8 @@ def _reached_step(log: Path) -> int:
         text = log.read_text(errors="replace")
     except FileNotFoundError:
         return 0
+    if "\nread_restart" in text:    # a continuation appends to the log: only its part counts
+        text = text[text.rfind("\nread_restart"):]
     halts = re.findall(r"Fix halt condition for fix-id tbbm_stop met on step (\d+)", text)
     return max([int(h) for h in halts] + [_last_step(log)])
 
@@ -171,19 +173,20 @@ class _StopOnSignal:
             os.close(w)
 
 
-def _mpi_command(nprocs: int, infile: str) -> list[str]:
+def _mpi_command(nprocs: int, infile: str, log: str = "log.lammps") -> list[str]:
     binary = Path(sys.executable).parent
     mpirun = binary / "mpirun" if (binary / "mpirun").exists() else "mpirun"
     lmp = binary / "lmp" if (binary / "lmp").exists() else "lmp"
-    return [str(mpirun), "-np", str(nprocs), str(lmp), "-in", infile, "-log", "log.lammps", "-screen", "none"]
+    return [str(mpirun), "-np", str(nprocs), str(lmp), "-in", infile, "-log", log, "-screen", "none"]
 
 
-def _run_mpi(nprocs: int, infile: Path, outdir: Path, stopper: _StopOnSignal) -> tuple[int, bool, str]:
+def _run_mpi(nprocs: int, infile: Path, outdir: Path, stopper: _StopOnSignal, log: str = "log.lammps"
+             ) -> tuple[int, bool, str]:
     """mpirun -np N lmp in its own session (the terminal's Ctrl-C goes to tbbm, which stops the run
     through the stop file); killed as a group if it has not stopped GRACE_S after the request.
     Returns (exit status, killed, the tail of its output)."""
     with tempfile.TemporaryFile(mode="w+") as output:
-        proc = subprocess.Popen(_mpi_command(nprocs, infile.name), cwd=outdir, stdout=output,
+        proc = subprocess.Popen(_mpi_command(nprocs, infile.name, log), cwd=outdir, stdout=output,
                                 stderr=subprocess.STDOUT, text=True, start_new_session=True)
         killed = False
         try:
@@ -279,11 +282,18 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
     shown = Path(outdir)            # as given, for messages
     outdir = shown.resolve()        # for everything else: the in-process run changes the working folder
     infile, dt, nsteps = prepare(scenario, packing, outdir, overrides)
+    return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit, {})
+
+
+def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, dt: float, nprocs: int,
+             progress: bool, hard_exit: bool, extra: dict, log_arg: str = "log.lammps") -> Path:
+    """Run `infile` in `outdir` (in-process or under mpirun) with the progress bar, Ctrl-C
+    handling and status.json (with `extra` in it) of run_impact."""
     total = scenario.total_steps(dt)
     vn = scenario.velocity * np.cos(np.radians(scenario.angle))
     t0 = scenario.gap / vn
     log = outdir / "log.lammps"
-    status = {"finished": False, "nprocs": nprocs, "started": time.time()}
+    status = {"finished": False, "nprocs": nprocs, "started": time.time(), **extra}
     stop = threading.Event()
     watcher = threading.Thread(target=_follow, args=(log, total, dt, stop, progress), daemon=True)
 
@@ -321,7 +331,7 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
                 import tbbm  # noqa: PLC0415
 
                 with _cwd(outdir):
-                    L = tbbm.new_lammps(["-log", "log.lammps"])
+                    L = tbbm.new_lammps(["-log", log_arg])
                     try:
                         L.file(infile.name)
                         input_completed = True
@@ -329,7 +339,7 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
                     finally:
                         L.close()
             else:
-                rc, killed, tail = _run_mpi(nprocs, infile, outdir, stopper)
+                rc, killed, tail = _run_mpi(nprocs, infile, outdir, stopper, log_arg)
                 reached = _reached_step(log)
                 if rc != 0 and not stopper.requested.is_set():
                     raise RuntimeError(f"tbbm run: mpirun -np {nprocs} lmp failed (exit {rc}); see {log}\n{tail}")
@@ -344,3 +354,69 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
     if status.get("interrupted"):
         raise RunInterrupted(shown, status, reached * dt - t0)
     return shown
+
+
+def restart_files(outdir: Path) -> list[tuple[int, Path]]:
+    """(step, path) of the restart files of a run folder (``restart.<step>.tbbm``), latest first."""
+    out = []
+    for p in Path(outdir).glob("restart.*.tbbm"):
+        try:
+            out.append((int(p.name.split(".")[1]), p))
+        except ValueError:
+            continue
+    return sorted(out, reverse=True)
+
+
+def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, hard_exit: bool = False) -> Path:
+    """Continue a run that was cut off from its last complete restart file: the dumps are cut
+    back to their frames up to the restart's step and appended to, the log is appended to (the
+    analysis keeps the thermo rows of the continuation where they overlap), and status.json is
+    written anew (``continued_from``: the restart step).  A restart file counts as complete once
+    the run went past it (a later thermo row or atom frame)."""
+    from .analysis import thermo  # noqa: PLC0415
+    from .errors import UserError  # noqa: PLC0415
+    from .scenarios import BondParams, ContactMaterial, PairOptions  # noqa: PLC0415
+    from .packing import PackingParams  # noqa: PLC0415
+
+    shown = Path(outdir)
+    outdir = shown.resolve()
+    try:
+        params = json.loads((outdir / "params.json").read_text())
+    except FileNotFoundError:
+        raise UserError(f"{shown} is not a run folder of tbbm impact (no params.json)") from None
+    try:
+        status = json.loads((outdir / STATUS).read_text())
+    except (FileNotFoundError, ValueError):    # killed before it could write one
+        status = {"finished": False, "killed": True}
+    if status.get("finished"):
+        raise UserError(f"{shown} is finished; nothing to continue")
+    d = dict(params["scenario"])
+    sections = {"particle": ContactMaterial, "wall": ContactMaterial, "bonds": BondParams, "pair": PairOptions,
+                "packing": PackingParams}
+    for k, cls in sections.items():
+        if k in d:
+            d[k] = cls(**d[k])
+    scenario = ImpactScenario(**d)
+    dt = float(params["timestep"])
+    try:
+        th_last = float(thermo(outdir / "log.lammps")["Step"].max())
+    except (FileNotFoundError, ValueError):
+        th_last = 0.0
+    atoms = dump_frames(outdir / "atoms.dump")
+    last_atom = atoms[-1][0] if atoms else -1
+    usable = [(k, p) for k, p in restart_files(outdir) if k < max(th_last, last_atom) and
+              any(s == k for s, _ in atoms)]
+    if not usable:
+        raise UserError(f"{shown} has no complete restart file to continue from (restart_every = "
+                        f"{scenario.restart_every:g} s; the run has to pass one)")
+    step, restart = usable[0]
+    # cut the dumps back to their complete frames up to the restart step
+    for name in ("atoms.dump", "breaks.dump", "bonds.dump"):
+        frames = dump_frames(outdir / name)
+        end = max([e for s_, e in frames if s_ <= step], default=0)
+        with open(outdir / name, "r+b") as fh:
+            fh.truncate(end)
+    infile = outdir / "in.continue"
+    infile.write_text(scenario.render_continue(restart.name, dt, step))
+    return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit,
+                    {"continued_from": step, "earlier": status}, log_arg="none")

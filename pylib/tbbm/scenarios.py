@@ -222,6 +222,7 @@ class ImpactScenario:
     dump_every: float = 0.1e-3      # simulated seconds between atom dumps
     bond_dump_every: float = 0.5e-3    # between per-bond dumps (force rose); rounded to atom dumps
     thermo_every: int = 200
+    restart_every: float = 1e-3     # simulated seconds between restart files (rounded to atom dumps; 0: none)
     impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
     pair: PairOptions = field(default_factory=PairOptions)
     packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
@@ -245,6 +246,9 @@ class ImpactScenario:
                              f"the run must hold a frame after first contact) and finite, got {self.duration:g}")
         if not 0 <= self.gap < math.inf:
             raise ValueError(f"ImpactScenario: gap must be finite and >= 0 m, got {self.gap}")
+        if not 0 <= self.restart_every < math.inf:
+            raise ValueError(f"ImpactScenario: restart_every must be finite and >= 0 s (0: no restart files), got "
+                             f"{self.restart_every}")
         if not 0 < self.dt_fraction <= 1:
             raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}")
 
@@ -312,12 +316,18 @@ class ImpactScenario:
         x[:, 2] += self.gap - (x[:, 2] - packing.radii).min()
         return x
 
+    def restart_steps(self, dt: float) -> int:
+        """Steps between restart files: `restart_every` rounded to whole atom-dump intervals (0: none)."""
+        if self.restart_every <= 0:
+            return 0
+        k = self.dump_steps(dt)
+        return max(1, int(round(self.restart_every / (k * dt)))) * k
+
     def render(self, data_file: str, dt: float) -> str:
         """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
         with time step `dt` (normally `timestep(packing)`)."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
-        dump_steps = self.dump_steps(dt)
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
@@ -331,7 +341,41 @@ pair_coeff  * * {self.particle.keywords()} &
             {self.bonds.keywords()}
 create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
 
-fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
+{self._setup(dt)}
+velocity all set {vt:.17g} 0 {-vn:.17g}
+
+{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
+"""
+
+    def render_continue(self, restart_file: str, dt: float, step: int) -> str:
+        """The input that continues a run from `restart_file` (written at `step`): the same fixes,
+        computes, thermo and dumps (appended, from the next snapshot after `step`), up to the
+        run's last step; only for one impact."""
+        if self.impacts != 1:
+            raise ValueError("ImpactScenario: only a run of one impact can be continued from a restart file "
+                             f"(this one has impacts = {self.impacts})")
+        return f"""# tbbm impact scenario, continued from {restart_file} (step {step})
+log         log.lammps append
+read_restart {restart_file}
+neighbor    0.2e-3 bin
+comm_modify vel yes
+
+{self._setup(dt, continue_after=step)}
+run {self.steps(dt)} upto
+write_tbbm_bonds final.bonds
+"""
+
+    def _setup(self, dt: float, continue_after: int | None = None) -> str:
+        """Fixes, computes, thermo, dumps, restart files and the stop file check: the same for a
+        new run and for a continuation (whose dumps append, from the first snapshot after
+        `continue_after`)."""
+        vn = self.velocity * math.cos(math.radians(self.angle))
+        dump_steps = self.dump_steps(dt)
+        t0 = self.gap / vn
+        bond_steps = dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))
+        more = "" if continue_after is None else f" append yes delay {continue_after + 1}"
+        restart = self.restart_steps(dt)
+        return f"""fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
 fix grav all gravity {self.gravity:.17g} vector 0 0 -1
 fix integ all nve/sphere
 
@@ -342,7 +386,6 @@ compute breaks all tbbm/breaks
 compute stress all stress/atom NULL virial
 variable t equal time-{t0:.17g}
 
-velocity all set {vt:.17g} 0 {-vn:.17g}
 timestep {dt:.17g}
 
 thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
@@ -353,18 +396,17 @@ dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omeg
      c_stress[1] c_stress[2] c_stress[3] c_stress[4] c_stress[5] c_stress[6]
 dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds &
      colname c_stress[1] sxx colname c_stress[2] syy colname c_stress[3] szz colname c_stress[4] sxy &
-     colname c_stress[5] sxz colname c_stress[6] syz
+     colname c_stress[5] sxz colname c_stress[6] syz{more}
 dump brk all local {dump_steps} breaks.dump c_breaks[*]
-dump_modify brk format float %.17g
+dump_modify brk format float %.17g{more}
 compute bl all tbbm/bond/local
-dump bnd all local {dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))} bonds.dump c_bl[*]
-dump_modify bnd format float %.10g
+dump bnd all local {bond_steps} bonds.dump c_bl[*]
+dump_modify bnd format float %.10g{more}
+{f"restart {restart} restart.*.tbbm" if restart else "# no restart files (restart_every 0)"}
 
 # a file {STOP_FILE} next to this input (tbbm makes it on Ctrl-C) ends the run cleanly
 variable tbbm_stop equal is_file({STOP_FILE})
 fix tbbm_stop all halt {STOP_CHECK_EVERY} v_tbbm_stop > 0.5 error soft message yes
-
-{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
 """
 
     def _runs(self, dt: float, vt: float, vn: float) -> str:

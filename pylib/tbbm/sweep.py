@@ -7,8 +7,9 @@ one ``tbbm impact`` run in ``<sweep>/runs/<name>``, run one after another or ``-
 (each with its own ``--np`` ranks), then ``tbbm analyze``-d (``analysis.json``).
 
 ``<sweep>/sweep.json`` holds the plan.  Running the same command again resumes: finished runs
-(status.json ``finished``) are kept, unfinished ones (cut off, failed) are started again from
-scratch; a different plan for the same folder is refused.  At the end the comparison is written:
+(status.json ``finished``) are kept, unfinished ones (cut off, failed) are continued from their
+last restart file (``tbbm continue``) where they have one, else started again from scratch; a
+different plan for the same folder is refused.  At the end the comparison is written:
 ``comparison.csv`` and ``comparison.md`` (mean and spread over the seeds of the outcome numbers,
 ``tbbm.report.NUMBERS``, for each grid point), ``outcome.png`` (outcomes against the first
 varied parameter) and ``series.png`` (the time series of every run overlaid).
@@ -115,7 +116,14 @@ def run_point(sweep_dir: Path, point: Point, base_args: List[str]) -> Tuple[str,
     if state == "analysed":
         return point.name, 0
     if state == "unfinished":
-        shutil.rmtree(folder)
+        from .run import restart_files  # noqa: PLC0415
+
+        # cut off: go on from its last restart file if it has one, else start it again
+        if restart_files(folder) and _cli(["continue", str(folder), "--no-progress", "--no-report", "--np",
+                                           base_args[base_args.index("--np") + 1]], log) == 0:
+            state = "finished"
+        else:
+            shutil.rmtree(folder)
     if state in ("missing", "unfinished"):
         rc = _cli(["impact", "--out", str(folder), "--no-progress", "--no-report", *base_args,
                    *_set_args(point.overrides)], log)
