@@ -260,10 +260,9 @@ def test_report_reads_each_file_once(quick_run, monkeypatch):
         monkeypatch.setattr(mod, name, wrapper)
 
     for mod, name in ((analysis, "thermo"), (analysis, "read_local_dump"), (analysis, "read_bonds"),
-                      (lammps_data, "read_data"), (analysis.Run, "_universe"), (analysis.Run, "_box_lows")):
+                      (lammps_data, "read_data"), (analysis, "read_atom_dump")):
         counted(mod, name)
     r = analysis.Run.open(quick_run.path)    # a fresh Run: nothing read yet
     monkeypatch.setattr(analysis.Run, "open", classmethod(lambda cls, *a, **k: r))
     rep.write_report(r.path)
-    assert calls == {"thermo": 1, "read_local_dump": 2, "read_bonds": 1, "read_data": 1, "_universe": 1,
-                     "_box_lows": 1}, calls    # read_local_dump: bonds.dump and breaks.dump
+    assert calls == {"thermo": 1, "read_local_dump": 2, "read_bonds": 1, "read_data": 1, "read_atom_dump": 1}, calls    # read_local_dump: bonds.dump and breaks.dump

@@ -70,9 +70,12 @@ def test_sweep_runs_resumes_and_compares(tmp_path):
     (["--seeds", "0"], "--seeds must be >= 1"),
     (["--jobs", "0"], "--jobs must be >= 1"),
 ])
-def test_sweep_refuses_before_running(tmp_path, args, text):
-    proc = run_cli("sweep", "--quick", *args, "--out", "sw", cwd=tmp_path, timeout=60)
-    err = proc.stderr.strip()
-    assert proc.returncode == 2 and "\n" not in err and "Traceback" not in err, proc.stderr
+def test_sweep_refuses_before_running(tmp_path, monkeypatch, capsys, args, text):
+    from tbbm.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "--quick", *args, "--out", "sw"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err, err
     assert err.startswith("tbbm sweep: ") and text in err, err
     assert not (tmp_path / "sw").exists()

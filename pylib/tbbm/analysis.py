@@ -1,10 +1,9 @@
 """Reading a run folder and the first analyses: thermo series, bond failures,
 the final bond network and its fragments, per-frame damage.
 
-Per-atom dumps are read with MDAnalysis (custom columns through
-``additional_columns``; its positions are float32, so float64 work uses the
-data file and the bonds file); local dumps and the bonds file with the small
-readers here.
+Every file is read by the small readers here, each once per ``Run`` (the atom
+dump in float64, every column at once); ``Run._universe`` still gives the atom
+dump as an MDAnalysis Universe for those who want one.
 """
 
 from __future__ import annotations
@@ -110,6 +109,29 @@ def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
             else:
                 a = np.zeros((0, 0))
             out.append((step, a))
+            k = start + n
+        else:
+            k += 1
+    return out
+
+
+def read_atom_dump(path: str | Path) -> list[tuple[int, list[str], np.ndarray]]:
+    """(step, column names, rows) of every complete frame of a LAMMPS `dump custom` (float64)."""
+    out: list[tuple[int, list[str], np.ndarray]] = []
+    lines = Path(path).read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            if k + 8 >= len(lines):
+                break
+            step = int(lines[k + 1])
+            n = int(lines[k + 3])
+            cols = lines[k + 8].split()[2:]
+            start = k + 9
+            if start + n > len(lines):
+                break
+            a = np.array(" ".join(lines[start:start + n]).split(), dtype=float).reshape(n, len(cols))
+            out.append((step, cols, a))
             k = start + n
         else:
             k += 1
@@ -426,8 +448,8 @@ class Run:
 
     def frames(self, columns: tuple[str, ...] = ("damage",)):
         """Yield (time after first contact, positions, {column: values}) for each atom-dump frame
-        (MDAnalysis; positions are float32 there, put back into the simulation's coordinates).
-        The dump is read once per Run, every column at once."""
+        (float64, in the simulation's coordinates).  The dump is read once per Run, every column
+        at once."""
         for t, x, c in self._all_frames():
             yield t, x, {k: c[k] for k in columns}
 
@@ -441,16 +463,14 @@ class Run:
 
     def _all_frames(self) -> list:
         def make():
-            cols = self.dump_columns()
-            u = self._universe(tuple(cols))
-            lows = self._box_lows()
             out = []
-            for ts in u.trajectory:
-                if ts.data.get("step", 0) > self.last_frame_step:
+            for step, cols, a in read_atom_dump(self._file("atoms.dump")):
+                if step > self.last_frame_step:
                     break
-                t = ts.data["step"] * self.dt - self.t0 if "step" in ts.data else float(ts.frame)
-                x = ts.positions.astype(float) + lows[ts.frame]
-                out.append((t, x, {c: np.asarray(ts.data[c], dtype=float) for c in cols}))
+                c = {name: a[:, k] for k, name in enumerate(cols)}
+                x = np.column_stack([c["x"], c["y"], c["z"]])
+                out.append((step * self.dt - self.t0, x,
+                            {name: v for name, v in c.items() if name not in ("id", "type", "x", "y", "z")}))
             return out
 
         return self._cached("frames", make)
@@ -467,6 +487,9 @@ class Run:
                                 additional_columns=list(columns), dt=1.0)
 
     def series(self) -> dict[str, np.ndarray]:
+        return self._cached("series", self._series)
+
+    def _series(self) -> dict[str, np.ndarray]:
         """Per atom-dump frame (Fig 13): time after contact, mean damage ratio, mean vertical
         velocity, mean horizontal speed, centre-of-mass height (mass-weighted), and the
         agglomerate's displacement since the first frame (for Fig 14)."""
@@ -491,6 +514,6 @@ class Run:
         return FractureZone.of(x, frames[-1][2]["damage"], threshold)
 
     def damage(self) -> tuple[np.ndarray, np.ndarray]:
-        """(time after first contact, mean particle damage ratio) per atom-dump frame (MDAnalysis)."""
+        """(time after first contact, mean particle damage ratio) per atom-dump frame."""
         frames = self._all_frames()
         return (np.array([f[0] for f in frames]), np.array([float(np.mean(f[2]["damage"])) for f in frames]))

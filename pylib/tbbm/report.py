@@ -131,7 +131,7 @@ def force_rose_figure(run: Run, path: Path, rose_time: float | None = None) -> P
         ax.tick_params(labelsize=7)
     axes[0][0].legend(loc="upper right", fontsize=7)
     fig.suptitle("mean bond force (N) by elevation of the bond axis from the plane (Fig 19)", fontsize=10)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.04, right=0.98, bottom=0.08, top=0.8, wspace=0.35)    # tight_layout: slow on polar axes
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
