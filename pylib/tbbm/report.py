@@ -208,9 +208,10 @@ def headline(run: Run) -> list[tuple[str, str]]:
         ("peak wall force (normal)", _peak(t, th["f_wall[3]"], ".4g", absolute=True, unit="N")),
         ("peak rotational kinetic energy", _peak(t, th["c_rot"], ".4g", 1e6, unit="uJ")),
     ]
-    if len(td) > 2:
-        rate = np.gradient(dmg, td)
-        rows.append(("peak rate of the mean particle damage ratio", _peak(td, rate, ".4g", unit="1/s")))
+    if len(td) > 1:    # between frames: the rate over each dump interval, at its middle
+        rate = np.diff(dmg) / np.diff(td)
+        rows.append(("peak rate of the mean particle damage ratio (over a dump interval, at its middle)",
+                     _peak(0.5 * (td[1:] + td[:-1]), rate, ".4g", unit="1/s")))
     rows += [
         ("fragments (intact-bond clusters)", f"{fr.count}"),
         ("largest survived cluster (mass fraction)", f"{fr.largest_fraction:.4f}"),
@@ -336,6 +337,12 @@ def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | N
               "of the bond axis from the plane) at t = " + ", ".join(f"{t * 1e3:.4f}" for t, _ in roses) + " ms"
               + (f" (the per-bond dump nearest the {rose_time * 1e3:.4g} ms asked for)" if rose_time is not None
                  else "") + ".", ""]
+    if rose_time is not None and roses and abs(roses[0][0] - rose_time) > 0.01 * max(abs(rose_time), 1e-4):
+        lines[-2] += (f" **The nearest per-bond dump is {abs(roses[0][0] - rose_time) * 1e3:.4g} ms from the time "
+                      f"asked for**: per-bond dumps are every bond_dump_every = "
+                      f"{run.params['scenario']['bond_dump_every']:g} s (rounded to atom dumps, counted from the "
+                      "start, not from first contact); rerun with smaller ones (e.g. `--set dump_every=2e-5 --set bond_dump_every=2e-5`) "
+                      "for a rose closer to it.")
     lines += [f"![{name}]({p.name})" for name, p in figs.items()]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "
               "OVITO.", ""]
