@@ -146,3 +146,16 @@ def test_cli_layers_in_order(tmp_path):
     assert (s.velocity, s.angle, s.duration, s.bonds.cov) == (7.0, 20.0, 1e-3, 0.2)
     assert s.packing.n_particles == 400 and s.dump_every == 0.02e-3     # --quick still holds where not overridden
     assert (s.packing.seed, s.bonds.seed) == (3, 8)
+
+
+def test_pair_switches_reach_lammps(tmp_path):
+    """The pair switches set by name are in the input LAMMPS runs (it accepts them and runs)."""
+    from tbbm.run import run_impact
+
+    s = ImpactScenario().with_overrides({"beam": "euler", "rolling": "no", "max_bonds": 12, "shear_factor": 1,
+                                         "duration": 2e-5, "dump_every": 2e-5, "n_particles": 60,
+                                         "porosity": 0.5, "packing_seed": 4})
+    run_impact(s, pk.pack(s.packing), tmp_path / "r", progress=False)
+    log = (tmp_path / "r" / "log.lammps").read_text()
+    assert "pair_style  tbbm beam euler rolling no shear_factor 1 max_bonds 12" in log and "Loop time" in log
+    assert json.loads((tmp_path / "r" / "status.json").read_text())["finished"] is True

@@ -372,7 +372,8 @@ def _sweep(args: argparse.Namespace) -> int:
         return _list_params()
     for name in ("seeds", "packing_seeds", "jobs", "nprocs", "max_steps"):
         if getattr(args, name) < 1:
-            raise UserError(f"--{name.replace('_', '-').replace('nprocs', 'np')} must be >= 1, got {getattr(args, name)}")
+            flag = "--" + name.replace("_", "-").replace("nprocs", "np")
+            raise UserError(f"{flag} must be >= 1, got {getattr(args, name)}")
     vary = parse_vary(args.vary)
     base = scenario_of(args)
     ss = [base.bonds.seed + k for k in range(args.seeds)]

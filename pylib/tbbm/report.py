@@ -341,7 +341,8 @@ def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | N
         lines[-2] += (f" **The nearest per-bond dump is {abs(roses[0][0] - rose_time) * 1e3:.4g} ms from the time "
                       f"asked for**: per-bond dumps are every bond_dump_every = "
                       f"{run.params['scenario']['bond_dump_every']:g} s (rounded to atom dumps, counted from the "
-                      "start, not from first contact); rerun with smaller ones (e.g. `--set dump_every=2e-5 --set bond_dump_every=2e-5`) "
+                      "start, not from first contact); rerun with smaller ones "
+                      "(e.g. `--set dump_every=2e-5 --set bond_dump_every=2e-5`) "
                       "for a rose closer to it.")
     lines += [f"![{name}]({p.name})" for name, p in figs.items()]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "

@@ -126,7 +126,8 @@ class PairOptions:
             v, d = getattr(self, f.name), f.default
             if v == d:
                 continue
-            out.append(f"{f.name} {('yes' if v else 'no') if isinstance(v, bool) else (f'{v:.17g}' if isinstance(v, float) else v)}")
+            text = ("yes" if v else "no") if isinstance(v, bool) else f"{v:.17g}" if isinstance(v, float) else str(v)
+            out.append(f"{f.name} {text}")
         return " ".join(out)
 
 
