@@ -212,7 +212,7 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
                 "printed before it starts. "
                 "Ctrl-C stops a run within a second (LAMMPS checks every 10 steps): exit status 130, status.json "
                 "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
-                "marked partial.")
+                "marked partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
 
 
 def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = None) -> Dict[str, object]:
