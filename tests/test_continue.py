@@ -53,7 +53,7 @@ def reference(tmp_path_factory):
     s = ImpactScenario(duration=0.1e-3, dump_every=0.02e-3, bond_dump_every=0.02e-3, restart_every=0.04e-3,
                        packing=p.params)
     out = tmp_path_factory.mktemp("ref") / "run"
-    run_impact(s, p, out, progress=False)
+    run_impact(s, p, out, progress=False, keep_restarts=True)
     return out
 
 
@@ -69,6 +69,7 @@ def test_continue_from_the_last_restart(reference, tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     status = json.loads((tmp_path / "run" / "status.json").read_text())
     assert status["finished"] is True and status["continued_from"] == sorted(steps)[1]
+    assert restart_files(tmp_path / "run") == []    # finished: its restart files are gone
     run = Run.open(tmp_path / "run")
     # every dump holds each step once, the same steps as the uncut run; the thermo steps increase
     for name in ("atoms.dump", "breaks.dump", "bonds.dump"):
@@ -98,3 +99,12 @@ def test_continue_refusals(reference, tmp_path):
     assert proc.returncode == 2 and "nope: no such folder" in proc.stderr
     with pytest.raises(ValueError, match="only a run of one impact can be continued"):
         ImpactScenario(impacts=2).render_continue("r", 1e-8, 10)
+
+
+def test_finished_runs_drop_their_restart_files(tmp_path):
+    p = pk.pack(pk.PackingParams(n_particles=60, porosity=0.5, seed=4))
+    s = ImpactScenario(duration=0.06e-3, dump_every=0.02e-3, restart_every=0.02e-3, packing=p.params)
+    run_impact(s, p, tmp_path / "a", progress=False)
+    assert "restart " in (tmp_path / "a" / "in.impact").read_text() and restart_files(tmp_path / "a") == []
+    run_impact(s, p, tmp_path / "b", progress=False, keep_restarts=True)
+    assert len(restart_files(tmp_path / "b")) >= 2

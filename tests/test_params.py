@@ -105,13 +105,14 @@ def test_params_json_and_report_header_list_every_value(tmp_path):
     p = pk.pack(pk.PackingParams(n_particles=40, porosity=0.5, seed=4))
     prepare(s, p, tmp_path, overrides={"sigma_s": "20e6", "strength_seed": "3"})
     params = json.loads((tmp_path / "params.json").read_text())
-    values = flat_values(s)
+    values = flat_values(dataclasses.replace(s, packing=p.params))
     assert params["values"] == json.loads(json.dumps(values))
     # every leaf field of every section is there
     n_fields = sum(len(dataclasses.fields(getattr(s, f.name))) if dataclasses.is_dataclass(getattr(s, f.name))
                    else 1 for f in dataclasses.fields(s))
     assert len(values) == n_fields and "pair.shear_factor" in values and "packing.d_mean" in values
     assert params["strength_seed"] == 3 and params["packing_seed"] == 4
+    assert params["values"]["packing.n_particles"] == 40    # the packing used, not the scenario's default
     assert params["overrides"] == {"sigma_s": "20e6", "strength_seed": "3"}
     lines = parameter_lines(Run(tmp_path, params))
     table = {l.strip("| ").split(" | ")[0]: l.strip("| ").split(" | ")[1] for l in lines if l.startswith("| ") and "---" not in l}

@@ -206,6 +206,9 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
     _scenario_args(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
+    p.add_argument("--keep-restarts", action="store_true",
+                   help="keep the restart files once the run finished (by default they go: they are for continuing "
+                        "a cut-off run)")
     _rose_time(p)
     p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
                 "--set, each over the one before. Everything is checked before packing; the run's step count is "
@@ -326,7 +329,7 @@ def _impact(args: argparse.Namespace) -> int:
     print(f"tbbm impact: {what}", flush=True)
     try:
         folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
-                            hard_exit=True, overrides=overrides_of(args))
+                            hard_exit=True, overrides=overrides_of(args), keep_restarts=args.keep_restarts)
     except RunInterrupted as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED

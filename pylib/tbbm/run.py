@@ -259,8 +259,12 @@ def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides:
     dt = scenario.timestep(packing)
     text = scenario.render("agglomerate.data", dt)
     (outdir / "in.impact").write_text(text)
+    import dataclasses  # noqa: PLC0415
+
     from .overrides import flat_values  # noqa: PLC0415
 
+    # the packing used is the one given (from Python it need not be the scenario's own)
+    scenario = dataclasses.replace(scenario, packing=packing.params)
     params = {"scenario": scenario.to_dict(), "values": flat_values(scenario),
               "packing_seed": packing.params.seed, "strength_seed": scenario.bonds.seed,
               "overrides": {k: v for k, v in (overrides or {}).items()},
@@ -271,7 +275,8 @@ def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides:
 
 
 def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, nprocs: int = 1,
-               progress: bool = True, hard_exit: bool = False, overrides: dict | None = None) -> Path:
+               progress: bool = True, hard_exit: bool = False, overrides: dict | None = None,
+               keep_restarts: bool = False) -> Path:
     """Prepare and run an impact in `outdir`; returns the folder.  `status.json` is written
     last, with "finished": true only when LAMMPS completed.
 
@@ -282,13 +287,15 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
     shown = Path(outdir)            # as given, for messages
     outdir = shown.resolve()        # for everything else: the in-process run changes the working folder
     infile, dt, nsteps = prepare(scenario, packing, outdir, overrides)
-    return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit, {})
+    return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit, {}, keep_restarts=keep_restarts)
 
 
 def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, dt: float, nprocs: int,
-             progress: bool, hard_exit: bool, extra: dict, log_arg: str = "log.lammps") -> Path:
+             progress: bool, hard_exit: bool, extra: dict, log_arg: str = "log.lammps",
+             keep_restarts: bool = False) -> Path:
     """Run `infile` in `outdir` (in-process or under mpirun) with the progress bar, Ctrl-C
-    handling and status.json (with `extra` in it) of run_impact."""
+    handling and status.json (with `extra` in it) of run_impact.  The restart files of a run
+    that finished are removed (they are for continuing a cut-off one) unless `keep_restarts`."""
     total = scenario.total_steps(dt)
     vn = scenario.velocity * np.cos(np.radians(scenario.angle))
     t0 = scenario.gap / vn
@@ -351,6 +358,9 @@ def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, 
         if not reached:
             reached = _reached_step(log)
         finish(input_completed, killed, reached)
+    if status.get("finished") and not keep_restarts:
+        for _, p in restart_files(outdir):
+            p.unlink()
     if status.get("interrupted"):
         raise RunInterrupted(shown, status, reached * dt - t0)
     return shown
@@ -367,7 +377,8 @@ def restart_files(outdir: Path) -> list[tuple[int, Path]]:
     return sorted(out, reverse=True)
 
 
-def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, hard_exit: bool = False) -> Path:
+def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, hard_exit: bool = False,
+                    keep_restarts: bool = False) -> Path:
     """Continue a run that was cut off from its last complete restart file: the dumps are cut
     back to their frames up to the restart's step and appended to, the log is appended to (the
     analysis keeps the thermo rows of the continuation where they overlap), and status.json is
@@ -419,4 +430,4 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
     infile = outdir / "in.continue"
     infile.write_text(scenario.render_continue(restart.name, dt, step))
     return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit,
-                    {"continued_from": step, "earlier": status}, log_arg="none")
+                    {"continued_from": step, "earlier": status}, log_arg="none", keep_restarts=keep_restarts)
