@@ -73,12 +73,12 @@ def _pack_args(p: argparse.ArgumentParser) -> None:
                    help="contact-radius multiplier for the bond count, in [1, 3] (as create_tbbm_bonds)")
 
 
-def _check_seed(seed: int) -> None:
+def _check_seed(seed: int, name: str = "--seed") -> None:
     """One seed rule for pack and impact: the one create_tbbm_bonds applies."""
     from .packing import check_seed  # noqa: PLC0415
 
     try:
-        check_seed(seed, "--seed")
+        check_seed(seed, name)
     except ValueError as exc:
         raise UserError(str(exc)) from None
 
@@ -161,34 +161,109 @@ def _pack(args: argparse.Namespace) -> int:
 STEP_BUDGET = 5_000_000
 
 
-def _impact_args(p: argparse.ArgumentParser) -> None:
+#: what --quick changes (before --scenario, the flags and --set)
+QUICK = {"packing.n_particles": 400, "packing.porosity": 0.45, "duration": 0.2e-3, "dump_every": 0.02e-3,
+         "bond_dump_every": 0.06e-3}
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    """The options that make the scenario (shared by impact and sweep)."""
     from .scenarios import VELOCITY_MAX  # noqa: PLC0415
 
-    p.add_argument("--out", default=None,
-                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
-                        "hold a run")
     p.add_argument("--quick", action="store_true",
                    help="a small agglomerate (400 particles, porosity 0.45) for 0.2 ms: a first look in seconds")
-    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
-    p.add_argument("--velocity", type=float, default=4.0,
+    p.add_argument("--scenario", metavar="FILE.toml", default=None,
+                   help="a TOML file of parameters (keys as --set; tables for sections, e.g. [bonds] sigma_s = 20e6)")
+    p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
+                   help="set a parameter (repeatable): a field name such as sigma_s, cov, dt_fraction, porosity, "
+                        "beam, or a dotted path such as bonds.sigma_s, particle.G, wall.e, pair.rolling "
+                        "(see --list-params); applied after --quick, --scenario and the flags below")
+    p.add_argument("--list-params", action="store_true", help="list every parameter with its default and exit")
+    p.add_argument("--velocity", type=float, default=None,
                    help=f"impact speed, m/s, in (0, {VELOCITY_MAX:g}] (default 4)")
-    p.add_argument("--angle", type=float, default=0.0, help="angle from the plane's normal, degrees [0, 90)")
+    p.add_argument("--angle", type=float, default=None, help="angle from the plane's normal, degrees [0, 90)")
     p.add_argument("--duration", type=float, default=None,
                    help="simulated time after first contact, s (default 4e-3, 2e-4 with --quick); at least one "
                         "atom-dump interval (1e-4 s, 2e-5 s with --quick)")
-    p.add_argument("--seed", type=int, default=12345,
-                   help="packing and bond-strength seed, an integer in [1, 2147483647] (as tbbm pack)")
-    p.add_argument("--impacts", type=int, default=1, help="repeated impacts, each relaunched from the gap (>= 1)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="shorthand for --packing-seed and --strength-seed together (default 12345), an integer in "
+                        "[1, 2147483647] (as tbbm pack)")
+    p.add_argument("--packing-seed", type=int, default=None, help="seed of the packing (packing.seed)")
+    p.add_argument("--strength-seed", type=int, default=None,
+                   help="seed of the bond-strength draw of create_tbbm_bonds (bonds.seed)")
+    p.add_argument("--impacts", type=int, default=None, help="repeated impacts, each relaunched from the gap (>= 1)")
+    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
     p.add_argument("--max-steps", type=int, default=STEP_BUDGET,
                    help=f"step budget: refuse a run of more steps (default {STEP_BUDGET}, about 100 times the "
                         "paper's case)")
     p.add_argument("--force", action="store_true", help="run even above the step budget")
+
+
+def _impact_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=None,
+                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
+                        "hold a run")
+    _scenario_args(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
-    p.epilog = ("Everything is checked before packing; the run's step count is printed before it starts. "
+    p.add_argument("--keep-restarts", action="store_true",
+                   help="keep the restart files once the run finished (by default they go: they are for continuing "
+                        "a cut-off run)")
+    _rose_time(p)
+    p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
+                "--set, each over the one before. Everything is checked before packing; the run's step count is "
+                "printed before it starts. "
                 "Ctrl-C stops a run within a second (LAMMPS checks every 10 steps): exit status 130, status.json "
                 "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
-                "marked partial.")
+                "marked partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
+
+
+def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = None) -> Dict[str, object]:
+    """The layered overrides of the scenario options, in order: --quick, --scenario, flags, --set;
+    `sources`, if given, gets where each key came from (for messages)."""
+    from .overrides import parse_assignments, read_toml  # noqa: PLC0415
+
+    merged: Dict[str, object] = {}
+    where: Dict[str, str] = {} if sources is None else sources
+    if args.quick:
+        merged.update(QUICK)
+        where.update({k: "--quick" for k in QUICK})
+    if args.scenario:
+        doc = read_toml(args.scenario)
+        merged.update(doc)
+        where.update({k: f"--scenario {args.scenario}" for k in doc})
+    for flag, key in (("velocity", "velocity"), ("angle", "angle"), ("duration", "duration"),
+                      ("impacts", "impacts"), ("seed", "seed"), ("packing_seed", "packing_seed"),
+                      ("strength_seed", "strength_seed")):
+        value = getattr(args, flag)
+        if value is not None:
+            if flag.endswith("seed"):
+                _check_seed(value, "--" + flag.replace("_", "-"))
+            merged[key] = value
+            where[key] = "--" + flag.replace("_", "-")
+    sets = parse_assignments(args.overrides)
+    merged.update(sets)
+    where.update({k: "--set" for k in sets})
+    return merged
+
+
+def scenario_of(args: argparse.Namespace, extra: Optional[Dict[str, object]] = None):
+    """The ImpactScenario the options ask for (UserError on a bad one)."""
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    sources: Dict[str, str] = {}
+    merged = overrides_of(args, sources)
+    merged.update(extra or {})
+    sources.update({k: "--vary" for k in (extra or {})})
+    return ImpactScenario().with_overrides(merged, source=sources)
+
+
+def _list_params() -> int:
+    from .overrides import describe_keys  # noqa: PLC0415
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    print("\n".join(describe_keys(ImpactScenario())))
+    return 0
 
 
 def _sim_time(seconds: float) -> str:
@@ -208,24 +283,18 @@ def _impact(args: argparse.Namespace) -> int:
 
     from . import packing as pk  # noqa: PLC0415
     from .run import EXIT_INTERRUPTED, RunInterrupted, _mpi_command, run_impact  # noqa: PLC0415
-    from .scenarios import BondParams, ImpactScenario  # noqa: PLC0415
 
+    if args.list_params:
+        return _list_params()
     # everything is checked before packing: arguments, MPI, the output folder, the step budget
     if args.nprocs < 1:
         raise UserError(f"--np must be >= 1, got {args.nprocs}")
-    _check_seed(args.seed)
     if args.max_steps < 1:
         raise UserError(f"--max-steps must be >= 1, got {args.max_steps}")
-    try:
-        params = (pk.PackingParams(n_particles=400, porosity=0.45, seed=args.seed) if args.quick
-                  else pk.PackingParams(seed=args.seed))
-        duration = args.duration if args.duration is not None else (0.2e-3 if args.quick else 4e-3)
-        scenario = ImpactScenario(velocity=args.velocity, angle=args.angle, duration=duration,
-                                  bonds=BondParams(seed=args.seed), impacts=args.impacts,
-                                  dump_every=0.02e-3 if args.quick else 0.1e-3,
-                                  bond_dump_every=0.06e-3 if args.quick else 0.5e-3)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    if args.rose_time is not None and not 0 <= args.rose_time < math.inf:
+        raise UserError(f"--rose-time must be finite and >= 0 s (after first contact), got {args.rose_time}")
+    scenario = scenario_of(args)
+    params = scenario.packing
     if args.nprocs > 1:
         mpirun = _mpi_command(args.nprocs, "in.impact")[0]
         if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
@@ -242,6 +311,10 @@ def _impact(args: argparse.Namespace) -> int:
     print(f"tbbm impact: packing {params.n_particles or pk.DEFAULT_N} particles ...", flush=True)
     try:
         packing = pk.pack(params)
+    except (ValueError, RuntimeError) as exc:
+        _remove_made(made)
+        print(f"tbbm impact: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         _remove_made(made)
         raise
@@ -256,7 +329,7 @@ def _impact(args: argparse.Namespace) -> int:
     print(f"tbbm impact: {what}", flush=True)
     try:
         folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
-                            hard_exit=True)
+                            hard_exit=True, overrides=overrides_of(args), keep_restarts=args.keep_restarts)
     except RunInterrupted as exc:
         print(f"tbbm impact: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -267,7 +340,117 @@ def _impact(args: argparse.Namespace) -> int:
     if not args.no_report:
         from .report import write_report  # noqa: PLC0415
 
-        print(f"tbbm impact: report {write_report(folder)}")
+        print(f"tbbm impact: report {write_report(folder, rose_time=args.rose_time)}")
+    return 0
+
+
+def _sweep_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", default=None,
+                   help="sweep folder (default runs/sweep-<date-time>); the same options again resume it")
+    p.add_argument("--vary", metavar="KEY=V1,V2,...", action="append", default=[],
+                   help="a parameter and its values (keys as --set); repeat for a grid (the product)")
+    p.add_argument("--seeds", type=int, default=1,
+                   help="strength seeds per grid point: the base strength seed and the next ones (default 1)")
+    p.add_argument("--packing-seeds", type=int, default=1,
+                   help="packing seeds per grid point, likewise (default 1: one packing)")
+    p.add_argument("--jobs", type=int, default=1, help="runs at once, each with its own --np ranks (default 1)")
+    _scenario_args(p)
+    p.epilog = ("Each run is a tbbm impact in OUT/runs/NAME (log in OUT/logs), analysed into its analysis.json; "
+                "finished runs are kept when the sweep is started again, cut-off ones redone. The comparison: "
+                "OUT/comparison.csv and .md (mean and standard deviation over seeds), OUT/outcome.png, "
+                "OUT/series.png.")
+
+
+@subcommand("sweep", "run a parameter study: values (or a grid) times seeds, then compare", _sweep_args)
+def _sweep(args: argparse.Namespace) -> int:
+    import json  # noqa: PLC0415
+    import shutil  # noqa: PLC0415
+    import time as _time  # noqa: PLC0415
+
+    from .packing import SEED_MAX  # noqa: PLC0415
+    from .run import _mpi_command  # noqa: PLC0415
+    from .sweep import comparison, parse_vary, plan, run_sweep  # noqa: PLC0415
+
+    if args.list_params:
+        return _list_params()
+    for name in ("seeds", "packing_seeds", "jobs", "nprocs", "max_steps"):
+        if getattr(args, name) < 1:
+            flag = "--" + name.replace("_", "-").replace("nprocs", "np")
+            raise UserError(f"{flag} must be >= 1, got {getattr(args, name)}")
+    vary = parse_vary(args.vary)
+    base = scenario_of(args)
+    ss = [base.bonds.seed + k for k in range(args.seeds)]
+    ps = [base.packing.seed + k for k in range(args.packing_seeds)]
+    if max(ss + ps) > SEED_MAX:
+        raise UserError(f"seeds up to {max(ss + ps)} are over {SEED_MAX}; start from a lower seed")
+    points = plan(vary, ss, ps)
+    for p in points:    # every run is checked before any starts
+        sc = scenario_of(args, p.overrides)
+        least = sc.min_total_steps(sc.packing)
+        if least > args.max_steps and not args.force:
+            raise _over_budget(f"{p.name}: at least {least} steps", args)
+    if args.nprocs > 1:
+        mpirun = _mpi_command(args.nprocs, "in.impact")[0]
+        if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
+            raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
+    out = Path(args.out or os.path.join("runs", _time.strftime("sweep-%Y%m%d-%H%M%S")))
+    _writable_folder(out, f"--out {out}")
+    merged = {k: v for k, v in overrides_of(args).items() if k not in ("seed", "packing_seed", "strength_seed")}
+    base_args = ["--np", str(args.nprocs), "--max-steps", str(args.max_steps)] + (["--force"] if args.force else [])
+    from .sweep import _set_args  # noqa: PLC0415
+
+    base_args += _set_args(merged)
+    manifest = json.loads(json.dumps({
+        "plan": {"vary": [[k, v] for k, v in vary], "strength_seeds": ss, "packing_seeds": ps,
+                 "base": {k: str(v) for k, v in merged.items()}},
+        "points": [{"name": p.name, "values": p.values, "strength_seed": p.strength_seed,
+                    "packing_seed": p.packing_seed} for p in points]}))
+    results = run_sweep(out, points, base_args, args.jobs, manifest)
+    made = comparison(out)
+    print(f"tbbm sweep: comparison {made['md']} and {made['csv']}")
+    failed = [n for n, rc in results if rc != 0]
+    if failed:
+        print(f"tbbm sweep: {len(failed)} runs failed: {', '.join(failed)}; start the sweep again to retry them",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _continue_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run_dir", help="a run folder of tbbm impact that was cut off (Ctrl-C, killed, out of time)")
+    p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (need not be the first run's)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-report", action="store_true", help="skip the report")
+    _rose_time(p)
+    p.epilog = ("Continues from the last restart file the run went past (restart.<step>.tbbm, every "
+                "restart_every s of simulated time, default 1e-3): the dumps are cut back to that step and "
+                "appended to, the log is appended to; status.json records continued_from. One impact only.")
+
+
+@subcommand("continue", "continue a cut-off run from its last restart file", _continue_args)
+def _continue(args: argparse.Namespace) -> int:
+    from .run import EXIT_INTERRUPTED, RunInterrupted, continue_impact  # noqa: PLC0415
+
+    if args.nprocs < 1:
+        raise UserError(f"--np must be >= 1, got {args.nprocs}")
+    folder = Path(args.run_dir)
+    if not folder.is_dir():
+        raise UserError(f"{folder}: no such folder")
+    try:
+        continue_impact(folder, nprocs=args.nprocs, progress=not args.no_progress, hard_exit=True)
+    except RunInterrupted as exc:
+        print(f"tbbm continue: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    except RuntimeError as exc:
+        print(f"tbbm continue: {exc}", file=sys.stderr)
+        return 1
+    print(f"tbbm continue: done; {folder}")
+    if not args.no_report:
+        from .report import write_report  # noqa: PLC0415
+
+        print(f"tbbm continue: report {write_report(folder, rose_time=args.rose_time)}")
     return 0
 
 
@@ -280,27 +463,38 @@ def _analyze(args: argparse.Namespace) -> int:
     import json  # noqa: PLC0415
 
     from .analysis import Run  # noqa: PLC0415
-    from .report import headline  # noqa: PLC0415
+    from .report import headline, numbers  # noqa: PLC0415
 
     run = Run.open(args.run_dir, partial=True)
     rows = headline(run)
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
-    (run.path / "analysis.json").write_text(json.dumps(dict(rows), indent=2))
+    out = dict(rows)
+    out["numbers"] = numbers(run)
+    (run.path / "analysis.json").write_text(json.dumps(out, indent=2))
     return 0
+
+
+def _rose_time(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rose-time", type=float, default=None, metavar="SECONDS",
+                   help="time after first contact of the force rose (Fig 19; the paper's is 0.26e-3): the nearest "
+                        "per-bond dump (their interval is bond_dump_every); default: every per-bond dump")
 
 
 def _report_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", help="a run folder from tbbm impact (an interrupted one: its finished part, marked "
                                    "partial)")
+    _rose_time(p)
 
 
 @subcommand("report", "write RUN_DIR/report/report.md with figures and the headline numbers", _report_args)
 def _report(args: argparse.Namespace) -> int:
     from .report import write_report  # noqa: PLC0415
 
-    print(f"tbbm report: {write_report(args.run_dir)}")
+    if args.rose_time is not None and not 0 <= args.rose_time < math.inf:
+        raise UserError(f"--rose-time must be finite and >= 0 s (after first contact), got {args.rose_time}")
+    print(f"tbbm report: {write_report(args.run_dir, rose_time=args.rose_time)}")
     return 0
 
 

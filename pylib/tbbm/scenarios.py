@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .packing import Packing, bond_pairs, check_seed
+from .packing import Packing, PackingParams, bond_pairs, check_seed
 
 
 @dataclass
@@ -67,7 +67,7 @@ class BondParams:
     sigma_s: float = 10e6
     cov: float = 0.1
     multiplier: float = 1.2
-    seed: int = 12345
+    seed: int = 12345    # the strength draw's seed (create_tbbm_bonds); `strength_seed` in overrides
 
     def __post_init__(self) -> None:
         for name in ("E", "lam", "sigma_c", "sigma_t", "sigma_s"):
@@ -86,6 +86,49 @@ class BondParams:
         return (f"bond_E {self.E:.17g} bond_nu {self.nu:.17g} lambda {self.lam:.17g} "
                 f"sigma_c {self.sigma_c:.17g} sigma_t {self.sigma_t:.17g} sigma_s {self.sigma_s:.17g} "
                 f"cov {self.cov:.17g}")
+
+
+@dataclass
+class PairOptions:
+    """The switches of ``pair_style tbbm`` (docs/pair_tbbm.md); the defaults are the style's, and
+    only the values that differ from them are written into the input."""
+
+    beam: str = "timoshenko"
+    bending: bool = True
+    twisting: bool = True
+    rolling: bool = True
+    contacts: bool = True
+    clamp: bool = False
+    shear_factor: float = 4.0 / 3.0
+    max_bonds: int = 16
+    max_contacts: int = 16
+    dt_check: str = "error"
+
+    def __post_init__(self) -> None:
+        if self.beam not in ("timoshenko", "euler"):
+            raise ValueError(f"PairOptions: beam must be timoshenko or euler, got {self.beam!r}")
+        if self.dt_check not in ("error", "warn", "no"):
+            raise ValueError(f"PairOptions: dt_check must be error, warn or no, got {self.dt_check!r}")
+        for name in ("bending", "twisting", "rolling", "contacts", "clamp"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"PairOptions: {name} must be yes or no (a bool), got {getattr(self, name)!r}")
+        if not 0 < self.shear_factor < math.inf:
+            raise ValueError(f"PairOptions: shear_factor must be finite and > 0, got {self.shear_factor}")
+        for name in ("max_bonds", "max_contacts"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 64:
+                raise ValueError(f"PairOptions: {name} must be an integer in [1, 64], got {v}")
+
+    def keywords(self) -> str:
+        """The ``pair_style tbbm`` keywords that differ from the defaults ("" for the defaults)."""
+        out = []
+        for f in dataclasses.fields(self):
+            v, d = getattr(self, f.name), f.default
+            if v == d:
+                continue
+            text = ("yes" if v else "no") if isinstance(v, bool) else f"{v:.17g}" if isinstance(v, float) else str(v)
+            out.append(f"{f.name} {text}")
+        return " ".join(out)
 
 
 # the settings every tbbm input needs
@@ -180,9 +223,14 @@ class ImpactScenario:
     dump_every: float = 0.1e-3      # simulated seconds between atom dumps
     bond_dump_every: float = 0.5e-3    # between per-bond dumps (force rose); rounded to atom dumps
     thermo_every: int = 200
+    restart_every: float = 1e-3     # simulated seconds between restart files (rounded to atom dumps; 0: none)
     impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
+    pair: PairOptions = field(default_factory=PairOptions)
+    packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
 
     def __post_init__(self) -> None:
+        if isinstance(self.thermo_every, bool) or not (isinstance(self.thermo_every, int) and self.thermo_every >= 1):
+            raise ValueError(f"ImpactScenario: thermo_every must be an integer >= 1 (steps), got {self.thermo_every}")
         if not (isinstance(self.impacts, int) and self.impacts >= 1):
             raise ValueError(f"ImpactScenario: impacts must be an integer >= 1, got {self.impacts}")
         if not 0 < self.velocity <= VELOCITY_MAX:
@@ -199,11 +247,38 @@ class ImpactScenario:
                              f"the run must hold a frame after first contact) and finite, got {self.duration:g}")
         if not 0 <= self.gap < math.inf:
             raise ValueError(f"ImpactScenario: gap must be finite and >= 0 m, got {self.gap}")
+        if not 0 <= self.restart_every < math.inf:
+            raise ValueError(f"ImpactScenario: restart_every must be finite and >= 0 s (0: no restart files), got "
+                             f"{self.restart_every}")
         if not 0 < self.dt_fraction <= 1:
             raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    def with_overrides(self, overrides, source="--set") -> "ImpactScenario":
+        """A copy with `overrides` ({key: value}, keys as `tbbm impact --set`: field names, flat
+        where unique, or dotted paths such as ``bonds.sigma_s``; values typed or strings) applied;
+        a ``UserError`` (one line) for an unknown key, a bad value or a value out of range."""
+        from .overrides import apply_overrides  # noqa: PLC0415
+
+        return apply_overrides(self, overrides, source)
+
+    @classmethod
+    def from_toml(cls, path, base: "ImpactScenario | None" = None) -> "ImpactScenario":
+        """The scenario of a TOML file (keys as `with_overrides`; tables for the sections, e.g.
+        ``[bonds] sigma_s = 20e6``) applied to `base` (default: the paper's case)."""
+        from .overrides import read_toml  # noqa: PLC0415
+
+        return (base or cls()).with_overrides(read_toml(path), source=str(path))
+
+    @property
+    def packing_seed(self) -> int:
+        return self.packing.seed
+
+    @property
+    def strength_seed(self) -> int:
+        return self.bonds.seed
 
     def timestep(self, packing: Packing) -> float:
         return self.dt_fraction * critical_step(packing, self.density, self.particle, self.bonds)
@@ -242,12 +317,18 @@ class ImpactScenario:
         x[:, 2] += self.gap - (x[:, 2] - packing.radii).min()
         return x
 
+    def restart_steps(self, dt: float) -> int:
+        """Steps between restart files: `restart_every` rounded to whole atom-dump intervals (0: none)."""
+        if self.restart_every <= 0:
+            return 0
+        k = self.dump_steps(dt)
+        return max(1, int(round(self.restart_every / (k * dt)))) * k
+
     def render(self, data_file: str, dt: float) -> str:
         """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
         with time step `dt` (normally `timestep(packing)`)."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
-        dump_steps = self.dump_steps(dt)
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
@@ -256,12 +337,46 @@ neighbor    0.2e-3 bin
 
 read_data   {data_file}
 
-pair_style  tbbm
+pair_style  tbbm{(" " + self.pair.keywords()) if self.pair.keywords() else ""}
 pair_coeff  * * {self.particle.keywords()} &
             {self.bonds.keywords()}
 create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
 
-fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
+{self._setup(dt)}
+velocity all set {vt:.17g} 0 {-vn:.17g}
+
+{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
+"""
+
+    def render_continue(self, restart_file: str, dt: float, step: int) -> str:
+        """The input that continues a run from `restart_file` (written at `step`): the same fixes,
+        computes, thermo and dumps (appended, from the next snapshot after `step`), up to the
+        run's last step; only for one impact."""
+        if self.impacts != 1:
+            raise ValueError("ImpactScenario: only a run of one impact can be continued from a restart file "
+                             f"(this one has impacts = {self.impacts})")
+        return f"""# tbbm impact scenario, continued from {restart_file} (step {step})
+log         log.lammps append
+read_restart {restart_file}
+neighbor    0.2e-3 bin
+comm_modify vel yes
+
+{self._setup(dt, continue_after=step)}
+run {self.steps(dt)} upto
+write_tbbm_bonds final.bonds
+"""
+
+    def _setup(self, dt: float, continue_after: int | None = None) -> str:
+        """Fixes, computes, thermo, dumps, restart files and the stop file check: the same for a
+        new run and for a continuation (whose dumps append, from the first snapshot after
+        `continue_after`)."""
+        vn = self.velocity * math.cos(math.radians(self.angle))
+        dump_steps = self.dump_steps(dt)
+        t0 = self.gap / vn
+        bond_steps = dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))
+        more = "" if continue_after is None else f" append yes delay {continue_after + 1}"
+        restart = self.restart_steps(dt)
+        return f"""fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
 fix grav all gravity {self.gravity:.17g} vector 0 0 -1
 fix integ all nve/sphere
 
@@ -272,7 +387,6 @@ compute breaks all tbbm/breaks
 compute stress all stress/atom NULL virial
 variable t equal time-{t0:.17g}
 
-velocity all set {vt:.17g} 0 {-vn:.17g}
 timestep {dt:.17g}
 
 thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
@@ -283,18 +397,17 @@ dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omeg
      c_stress[1] c_stress[2] c_stress[3] c_stress[4] c_stress[5] c_stress[6]
 dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds &
      colname c_stress[1] sxx colname c_stress[2] syy colname c_stress[3] szz colname c_stress[4] sxy &
-     colname c_stress[5] sxz colname c_stress[6] syz
+     colname c_stress[5] sxz colname c_stress[6] syz{more}
 dump brk all local {dump_steps} breaks.dump c_breaks[*]
-dump_modify brk format float %.17g
+dump_modify brk format float %.17g{more}
 compute bl all tbbm/bond/local
-dump bnd all local {dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))} bonds.dump c_bl[*]
-dump_modify bnd format float %.10g
+dump bnd all local {bond_steps} bonds.dump c_bl[*]
+dump_modify bnd format float %.10g{more}
+{f"restart {restart} restart.*.tbbm" if restart else "# no restart files (restart_every 0)"}
 
 # a file {STOP_FILE} next to this input (tbbm makes it on Ctrl-C) ends the run cleanly
 variable tbbm_stop equal is_file({STOP_FILE})
 fix tbbm_stop all halt {STOP_CHECK_EVERY} v_tbbm_stop > 0.5 error soft message yes
-
-{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
 """
 
     def _runs(self, dt: float, vt: float, vn: float) -> str:
