@@ -112,3 +112,17 @@ def bond_rows(L) -> dict[tuple[int, int], np.ndarray]:
     L.command("run 0 post no")
     a = np.array(L.numpy.extract_compute("tbbm_rows", 2, 2), dtype=float).reshape(-1, 24)
     return {(int(r[0]), int(r[1])): r.copy() for r in a}
+
+
+def timoshenko_element(ka: float, kt: float, k4: float, k2: float, l0: float) -> np.ndarray:
+    """The 12x12 stiffness of one bond along x (tbbm-model.md section 3), dofs (u_a, theta_a,
+    u_b, theta_b), from the chord-form constants; k6 and k12 by the identities of section 1."""
+    k6 = (k4 + k2) / l0                 # k4 + k2 = k6 L0
+    k12 = 2.0 * k6 / l0                 # k12 L0 = 2 k6
+    Kaa = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, k6], [0, 0, k12, 0, -k6, 0],
+                    [0, 0, 0, kt, 0, 0], [0, 0, -k6, 0, k4, 0], [0, k6, 0, 0, 0, k4]])
+    Kab = np.array([[-ka, 0, 0, 0, 0, 0], [0, -k12, 0, 0, 0, k6], [0, 0, -k12, 0, -k6, 0],
+                    [0, 0, 0, -kt, 0, 0], [0, 0, k6, 0, k2, 0], [0, -k6, 0, 0, 0, k2]])
+    Kbb = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, -k6], [0, 0, k12, 0, k6, 0],
+                    [0, 0, 0, kt, 0, 0], [0, 0, k6, 0, k4, 0], [0, -k6, 0, 0, 0, k4]])
+    return np.block([[Kaa, Kab], [Kab.T, Kbb]])

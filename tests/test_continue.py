@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,11 +13,8 @@ from tbbm import packing as pk
 from tbbm.analysis import Run, dump_frames
 from tbbm.run import restart_files, run_impact
 from tbbm.scenarios import ImpactScenario
+from cli_runner import run_cli
 
-
-def run_cli(*args, cwd, timeout=120):
-    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def cut_off(src: Path, dst: Path, step: int) -> None:

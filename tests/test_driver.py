@@ -13,19 +13,11 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_runner import one_line_error, run_cli
 
 
-def run_cli(*args, cwd, timeout=300):
-    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
 
 
-def one_line_error(proc) -> str:
-    """The refusal of a user error: exit 2, one line on stderr, no traceback; returns the line."""
-    err = proc.stderr.strip()
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr and "\n" not in err, proc.stderr
-    return err
 
 
 # --------------------------------------------------------------------------------

@@ -25,7 +25,8 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import by_id as local_by_id, PAPER_COEFFS, SLOT, STEEL_WALL, beam_constants, bond_state, box, pair, spheres
+from scenes import (by_id as local_by_id, PAPER_COEFFS, SLOT, STEEL_WALL, beam_constants, bond_state, box, pair,
+                    spheres, timoshenko_element)
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
 RHO = 2650.0
@@ -95,16 +96,7 @@ BALL = fcc_ball(1.56e-3, 3.0 * 1.56e-3, 0.01e-3, 3)
 
 def timoshenko_pair_matrices() -> tuple[np.ndarray, np.ndarray]:
     """12x12 stiffness (tbbm-model.md section 3, bond along x) and mass matrix of the free pair."""
-    ka, kt, k4, k2 = BEAM["ka"], BEAM["kt"], BEAM["k4"], BEAM["k2"]
-    k6 = (k4 + k2) / L0                 # identity k4 + k2 = k6 L0
-    k12 = 2.0 * k6 / L0                 # identity k12 L0 = 2 k6
-    Kaa = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, k6], [0, 0, k12, 0, -k6, 0],
-                    [0, 0, 0, kt, 0, 0], [0, 0, -k6, 0, k4, 0], [0, k6, 0, 0, 0, k4]])
-    Kab = np.array([[-ka, 0, 0, 0, 0, 0], [0, -k12, 0, 0, 0, k6], [0, 0, -k12, 0, -k6, 0],
-                    [0, 0, 0, -kt, 0, 0], [0, 0, k6, 0, k2, 0], [0, -k6, 0, 0, 0, k2]])
-    Kbb = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, -k6], [0, 0, k12, 0, k6, 0],
-                    [0, 0, 0, kt, 0, 0], [0, 0, k6, 0, k4, 0], [0, -k6, 0, 0, 0, k4]])
-    K = np.block([[Kaa, Kab], [Kab.T, Kbb]])
+    K = timoshenko_element(BEAM["ka"], BEAM["kt"], BEAM["k4"], BEAM["k2"], L0)
     M = np.diag([MASS] * 3 + [INERTIA] * 3 + [MASS] * 3 + [INERTIA] * 3)
     return K, M
 

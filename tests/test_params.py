@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -14,18 +12,11 @@ from tbbm import packing as pk
 from tbbm.errors import UserError
 from tbbm.overrides import flat_values
 from tbbm.scenarios import ImpactScenario
+from cli_runner import one_line_error, run_cli
 
 
-def run_cli(*args, cwd, timeout=120):
-    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
 
 
-def one_line_error(proc) -> str:
-    err = proc.stderr.strip()
-    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
-    assert "Traceback" not in proc.stderr and "\n" not in err, proc.stderr
-    return err
 
 
 def test_flat_dotted_and_alias_keys():

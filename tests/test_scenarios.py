@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +11,7 @@ import pytest
 
 from tbbm import packing as pk
 from tbbm.scenarios import BondParams, ContactMaterial, ImpactScenario, critical_step
+from cli_runner import run_cli
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -61,10 +60,6 @@ def test_bad_material_and_bond_values():
         BondParams(lam=1.2)
     BondParams(cov=1.0, lam=1.0)    # the closed ends are accepted
 
-
-def run_cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
 
 
 @pytest.mark.parametrize("nprocs", [1, 2])

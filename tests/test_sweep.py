@@ -4,19 +4,14 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 # a tiny quick run: 120 spheres, one dump interval after contact (a few seconds each)
 TINY = ["--quick", "--set", "n_particles=120", "--set", "porosity=0.5", "--set", "duration=2e-5"]
 
-
-def run_cli(*args, cwd, timeout=300):
-    return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def test_sweep_runs_resumes_and_compares(tmp_path):

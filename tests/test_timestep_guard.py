@@ -32,7 +32,7 @@ import pytest
 import scenes
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import SLOT, PAPER_COEFFS
+from scenes import SLOT
 from test_hard_cases import BALL, STRONG
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -130,19 +130,12 @@ def assembled(L) -> tuple[np.ndarray, np.ndarray]:
         ia, ib = index[a], index[b]
         xh = (x[ib] - x[ia]) / np.linalg.norm(x[ib] - x[ia])
         ka, kt, k4, k2, l0 = (s[SLOT[k]] for k in ("KA", "KT", "K4", "K2", "L0"))
-        k6 = (k4 + k2) / l0
-        k12 = 2 * k6 / l0
-        Kaa = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, k6], [0, 0, k12, 0, -k6, 0],
-                        [0, 0, 0, kt, 0, 0], [0, 0, -k6, 0, k4, 0], [0, k6, 0, 0, 0, k4]])
-        Kab = np.array([[-ka, 0, 0, 0, 0, 0], [0, -k12, 0, 0, 0, k6], [0, 0, -k12, 0, -k6, 0],
-                        [0, 0, 0, -kt, 0, 0], [0, 0, k6, 0, k2, 0], [0, -k6, 0, 0, 0, k2]])
-        Kbb = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, -k6], [0, 0, k12, 0, k6, 0],
-                        [0, 0, 0, kt, 0, 0], [0, 0, k6, 0, k4, 0], [0, -k6, 0, 0, 0, k4]])
+        Kloc = scenes.timoshenko_element(ka, kt, k4, k2, l0)
         y = np.cross(xh, np.eye(3)[np.argmin(np.abs(xh))])      # any frame about the axis
         y /= np.linalg.norm(y)
         Rm = np.array([xh, y, np.cross(xh, y)])                   # local = Rm global
         T = np.kron(np.eye(4), Rm)
-        Ke = T.T @ np.block([[Kaa, Kab], [Kab.T, Kbb]]) @ T
+        Ke = T.T @ Kloc @ T
         dofs = np.r_[6 * ia:6 * ia + 6, 6 * ib:6 * ib + 6]
         K[np.ix_(dofs, dofs)] += Ke
     inertia = 0.4 * m * r * r
