@@ -309,6 +309,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repack", action="store_true", help="ignore the cached packing")
     ap.add_argument("--timeout", type=float, default=900, help="seconds per LAMMPS run (900)")
     ap.add_argument("--results", type=Path, help="also write the markdown table here")
+    ap.add_argument("--switches", action="store_true",
+                    help="also run tbbm (on the first rank count) with each pair_style switch: "
+                         "step cost and outcome against the default")
     ap.add_argument("--workdir", type=Path, default=HERE / "cache" / "runs",
                     help="where inputs, data files and logs go (bench/cache/runs)")
     args = ap.parse_args(argv)
@@ -369,7 +372,7 @@ def main(argv=None) -> int:
         E_W=e_w, NU_W=nu_w, E_REST_W=E_REST_W, XGT_W=math.sqrt(4 * gs_w / es_w),
         MU_S_W=MU_S_W, MU_R_W=MU_R, BOND_CREATE=bond_create, **kc,
     )
-    tbbm_values = dict(common, DATA=sphere_data.name)
+    tbbm_values = dict(common, DATA=sphere_data.name, PAIR_OPTIONS="")
     print(f"# BPM: {len(bpm_pairs)} bonds ({args.bpm_bonds}); bond_coeff means: "
           + ", ".join(f"{k} {v:.4g}" for k, v in kc.items()))
     print(f"# wall at z = {zwall * 1e3:.4f} mm (gap {GAP * 1e6:.0f} um), {args.steps} steps of "
@@ -435,12 +438,43 @@ def main(argv=None) -> int:
 
     # 3. table ------------------------------------------------------------------
     md = report(args, pk, nb, bpp, t_pack, cached, results, ranks)
+    if args.switches and any(e[0] == "tbbm" for e in engines):
+        md += "\n" + switches_table(args, work, tbbm_values, ranks[0])
     print()
     print(md)
     if args.results:
         args.results.parent.mkdir(parents=True, exist_ok=True)
         args.results.write_text(md + "\n")
     return 0
+
+
+SWITCHES = ("", "rolling no", "beam euler", "twisting no", "bending no", "contacts no")
+
+
+def switches_table(args, work: Path, values: dict, nr: int) -> str:
+    """What each pair_style switch saves in step cost and changes in the outcome (broken bonds
+    after the same steps), fastest of --repeat runs each."""
+    rows = []
+    for options in SWITCHES:
+        script = render(HERE / "templates" / "tbbm_impact.in", dict(values, PAIR_OPTIONS=options))
+        best = None
+        for rep in range(args.repeat):
+            name = f"tbbm.switch-{options.replace(' ', '-') or 'default'}.np{nr}.r{rep}"
+            info = parse_log(run_lammps(work, name, script, nr, args.timeout))
+            th = info["thermo"]
+            broken = int(round(th[0]["c_bonds[7]"])) - int(round(th[-1]["c_bonds[1]"]))
+            if best is None or info["loop_s"] < best[0]:
+                best = (info["loop_s"], broken, info["cpu_pct"])
+        rows.append((options or "(default)", *best))
+        print(f"# tbbm {options or '(default)'}: loop {best[0]:.3f} s, broken {best[1]}")
+    base_s, base_broken = rows[0][1], rows[0][2]
+    lines = [f"### pair_style tbbm switches ({nr} rank(s), {args.steps} steps)", "",
+             "| switch | loop (s) | step cost vs default | broken bonds | vs default | CPU use % |",
+             "|---|---:|---:|---:|---:|---:|"]
+    for name, loop_s, broken, cpu in rows:
+        lines.append(f"| {name} | {loop_s:.3f} | {loop_s / base_s:.3f} | {broken} | "
+                     f"{(broken - base_broken) / max(base_broken, 1):+.1%} | {cpu:.0f} |")
+    return "\n".join(lines) + "\n"
 
 
 def report(args, pk, nb, bpp, t_pack, cached, results, ranks) -> str:
