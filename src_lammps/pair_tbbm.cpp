@@ -952,19 +952,18 @@ void PairTBBM::compute_bonds(bool increment)
         double cr[3];
         cross3(s + slot::X, d, cr);
         const double L = norm3(d), sine = norm3(cr) / L, cosine = dot3(d, s + slot::X) / L;
-        if (std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || sine > 1e-12 || cosine < 0.0) {
+        const bool moved_here = std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || sine > 1e-12 || cosine < 0.0;
+        bool breaks_at_once = false;
+        if (moved_here) {
           moved[0] += 1.0;
           moved[1] = MAX(moved[1], std::fabs(L - s[slot::LPREV]) / s[slot::L0]);
           moved[2] = MAX(moved[2], std::atan2(sine, cosine));
-          if (beam_follow_chord(s, d)) {
-            double ma[3], mb[3];
-            beam_moments(s, beam_opt, ma, mb);
-            if (beam_failure(s, beam_stress(s, ma, mb, shear_fac)) != INTACT) moved[3] += 1.0;
-          } else
-            moved[3] += 1.0;
+          breaks_at_once = !beam_follow_chord(s, d);
         }
         double ma[3], mb[3];
         beam_moments(s, beam_opt, ma, mb);
+        if (moved_here && (breaks_at_once || beam_failure(s, beam_stress(s, ma, mb, shear_fac)) != INTACT))
+          moved[3] += 1.0;
         beam_particle_loads(s, ma, mb, fa, ta, tb);
       }
 
@@ -1004,6 +1003,19 @@ void PairTBBM::report_moved_bonds(const double *moved)
                    "or more, and break at the first step; were the atoms moved (set, displace_atoms) or a bond "
                    "file read onto other positions by mistake?",
                    (bigint) all_sums[1]);
+}
+
+/* ----------------------------------------------------------------------
+   true if local keeper a holds an intact bond with the atom of ID tb (such a
+   pair is a bond, not a contact)
+------------------------------------------------------------------------- */
+
+bool PairTBBM::intact_bond(int a, tagint tb) const
+{
+  const int *ib = atom->iarray[idx_ibond][a];
+  for (int k = 0; k < maxbond && ib[2 * k]; k++)
+    if (ib[2 * k] == tb) return ib[2 * k + 1] == INTACT;
+  return false;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1120,14 +1132,7 @@ void PairTBBM::compute_contacts(bool increment)
       if (rsq >= radsum * radsum) continue;
       // a = keeper (lower tag), b = partner; a ghost keeper's owner takes the pair
       const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-      if (a >= nlocal || tag[a] == tag[b]) continue;
-      bool bonded = false;
-      for (int k = 0; k < maxbond && ib[a][2 * k]; k++)
-        if (ib[a][2 * k] == tag[b] && ib[a][2 * k + 1] == INTACT) {
-          bonded = true;
-          break;
-        }
-      if (bonded) continue;
+      if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
       const double r = std::sqrt(rsq);
       if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
       double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};

@@ -141,6 +141,7 @@ class PairTBBM : public Pair {
   void check_timestep();
   void warn_translation_only_integrators();
   void check_atom_ids();
+  bool intact_bond(int a, tagint tb) const;
   void apply_rolling();
   void report_moved_bonds(const double *moved);
 

@@ -101,12 +101,9 @@ double PairTBBM::stability_omega2(int &iterations)
         const double radsum = radius[i] + radius[j];
         if (rsq >= radsum * radsum) continue;
         const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-        if (a >= nlocal || tag[a] == tag[b]) continue;
-        bool bonded = false;
-        for (int k = 0; k < maxbond && ib[a][2 * k]; k++)
-          if (ib[a][2 * k] == tag[b] && ib[a][2 * k + 1] == INTACT) bonded = true;
+        if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
         const double r = std::sqrt(rsq);
-        if (bonded || !(r > 0.0)) continue;
+        if (!(r > 0.0)) continue;
         const ContactLaw &l = law[type[a] * ntp + type[b]];
         const double Ra = radius[a], Rb = radius[b];
         const double root = std::sqrt(Ra * Rb / radsum * (radsum - r));

@@ -227,30 +227,34 @@ inline bool beam_follow_chord(double *s, const double *d)
   return true;
 }
 
-// End moments on the beam, frame components, from the stored rotations
-// (section 2b steps 3-5): g = K theta (chord-form blocks), the transposed inverse
-// left Jacobian of each end, and the axial mean removed so that the net torque
-// vanishes.
-inline void beam_moments(const double *s, const BeamOptions &opt, double *ma, double *mb)
+// Steps 3-5 of section 2b: g = K theta with the chord-form constants (kt, k4, k2; zero for a
+// switched-off load), the moments through the transposed inverse left Jacobian (fa, fb =
+// f(|theta|^2) of each end, by jacobian_f or its series), the axial mean removed so that the
+// net torque vanishes.  One code for the scalar and the batched step.
+inline void end_moments(const double *ta, const double *tb, double kt, double k4, double k2, double fa, double fb,
+                        double *ma, double *mb)
 {
-  const double *ta = s + slot::TA, *tb = s + slot::TB;
-  double ga[3] = {0.0, 0.0, 0.0}, gb[3] = {0.0, 0.0, 0.0};
-  if (opt.twisting) {
-    ga[0] = s[slot::KT] * (ta[0] - tb[0]);
-    gb[0] = -ga[0];
+  double ga[3], gb[3];
+  ga[0] = kt * (ta[0] - tb[0]);
+  gb[0] = -ga[0];
+#pragma GCC unroll 2
+  for (int c = 1; c < 3; c++) {
+    ga[c] = k4 * ta[c] + k2 * tb[c];
+    gb[c] = k2 * ta[c] + k4 * tb[c];
   }
-  if (opt.bending) {
-    const double k4 = s[slot::K4], k2 = s[slot::K2];
-    for (int c = 1; c < 3; c++) {
-      ga[c] = k4 * ta[c] + k2 * tb[c];
-      gb[c] = k2 * ta[c] + k4 * tb[c];
-    }
-  }
-  inv_left_jacobian_t(ta, jacobian_f(dot3(ta, ta)), ga, ma);
-  inv_left_jacobian_t(tb, jacobian_f(dot3(tb, tb)), gb, mb);
+  inv_left_jacobian_t(ta, fa, ga, ma);
+  inv_left_jacobian_t(tb, fb, gb, mb);
   const double mean = 0.5 * (ma[0] + mb[0]);
   ma[0] -= mean;
   mb[0] -= mean;
+}
+
+// End moments on the beam, frame components, from the stored rotations.
+inline void beam_moments(const double *s, const BeamOptions &opt, double *ma, double *mb)
+{
+  const double *ta = s + slot::TA, *tb = s + slot::TB;
+  end_moments(ta, tb, opt.twisting ? s[slot::KT] : 0.0, opt.bending ? s[slot::K4] : 0.0,
+              opt.bending ? s[slot::K2] : 0.0, jacobian_f(dot3(ta, ta)), jacobian_f(dot3(tb, tb)), ma, mb);
 }
 
 // Loads the bond applies to the particles, in global components (section 4, D3):

@@ -139,24 +139,10 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     }
     b.redo[l] |= outside;
 
-    // 2b.3-5: g = K theta, moments through the inverse left Jacobian, axial mean removed
-    {
-      const double kt = twist_on * b.base[b.off[l] + slot::KT];
-      const double k4 = bend_on * b.base[b.off[l] + slot::K4], k2b = bend_on * b.base[b.off[l] + slot::K2];
-      double g[2][3];
-      g[0][0] = kt * (th[0][0] - th[1][0]);
-      g[1][0] = -g[0][0];
-#pragma GCC unroll 2
-      for (int c = 1; c < 3; c++) {
-        g[0][c] = k4 * th[0][c] + k2b * th[1][c];
-        g[1][c] = k2b * th[0][c] + k4 * th[1][c];
-      }
-#pragma GCC unroll 2
-      for (int e = 0; e < 2; e++) inv_left_jacobian_t(th[e], jacobian_f_series(dot3(th[e], th[e])), g[e], m[e]);
-      const double mean = 0.5 * (m[0][0] + m[1][0]);
-      m[0][0] -= mean;
-      m[1][0] -= mean;
-    }
+    // 2b.3-5: the moments from the rotations
+    end_moments(th[0], th[1], twist_on * b.base[b.off[l] + slot::KT], bend_on * b.base[b.off[l] + slot::K4],
+                bend_on * b.base[b.off[l] + slot::K2], jacobian_f_series(dot3(th[0], th[0])),
+                jacobian_f_series(dot3(th[1], th[1])), m[0], m[1]);
     const double max_ = m[0][0], may = m[0][1], maz = m[0][2];
     const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
     const double n = b.base[b.off[l] + slot::KA] * (L - b.base[b.off[l] + slot::L0]);

@@ -4,6 +4,8 @@
 #ifndef TBBM_STRENGTH_H
 #define TBBM_STRENGTH_H
 
+#include "tbbm_hash.h"
+
 #include <cmath>
 #include <cstdint>
 
@@ -19,13 +21,7 @@ class PairRandom {
     state = next() ^ (tag_b * 0x8CB92BA72F3D8DD7ULL);
     next();
   }
-  std::uint64_t next()
-  {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-    return z ^ (z >> 31);
-  }
+  std::uint64_t next() { return mix64(state += 0x9E3779B97F4A7C15ULL); }
   // uniform in (0, 1)
   double uniform() { return ((next() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
   // standard normal (Box-Muller, one value per call)

@@ -11,6 +11,8 @@
 #ifndef TBBM_TIMESTEP_H
 #define TBBM_TIMESTEP_H
 
+#include "tbbm_hash.h"
+
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -98,10 +100,7 @@ inline void contact_stiffness_apply(const double *n, double Ra, double Rb, doubl
 // atom IDs only, so the estimate does not depend on the number of ranks.
 inline double hash_uniform(std::uint64_t id, std::uint64_t k)
 {
-  std::uint64_t z = id * 0x9E3779B97F4A7C15ULL + (k + 1) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  z ^= z >> 31;
+  const std::uint64_t z = mix64(id * 0x9E3779B97F4A7C15ULL + (k + 1) * 0xBF58476D1CE4E5B9ULL);
   return (double) (z >> 11) * (2.0 / 9007199254740992.0) - 1.0;
 }
 
