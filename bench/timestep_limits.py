@@ -36,16 +36,6 @@ STRONG = PAPER_COEFFS.replace("sigma_c 300e6 sigma_t 23e6 sigma_s 10e6", "sigma_
 R_PAIR = 0.75e-3
 
 
-def fcc_ball(spacing: float, radius: float, jitter: float, seed: int) -> np.ndarray:
-    a = spacing * math.sqrt(2.0)
-    n = int(math.ceil(radius / a)) + 1
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    grid = np.array([(i, j, k) for i in range(-n, n + 1) for j in range(-n, n + 1) for k in range(-n, n + 1)], float)
-    pts = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3)
-    pts = pts[np.linalg.norm(pts, axis=1) <= radius]
-    return pts + np.random.default_rng(seed).uniform(-jitter, jitter, pts.shape)
-
-
 def agglomerate_subset(n: int = 150):
     """The n spheres of the committed packing nearest its centroid (positions, radii)."""
     from tbbm import lammps_data
@@ -62,7 +52,7 @@ def build(L, scene: str, dt: float, options: str = "contacts no dt_check no") ->
         scenes.spheres(L, [(0.0, 0.0, 0.0), (2 * R_PAIR, 0.0, 0.0)], 2 * R_PAIR)
     elif scene == "fcc":
         scenes.box(L, -0.03, 0.03, boundary="f f f")
-        scenes.spheres(L, fcc_ball(1.56e-3, 3.0 * 1.56e-3, 0.01e-3, 3), 2 * R_PAIR)
+        scenes.spheres(L, scenes.fcc_ball(1.56e-3, 3.0 * 1.56e-3, 0.01e-3, 3), 2 * R_PAIR)
     elif scene == "agg":
         x, r = agglomerate_subset()
         scenes.box(L, -0.03, 0.03, boundary="f f f")

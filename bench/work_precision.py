@@ -39,6 +39,9 @@ import scipy.linalg
 
 import tbbm
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+import scenes  # noqa: E402  (the tests' scene builders)
+
 FRACTIONS = (0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 0.99)
 HEADER = """units si
 atom_style sphere
@@ -129,20 +132,11 @@ def chain_run(fraction: float, n: int = 10, R: float = 1e-3) -> tuple[float, flo
 
 # ------------------------------------------------------------------ bonded cluster
 
-def fcc_ball(spacing: float = 1.56e-3, radius: float = 3 * 1.56e-3) -> np.ndarray:
-    a = spacing * math.sqrt(2.0)
-    n = int(math.ceil(radius / a)) + 1
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    grid = np.array([(i, j, k) for i in range(-n, n + 1) for j in range(-n, n + 1) for k in range(-n, n + 1)], float)
-    pts = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3)
-    return pts[np.linalg.norm(pts, axis=1) <= radius]
-
-
 def cluster_run(fraction: float, sim_time: float | None, dt_ref: list) -> tuple[float, float, float]:
     L = new_lammps()
     try:
         L.commands_string(HEADER)
-        spheres(L, fcc_ball(), 1.5e-3)
+        spheres(L, scenes.fcc_ball(1.56e-3, 3 * 1.56e-3, 0.0, 0), 1.5e-3)
         L.command("pair_style tbbm contacts no dt_check no")
         L.command(f"pair_coeff * * {COEFFS}")
         L.command("create_tbbm_bonds all multiplier 1.2")

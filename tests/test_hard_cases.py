@@ -26,7 +26,7 @@ import pytest
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
 from scenes import (by_id as local_by_id, PAPER_COEFFS, SLOT, STEEL_WALL, beam_constants, bond_state, box, pair,
-                    spheres, timoshenko_element)
+                    fcc_ball, spheres, timoshenko_element)
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
 RHO = 2650.0
@@ -78,16 +78,6 @@ def angular_momentum(L) -> np.ndarray:
 
 def momentum(L) -> np.ndarray:
     return (local_by_id(L, "rmass")[:, None] * local_by_id(L, "v")).sum(0)
-
-
-def fcc_ball(spacing: float, radius: float, jitter: float, seed: int) -> np.ndarray:
-    a = spacing * math.sqrt(2.0)
-    n = int(math.ceil(radius / a)) + 1
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    grid = np.array([(i, j, k) for i in range(-n, n + 1) for j in range(-n, n + 1) for k in range(-n, n + 1)], float)
-    pts = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3)
-    pts = pts[np.linalg.norm(pts, axis=1) <= radius]
-    return pts + np.random.default_rng(seed).uniform(-jitter, jitter, pts.shape)
 
 
 # 177 monodisperse spheres, 0.06 mm gaps (no overlap at creation), 804 bonds
