@@ -498,6 +498,30 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _validate_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true",
+                   help="every part small (300 spheres, short runs, 2 seeds): minutes; report in runs/validate-quick")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder of validation.md, validation.json and validation/*.png (default: docs/ of the "
+                        "checkout; with --quick runs/validate-quick)")
+    p.add_argument("--work", type=Path, default=None,
+                   help="folder of the runs, reused when started again (default runs/validate[-quick]/work)")
+    p.add_argument("--jobs", type=int, default=None, help="runs at once, one rank each (default: the core count)")
+    p.add_argument("--only", action="append", default=[], metavar="PART",
+                   help="run only this part (repeatable): calibration, paper, studies, speed, hard")
+
+
+@subcommand("validate", "regenerate the validation report: the paper's claims, studies, speed and hard cases",
+            _validate_args)
+def _validate(args: argparse.Namespace) -> int:
+    from .validate import validate  # noqa: PLC0415
+
+    if args.jobs is not None and args.jobs < 1:
+        raise UserError(f"--jobs must be >= 1, got {args.jobs}")
+    validate(quick=args.quick, out=args.out, work=args.work, jobs=args.jobs, only=args.only)
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one line, like every other user error."""
 

@@ -186,6 +186,8 @@ def critical_step(packing: Packing, density: float, particle: ContactMaterial, b
 
 #: impact speeds above this are refused (see ImpactScenario)
 VELOCITY_MAX = 100.0
+#: the largest dt_fraction (of the eqs 18-21 step) accepted, with pair.dt_check warn or no (stability studies)
+DT_FRACTION_MAX = 10.0
 #: the run stops at the next multiple of this many steps once STOP_FILE exists
 STOP_CHECK_EVERY = 10
 #: made next to the input to end a run cleanly (tbbm.run makes it on Ctrl-C)
@@ -212,6 +214,7 @@ class ImpactScenario:
 
     velocity: float = 4.0
     angle: float = 0.0
+    spin: float = 0.0               # rad/s about the y axis through the centre of mass, before impact
     duration: float = 4e-3
     gap: float = 10e-6
     density: float = 2650.0
@@ -250,8 +253,14 @@ class ImpactScenario:
         if not 0 <= self.restart_every < math.inf:
             raise ValueError(f"ImpactScenario: restart_every must be finite and >= 0 s (0: no restart files), got "
                              f"{self.restart_every}")
-        if not 0 < self.dt_fraction <= 1:
-            raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}")
+        limit = 1.0 if self.pair.dt_check == "error" else DT_FRACTION_MAX
+        if not 0 < self.dt_fraction <= limit:
+            raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}"
+                             + (f" (up to {DT_FRACTION_MAX:g} with pair.dt_check=warn or no: above the critical "
+                                "step pair_style tbbm stops the run unless told to warn)"
+                                if self.dt_fraction > 1 and limit == 1 else ""))
+        if not abs(self.spin) < math.inf:
+            raise ValueError(f"ImpactScenario: spin must be finite (rad/s), got {self.spin}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -343,9 +352,23 @@ pair_coeff  * * {self.particle.keywords()} &
 create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
 
 {self._setup(dt)}
-velocity all set {vt:.17g} 0 {-vn:.17g}
-
+{self._launch(vt, vn)}
 {self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
+"""
+
+    def _launch(self, vt: float, vn: float) -> str:
+        """The initial velocities: the impact velocity, plus with `spin` a rigid rotation about the
+        y axis through the centre of mass (v += w x (r - r_cm), omega = w)."""
+        if self.spin == 0:
+            return f"velocity all set {vt:.17g} 0 {-vn:.17g}\n"
+        w = f"{self.spin:.17g}"
+        return f"""# spin {w} rad/s about y through the centre of mass
+variable tbbm_xc equal xcm(all,x)
+variable tbbm_zc equal xcm(all,z)
+variable tbbm_vx atom {vt:.17g}+{w}*(z-v_tbbm_zc)
+variable tbbm_vz atom {-vn:.17g}-{w}*(x-v_tbbm_xc)
+velocity all set v_tbbm_vx 0 v_tbbm_vz
+set group all omega 0 {w} 0
 """
 
     def render_continue(self, restart_file: str, dt: float, step: int) -> str:

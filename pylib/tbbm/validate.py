@@ -1,0 +1,1004 @@
+"""``tbbm validate``: the paper's claims, its Appendix studies, speed against error, the pair
+style's switches, LAMMPS' BPM peer and the hard cases, measured and written as one report.
+
+``tbbm validate`` (from the repository root) regenerates ``docs/validation.md`` and its figures
+in ``docs/validation/``; ``--out DIR`` writes them elsewhere; ``--quick`` runs every part small
+(a 300-sphere agglomerate, short runs, two seeds) in a few minutes, into ``runs/validate-quick``
+unless ``--out`` says otherwise, and is what the tests run.  The runs go to ``--work``
+(default ``runs/validate[-quick]/work``); starting again reuses the finished ones, so a
+validation that was cut off resumes.  ``validation.json`` beside the report holds every number.
+
+Each claim gets the measured number and a verdict computed from it by a stated criterion:
+"reproduced", "not reproduced", or "within the seed spread" where the difference the paper
+reports is smaller than what the strength draw and the packing change on their own.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import claims
+from .errors import UserError
+
+PAPER_SEED = 12345
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How large each part is.  FULL is the paper's agglomerate; QUICK runs every part in minutes."""
+
+    name: str
+    packing: Dict[str, str]            # --set overrides of the agglomerate ({}: the paper's)
+    paper_duration: float              # simulated time after first contact of the paper's run (s)
+    paper_ranks: int
+    study_duration: float              # of the studies, work-precision, switches and BPM runs (s)
+    strength_seeds: int
+    packing_seeds: int
+    wp_reference: float                # dt fraction of the work-precision reference run
+    wp_fractions: Tuple[float, ...]
+    switches: Tuple[Tuple[str, Dict[str, str]], ...]
+    velocities: Tuple[float, ...]
+    hard_duration: float
+    spin: float                        # rad/s of the spinning hard case
+    ranks: Tuple[int, ...]
+    probe_duration: float              # fine sampling of the first part of the paper's run (s)
+    probe_every: float                 # per-bond samples of the probe (s)
+    chain_cluster: bool                # run bench/work_precision.py's chain and cluster measures
+
+
+SWITCHES = (("rolling no", {"rolling": "no"}), ("beam euler", {"beam": "euler"}),
+            ("twisting no", {"twisting": "no"}), ("bending no", {"bending": "no"}),
+            ("contacts no", {"contacts": "no"}))
+
+FULL = Plan("full", {}, 4e-3, 2, 1.5e-3, 5, 2, 0.01, (0.03, 0.06, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0), SWITCHES,
+            (1.0, 4.0, 10.0, 20.0, 50.0), 0.5e-3, 1000.0, (1, 2, 4), 0.8e-3, 10e-6, True)
+QUICK = Plan("quick", {"n_particles": "300", "porosity": "0.46"}, 0.4e-3, 1, 0.25e-3, 2, 1, 0.05, (0.1, 0.3),
+             SWITCHES[:1], (1.0, 20.0), 0.1e-3, 1000.0, (1, 2), 0.2e-3, 20e-6, False)
+
+#: the Appendix studies: (key, values, the paper's value)
+STUDIES = (("dt_fraction", ("0.2", "0.1", "0.06"), "0.1"),
+           ("sigma_s", ("10e6", "20e6", "30e6"), "10e6"),
+           ("cov", ("0", "0.1", "0.5"), "0.1"))
+
+
+@dataclass
+class Claim:
+    figure: str
+    claim: str
+    measured: str
+    verdict: str
+    criterion: str
+
+
+@dataclass
+class Context:
+    plan: Plan
+    work: Path
+    out: Path
+    jobs: int
+    repo: Optional[Path]
+    numbers: dict = field(default_factory=dict)
+    claims: List[Claim] = field(default_factory=list)
+    sections: List[str] = field(default_factory=list)
+
+    @property
+    def figdir(self) -> Path:
+        return self.out / "validation"
+
+    def say(self, text: str) -> None:
+        print(f"tbbm validate: {text}", flush=True)
+
+    def claim(self, figure: str, text: str, measured: str, ok: Optional[bool], criterion: str,
+              neutral: str = "within the seed spread") -> None:
+        verdict = neutral if ok is None else "reproduced" if ok else "not reproduced"
+        self.claims.append(Claim(figure, text, measured, verdict, criterion))
+
+
+# --------------------------------------------------------------------------------------
+# runs
+# --------------------------------------------------------------------------------------
+@dataclass
+class Spec:
+    """One tbbm impact run of the validation."""
+
+    name: str
+    values: Dict[str, str]
+    strength_seed: int = PAPER_SEED
+    packing_seed: int = PAPER_SEED
+    ranks: int = 1
+
+
+def _base_values(ctx: Context, duration: float) -> Dict[str, str]:
+    return {**ctx.plan.packing, "duration": repr(duration)}
+
+
+def run_specs(ctx: Context, specs: Sequence[Spec], jobs: Optional[int] = None) -> Dict[str, Path]:
+    """Run (or reuse) each spec as ``tbbm impact`` + ``tbbm analyze`` in work/runs/NAME, `jobs` at
+    once; returns {name: folder} of those that finished (failures are reported and left out)."""
+    from .sweep import Point, run_point, status_of  # noqa: PLC0415
+
+    (ctx.work / "runs").mkdir(parents=True, exist_ok=True)
+    (ctx.work / "logs").mkdir(exist_ok=True)
+    todo = [s for s in specs if status_of(ctx.work / "runs" / s.name) != "analysed"]
+    if todo:
+        ctx.say(f"{len(todo)} runs to do ({len(specs) - len(todo)} reused), {jobs or ctx.jobs} at once")
+
+    def one(s: Spec) -> Tuple[str, int]:
+        args = ["--np", str(s.ranks), "--max-steps", "20000000", "--force"]
+        t = time.time()
+        name, rc = run_point(ctx.work, Point(s.name, s.values, s.strength_seed, s.packing_seed), args)
+        ctx.say(f"  {name}: " + ("done" if rc == 0 else f"FAILED (exit {rc}, {ctx.work / 'logs' / name}.log)")
+                + f" ({time.time() - t:.0f} s)")
+        return name, rc
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs or ctx.jobs)) as pool:
+        list(pool.map(one, todo))
+    return {s.name: ctx.work / "runs" / s.name for s in specs
+            if status_of(ctx.work / "runs" / s.name) == "analysed"}
+
+
+def outcome(folder: Path) -> dict:
+    """analysis.json's numbers of a run, with its LAMMPS loop cost and time step."""
+    nums = dict(json.loads((folder / "analysis.json").read_text())["numbers"])
+    nums.update(loop_cost(folder / "log.lammps"))
+    params = json.loads((folder / "params.json").read_text())
+    nums["timestep"] = params["timestep"]
+    nums["steps"] = params["steps"]
+    return nums
+
+
+def loop_cost(log: Path) -> dict:
+    """Loop seconds, ranks and steps summed over a LAMMPS log's runs, and core-seconds per step."""
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps", log.read_text())
+    if not loops:
+        return {"loop_s": float("nan"), "core_s_per_step": float("nan")}
+    secs = sum(float(a) for a, _, _ in loops)
+    steps = sum(int(c) for _, _, c in loops)
+    ranks = int(loops[-1][1])
+    return {"loop_s": secs, "ranks": ranks, "loop_steps": steps, "core_s_per_step": secs * ranks / max(steps, 1)}
+
+
+def stability_ratio(log: Path) -> float:
+    """The stability limit over the eqs 18-21 critical step, from the pair style's setup line."""
+    m = re.search(r"critical ([0-9.eE+-]+) s \(eqs 18-21\); stability limit ([0-9.eE+-]+) s", log.read_text())
+    return float(m.group(2)) / float(m.group(1)) if m else float("nan")
+
+
+def paired(a: Dict[Tuple[int, int], float], b: Dict[Tuple[int, int], float]) -> Tuple[float, float, int]:
+    """Mean and standard error of a - b over the seeds both have (the same strength draw and
+    packing in both: the difference the parameter makes, with the seed noise paired out)."""
+    keys = sorted(set(a) & set(b))
+    d = np.array([a[k] - b[k] for k in keys])
+    if len(d) == 0:
+        return float("nan"), float("nan"), 0
+    se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else float("inf")
+    return float(d.mean()), se, len(d)
+
+
+def _plt():
+    from .report import _plt as plt  # noqa: PLC0415
+
+    return plt()
+
+
+def _fig(ctx: Context, name: str) -> Tuple[Path, str]:
+    ctx.figdir.mkdir(parents=True, exist_ok=True)
+    path = ctx.figdir / f"{name}.png"
+    return path, f"![{name}](validation/{name}.png)"
+
+
+# --------------------------------------------------------------------------------------
+# 1. calibration (Figs 5, 6)
+# --------------------------------------------------------------------------------------
+def _lammps_in(text: str, folder: Path) -> Path:
+    """Run an input in-process in `folder`; returns its log."""
+    import tbbm  # noqa: PLC0415
+
+    folder.mkdir(parents=True, exist_ok=True)
+    old = os.getcwd()
+    os.chdir(folder)
+    try:
+        lmp = tbbm.new_lammps(["-log", "log.lammps", "-screen", "none"])
+        try:
+            lmp.commands_string(text)
+        finally:
+            lmp.close()
+    finally:
+        os.chdir(old)
+    return folder / "log.lammps"
+
+
+def calibration(ctx: Context) -> None:
+    from .analysis import breaks, thermo  # noqa: PLC0415
+    from .scenarios import PullOff, TensileTest  # noqa: PLC0415
+
+    ctx.say("calibration: tensile test (Fig 5) and pull-off (Fig 6)")
+    tt = TensileTest()
+    th = thermo(_lammps_in(tt.render(), ctx.work / "tensile"))
+    strain, stress = th["v_strain"][1:], th["v_stress"][1:]
+    slope = float(np.polyfit(strain, stress, 1)[0])
+    po = PullOff()
+    folder = ctx.work / "pulloff"
+    thp = thermo(_lammps_in(po.render(), folder))
+    b = breaks(folder / "breaks.dump")
+    area = math.pi * (po.bond.lam * po.radius) ** 2
+    strength = float(b.sigma_t[0]) if len(b) else float("nan")
+    ctx.numbers["calibration"] = {"slope_Pa": slope, "pull_off_stress_Pa": strength,
+                                  "pull_off_force_N": strength * area, "modes": b.mode.tolist()}
+    ctx.claim("Fig 5", "binder tensile test: stress-strain slope 3 GPa (L = 12.5 mm, R_B = 0.67 mm, 0.03 m/s)",
+              f"{slope / 1e9:.6f} GPa", abs(slope / 3e9 - 1) < 1e-6, "within 1e-6 of 3 GPa")
+    ctx.claim("Fig 6", "doublet pull-off breaks in tension at 23 MPa (CoV 0)",
+              f"{strength / 1e6:.4f} MPa, F = {strength * area:.4f} N, mode {[int(m) for m in b.mode]}",
+              len(b) == 1 and b.mode[0] == 1 and abs(strength / 23e6 - 1) < 1e-3,
+              "one break, in tension, within 0.1 % of 23 MPa (the step's overshoot)")
+    path, md = _fig(ctx, "calibration")
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
+    ax[0].plot(strain * 100, stress / 1e6, label="tbbm")
+    ax[0].plot(strain * 100, 3e9 * strain / 1e6, "k--", lw=0.8, label="E = 3 GPa")
+    ax[0].set(xlabel="strain (%)", ylabel="stress (MPa)", title="tensile test (Fig 5)")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(thp["v_disp"] * 1e6, thp["v_force"], marker=".")
+    ax[1].axhline(23e6 * area, color="k", ls="--", lw=0.8, label="23 MPa x A_B")
+    ax[1].set(xlabel="separation (um)", ylabel="force (N)", title="doublet pull-off (Fig 6)")
+    ax[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    ctx.sections.append(f"""## 1. Calibration (Figs 5-6)
+
+The tensile test of the binder (`tbbm.scenarios.TensileTest`: a 12.5 mm bond of radius 0.67 mm,
+pulled at 0.03 m/s) gives a slope of **{slope / 1e9:.6f} GPa**; the doublet pull-off
+(`PullOff`: two touching 1.5 mm spheres, R_B = 0.45 R, CoV 0) breaks in tension at
+**{strength / 1e6:.4f} MPa** ({strength * area:.4f} N). Both ends move with `fix move`, so
+the result does not depend on the loading rate (the paper's 0.25 mm/min would take 10^8 steps).
+
+{md}
+""")
+
+
+# --------------------------------------------------------------------------------------
+# 2. the paper's run and its claims (Figs 9-20)
+# --------------------------------------------------------------------------------------
+def _probe(ctx: Context, name: str, extra: Dict[str, str]) -> Path:
+    """The first `probe_duration` of the paper's run with thermo every 10 steps (and the centre
+    of mass height) and, unless `extra` changes the physics, per-bond samples every
+    `probe_every` of the stresses and strengths; returns the folder."""
+    from .overrides import apply_overrides  # noqa: PLC0415
+    from .packing import pack  # noqa: PLC0415
+    from .run import _mpi_command, prepare  # noqa: PLC0415
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    folder = ctx.work / name
+    if (folder / "done").exists():
+        return folder
+    shutil.rmtree(folder, ignore_errors=True)
+    sc = apply_overrides(ImpactScenario(), {**_base_values(ctx, ctx.plan.probe_duration), **extra})
+    infile, dt, steps = prepare(sc, pack(sc.packing), folder)
+    every = max(1, int(round(ctx.plan.probe_every / dt)))
+    text = infile.read_text()
+    text = re.sub(r"^thermo \d+$", "thermo 10", text, flags=re.M)
+    text = text.replace("thermo_style custom step v_t", "variable zc equal xcm(all,z)\nthermo_style custom step v_t v_zc")
+    probe = ("compute probe all tbbm/bond/local\n"
+             f"dump probe all local {every} probe.dump c_probe[1] c_probe[2] c_probe[8] c_probe[9] c_probe[11] "
+             "c_probe[12] c_probe[14]\ndump_modify probe format float %.8g\n") if not extra else ""
+    text = re.sub(r"^run (\d+)$", lambda m: probe + f"run {m.group(1)}", text, count=1, flags=re.M)
+    infile.write_text(text)
+    ranks = ctx.plan.paper_ranks
+    rc = subprocess.run(_mpi_command(ranks, infile.name), cwd=folder, stdout=subprocess.DEVNULL,
+                        stderr=subprocess.STDOUT).returncode
+    if rc != 0:
+        raise UserError(f"tbbm validate: the probe run {folder} failed (exit {rc}); see its log.lammps")
+    (folder / "done").write_text("")
+    return folder
+
+
+def paper(ctx: Context) -> Optional[Path]:
+    from .analysis import Run, read_local_dump, thermo  # noqa: PLC0415
+    from .report import fields_figure, force_rose_figure  # noqa: PLC0415
+
+    plan = ctx.plan
+    ctx.say("the paper's case (Figs 9-20)")
+    values = {**_base_values(ctx, plan.paper_duration), "dump_every": "5e-05", "bond_dump_every": "0.00025"}
+    runs = run_specs(ctx, [Spec("paper", values, ranks=plan.paper_ranks)])
+    if "paper" not in runs:
+        ctx.sections.append("## 2. The paper's case\n\nThe run failed; see the logs in the work folder.\n")
+        return None
+    run = Run.open(runs["paper"])
+    th = run.thermo()
+    t = th["Step"] * run.dt - run.t0
+    nums = {"outcome": outcome(runs["paper"])}
+    timing = claims.damage_timing(run)
+    loc = claims.localisation(run)
+    modes = claims.failure_modes(run)
+    b_t = run.breaks().time - run.t0
+    timing["by_study_duration"] = float((b_t <= plan.study_duration).mean()) if len(b_t) else float("nan")
+    nums.update(timing=timing, localisation=loc, modes=modes)
+
+    probe = _probe(ctx, "probe", {})
+    soft = _probe(ctx, "probe-soft-wall", {"wall.G": "8.1e9"})
+    pth = thermo(probe / "log.lammps")
+    pt = pth["Step"] * run.dt - run.t0
+    energy = claims.energy_history(t, th["KinEng"], th["c_rot"])
+    energy_fine = claims.energy_history(pt, pth["KinEng"], pth["c_rot"], window=15)
+    broken = pth["c_bonds[2]"] + pth["c_bonds[3]"] + pth["c_bonds[4]"]
+    rate = claims.damage_rate_vs_displacement(pt, broken, pth["v_zc"], modes["created"], window=21)
+    nums.update(energy=energy, energy_fine=energy_fine,
+                damage_rate={k: v for k, v in rate.items() if not isinstance(v, np.ndarray)})
+
+    # Fig 18: the 80 % count, sampled as the reports do, finely, and under other readings
+    coarse = claims.peaks(t, th["c_bonds[5]"])
+    fine = claims.peaks(pt, pth["c_bonds[5]"], window=15)
+    sth = thermo(soft / "log.lammps")
+    soft_pk = claims.peaks(sth["Step"] * run.dt - run.t0, sth["c_bonds[5]"], window=15)
+    samples = [(s * run.dt - run.t0, a) for s, a in read_local_dump(probe / "probe.dump")]
+    readings = claims.near_strength_counts(samples, 0.8, mean_strength=23e6)
+    read_pk = {k: claims.peaks(readings["t"], readings[k]) for k in ("own", "mean", "ever")}
+    sub = {}
+    for every in (50e-6, 100e-6):     # what a coarser sampling (e.g. the paper's plot) would show
+        step = max(1, int(round(every / (10 * run.dt))))
+        sub[f"{every * 1e6:.0f}us"] = claims.peaks(pt[::step], pth["c_bonds[5]"][::step])
+    nums["near80"] = {"thermo": coarse, "fine": fine, "soft_wall": soft_pk, "readings": read_pk,
+                      "subsampled": sub}
+    rose = claims.rose_at(run, 0.26e-3)
+    field_at = claims.stress_field_at(run, 0.26e-3)
+    nums.update(rose=rose, stress_field=field_at)
+    ctx.numbers["paper"] = nums
+
+    # claims
+    n_all = timing["breaks"]
+    ctx.claim("Figs 9, 13a", "damage fast at first, then saturating",
+              f"median break at {timing['t_median'] * 1e3:.3f} ms; {timing['by_0.25ms']:.1%} of the breaks by "
+              f"0.25 ms, {timing['by_1ms']:.1%} by 1 ms, {timing['second_half']:.2%} in the second half of "
+              f"{timing['end'] * 1e3:.2f} ms", timing["t_median"] < 0.1 * timing["end"]
+              and timing["second_half"] < 0.05, "median break in the first 10 % of the run, < 5 % of breaks "
+              "in its second half")
+    ctx.claim("Figs 9-11", "damage localized near the impact zone, no diametral fracture plane",
+              f"{loc['broken_lower_half']:.1%} of broken bonds in the lower half, {loc['broken_upper_quarter']:.1%} "
+              f"in the top quarter; largest fragment {loc['largest_fraction']:.3f} of the mass",
+              loc["broken_lower_half"] > 0.9 and loc["largest_fraction"] > 0.5,
+              "> 90 % of broken bonds in the lower half and the largest fragment > half the mass")
+    reach = [r * 1e3 for r in loc["slice_reach"]]
+    cone = len(reach) == 4 and all(np.isfinite(reach)) and reach[0] > reach[-1] and \
+        sum(b < a for a, b in zip(reach, reach[1:])) >= 2
+    ctx.claim("Fig 12", "a cone-shaped fracture zone standing on the plane",
+              f"zone (damage >= 0.1, initial coordinates) height {loc['zone_height'] * 1e3:.2f} mm, base radius "
+              f"{loc['zone_base_radius'] * 1e3:.2f} mm, half-angle {loc['zone_half_angle']:.1f} deg; reach by "
+              f"height quarter {', '.join(f'{r:.2f}' for r in reach)} mm", cone,
+              "the horizontal reach of the damaged particles shrinks from the bottom quarter to the top one")
+    ctx.claim("Fig 13b", "kinetic energy drops sharply early",
+              f"{energy['ke_lost_by_0.5ms']:.1%} of the translational kinetic energy gone by 0.5 ms",
+              energy["ke_lost_by_0.5ms"] > 0.5, "more than half gone by 0.5 ms")
+    dip = energy_fine["rot_dip_depth"]
+    ctx.claim("Fig 13c", "rotational kinetic energy rises, dips for a short period, then rises to its peak",
+              f"peak {energy['rot_peak'] * 1e3:.3f} mJ at {energy['rot_peak_t'] * 1e3:.3f} ms "
+              f"({energy['rot_peak_over_ke0']:.2%} of the initial kinetic energy); before it the deepest dip is "
+              f"{dip:.1%} at {energy_fine['rot_dip_t'] * 1e3:.3f} ms (from a maximum at "
+              f"{energy_fine['rot_before_dip_t'] * 1e3:.3f} ms, sampled every 10 steps)",
+              dip > 0.05 and energy_fine["rot_dip_t"] < energy["rot_peak_t"],
+              "a dip of more than 5 % below an earlier maximum before the peak")
+    ctx.claim("Fig 14", "the damage rate first grows with the displacement (contact area), then falls",
+              f"rate peaks at {rate['peak_rate']:.4g} /s at {rate['peak_displacement'] * 1e3:.3f} mm "
+              f"({rate['peak_t'] * 1e3:.3f} ms); {rate['rate_at_first']:.3g} /s at contact, "
+              f"{rate['rate_at_end']:.3g} /s at {plan.probe_duration * 1e3:.1f} ms",
+              rate["peak_t"] > 0.01e-3 and rate["rate_at_end"] < 0.2 * rate["peak_rate"],
+              "the peak after the first 10 us, the rate at the end of the probe below 20 % of the peak")
+    ctx.claim("Fig 17", "tension dominant, few shear, no compression failures",
+              f"tension {modes['tension']}, shear {modes['shear']}, compression {modes['compression']}, "
+              f"flip {modes['flip']} of {modes['created']} bonds",
+              modes["tension"] > 0.8 * max(n_all, 1) and modes["compression"] == 0,
+              "> 80 % tension and no compression")
+    ctx.claim("Fig 18", "bonds above 80 % of the tensile strength peak around 0.26 ms",
+              f"thermo (every {int(run.params['scenario']['thermo_every'])} steps): {coarse['peak']:.0f} at "
+              f"{coarse['peak_t'] * 1e3:.3f} ms; every 10 steps, smoothed: early peak {fine['early_peak']:.1f} at "
+              f"{fine['early_peak_t'] * 1e3:.3f} ms, late {fine['late_peak']:.1f} at {fine['late_peak_t'] * 1e3:.3f} ms",
+              abs(fine["peak_t"] - 0.26e-3) < 0.05e-3, "the highest peak within 0.05 ms of 0.26 ms (see 2.1)")
+    ctx.claim("Fig 19", "compressive bond forces largest on vertical bonds, smallest on horizontal ones; "
+              "tensile largest on horizontal bonds; shear weaker than tension",
+              f"at {rose['time'] * 1e3:.3f} ms: compression max at {rose['compression_max_at']:.0f} deg, min at "
+              f"{rose['compression_min_at']:.0f} deg; tension max at {rose['tension_max_at']:.0f} deg; "
+              f"mean shear / mean tension {rose['shear_over_tension']:.2f}",
+              rose["compression_max_at"] >= 60 and rose["compression_min_at"] <= 30 and rose["tension_max_at"] <= 30
+              and rose["shear_over_tension"] < 1, "sectors of 10 deg: compression max >= 60, min <= 30, tension max "
+              "<= 30 deg, shear/tension < 1")
+    ctx.claim("Fig 20", "compression centred in the fracture zone, tension in an arch around its boundary",
+              f"at {field_at['time'] * 1e3:.3f} ms: most compressive {field_at['min_stress'] / 1e6:.1f} MPa at height "
+              f"{field_at['min_at_height'] * 1e3:.2f} mm, most tensile {field_at['max_stress'] / 1e6:.1f} MPa at "
+              f"height {field_at['max_at_height'] * 1e3:.2f} mm, radius {field_at['max_at_radius'] * 1e3:.2f} mm "
+              f"(zone height {field_at['zone_height'] * 1e3:.2f} mm)",
+              field_at["min_stress"] < 0 < field_at["max_stress"]
+              and field_at["min_at_height"] < field_at["zone_height"] < 2.5 * field_at["max_at_height"] + 1
+              and field_at["max_at_height"] > field_at["min_at_height"],
+              "the most compressive point inside the zone's height, the most tensile one above it")
+
+    # figures
+    path, md_series = _fig(ctx, "paper_series")
+    plt = _plt()
+    fig, ax = plt.subplots(2, 3, figsize=(13, 7))
+    tm = t * 1e3
+    cr = modes["created"]
+    ax[0, 0].plot(tm, (th["c_bonds[2]"] + th["c_bonds[3]"] + th["c_bonds[4]"]) / cr, label="broken / created")
+    td, dmg = run.damage()
+    ax[0, 0].plot(td * 1e3, dmg, "o-", ms=3, label="mean particle damage")
+    ax[0, 0].set(xlabel="t (ms)", ylabel="damage", title="damage (Figs 13a, 21)")
+    ax[0, 0].legend(fontsize=8)
+    ax[0, 1].plot(tm, th["KinEng"] * 1e3, label="translational")
+    a2 = ax[0, 1].twinx()
+    a2.plot(tm, th["c_rot"] * 1e3, color="tab:orange", label="rotational")
+    a2.plot(pt * 1e3, claims.smooth(pth["c_rot"], 15) * 1e3, color="tab:red", lw=0.8, label="rotational, fine")
+    ax[0, 1].set(xlabel="t (ms)", ylabel="translational KE (mJ)", title="kinetic energy (Fig 13b-c)")
+    a2.set_ylabel("rotational KE (mJ)")
+    a2.legend(fontsize=7, loc="center right")
+    ax[0, 2].plot(rate["displacement"] * 1e3, rate["rate"])
+    ax[0, 2].set(xlabel="displacement of the centre of mass (mm)", ylabel="bond damage rate (1/s)",
+                 title="damage rate (Fig 14)")
+    for k, lab in ((2, "tension"), (3, "shear"), (4, "compression")):
+        ax[1, 0].plot(tm, th[f"c_bonds[{k}]"], label=lab)
+    ax[1, 0].set(xlabel="t (ms)", ylabel="broken bonds", title="failures by mode (Fig 17)")
+    ax[1, 0].legend(fontsize=8)
+    ax[1, 1].plot(pt * 1e3, pth["c_bonds[5]"], color="0.7", lw=0.5, label="every 10 steps")
+    ax[1, 1].plot(pt * 1e3, claims.smooth(pth["c_bonds[5]"], 15), label="smoothed (150 steps)")
+    ax[1, 1].plot(tm, th["c_bonds[5]"], "k.", ms=3, label="report thermo")
+    ax[1, 1].plot(sth["Step"] * run.dt * 1e3 - run.t0 * 1e3, claims.smooth(sth["c_bonds[5]"], 15),
+                  label="wall G / 10, smoothed")
+    ax[1, 1].axvline(0.26, color="k", ls=":", lw=0.8)
+    ax[1, 1].set(xlim=(0, plan.probe_duration * 1e3), xlabel="t (ms)", ylabel="bonds >= 80 % of sigma_T,b",
+                 title="Fig 18a, own strength")
+    ax[1, 1].legend(fontsize=7)
+    for k, lab in (("own", "now, own strength"), ("mean", "now, 80 % of 23 MPa"), ("ever", "ever, still intact")):
+        ax[1, 2].plot(readings["t"] * 1e3, readings[k], label=lab)
+    ax[1, 2].axvline(0.26, color="k", ls=":", lw=0.8)
+    ax[1, 2].set(xlabel="t (ms)", ylabel="bonds", title=f"Fig 18a, three readings (sampled every "
+                 f"{plan.probe_every * 1e6:.0f} us)")
+    ax[1, 2].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    p_rose, md_rose = _fig(ctx, "force_rose")
+    force_rose_figure(run, p_rose, rose_time=0.26e-3)
+    p_fields, md_fields = _fig(ctx, "fields")
+    fields_figure(run, p_fields, t_stress=0.26e-3)
+
+    o = nums["outcome"]
+    ctx.sections.append(f"""## 2. The paper's case (Figs 9-20)
+
+`tbbm impact` with the paper's parameters (Tables 3-5), packing and strength seed {PAPER_SEED},
+{plan.paper_duration * 1e3:g} ms after first contact on {plan.paper_ranks} rank(s): {int(o['bonds_created'])} bonds,
+{int(o['broken_bonds'])} broken (bond damage {o['bond_damage']:.4f}, mean particle damage {o['particle_damage']:.4f}),
+{int(o['fragments'])} fragments, largest {o['largest_fraction']:.3f} of the mass, t10 {o['t10']:.4f}.
+LAMMPS loop {o['loop_s']:.1f} s for {int(o['loop_steps'])} steps.
+
+{md_series}
+
+{md_rose} {md_fields}
+
+### 2.1 Why the 80 % count peaks earlier than the paper's 0.26 ms
+
+The report's count (`compute tbbm/bonds` value 5: intact bonds with sigma_T >= 0.8 sigma_T,b,
+their own strength) peaks at {coarse['peak_t'] * 1e3:.3f} ms in the thermo output (every
+{int(run.params['scenario']['thermo_every'])} steps). Measured in the first {plan.probe_duration * 1e3:g} ms of the same run:
+
+| reading | early peak (< 0.15 ms) | late peak (>= 0.15 ms) |
+|---|---|---|
+| own strength, every 10 steps, smoothed over 150 | {fine['early_peak']:.1f} at {fine['early_peak_t'] * 1e3:.3f} ms | {fine['late_peak']:.1f} at {fine['late_peak_t'] * 1e3:.3f} ms |
+""" + "".join(f"| own strength, sampled every {k} | {v['early_peak']:.0f} at {v['early_peak_t'] * 1e3:.3f} ms | "
+              f"{v['late_peak']:.0f} at {v['late_peak_t'] * 1e3:.3f} ms |\n" for k, v in sub.items())
+        + f"""| 80 % of the nominal 23 MPa, not the bond's own strength | {read_pk['mean']['early_peak']:.0f} at {read_pk['mean']['early_peak_t'] * 1e3:.3f} ms | {read_pk['mean']['late_peak']:.0f} at {read_pk['mean']['late_peak_t'] * 1e3:.3f} ms |
+| ever reached 80 % of its own strength and still intact | {read_pk['ever']['early_peak']:.0f} at {read_pk['ever']['early_peak_t'] * 1e3:.3f} ms | {read_pk['ever']['late_peak']:.0f} at {read_pk['ever']['late_peak_t'] * 1e3:.3f} ms |
+| own strength, wall 10x softer (G = 8.1 GPa), smoothed | {soft_pk['early_peak']:.1f} at {soft_pk['early_peak_t'] * 1e3:.3f} ms | {soft_pk['late_peak']:.1f} at {soft_pk['late_peak_t'] * 1e3:.3f} ms |
+
+The packing's part is in section 3: the time of the peak over {plan.strength_seeds} strength seeds
+x {plan.packing_seeds} packings.
+""")
+    return runs["paper"]
+
+
+# --------------------------------------------------------------------------------------
+# 3. the Appendix studies (Figs 21, 23, 25)
+# --------------------------------------------------------------------------------------
+def _seeds(plan: Plan) -> List[Tuple[int, int]]:
+    return [(PAPER_SEED + s, PAPER_SEED + p) for p in range(plan.packing_seeds) for s in range(plan.strength_seeds)]
+
+
+def _study_name(key: str, value: Optional[str], ss: int, ps: int) -> str:
+    return f"{'base' if value is None else f'{key}={value}'}_ss{ss}_ps{ps}"
+
+
+def study_specs(ctx: Context) -> Dict[Tuple[str, str], List[Spec]]:
+    """{(key, value): specs over the seeds}; the paper's value of each key is the shared base."""
+    out = {}
+    base = _base_values(ctx, ctx.plan.study_duration)
+    for key, values, default in STUDIES:
+        for v in values:
+            shared = v == default
+            out[(key, v)] = [Spec(_study_name(key, None if shared else v, ss, ps),
+                                  dict(base) if shared else {**base, key: v}, ss, ps) for ss, ps in _seeds(ctx.plan)]
+    return out
+
+
+def studies(ctx: Context) -> dict:
+    from .analysis import Run  # noqa: PLC0415
+
+    ctx.say("the Appendix studies (Figs 21, 23, 25)")
+    specs = study_specs(ctx)
+    unique = {s.name: s for group in specs.values() for s in group}
+    done = run_specs(ctx, list(unique.values()))
+    res: Dict[Tuple[str, str], Dict[Tuple[int, int], dict]] = {}
+    for kv, group in specs.items():
+        res[kv] = {}
+        for s in group:
+            if s.name in done:
+                o = outcome(done[s.name])
+                h = claims.broken_bond_heights(Run.open(done[s.name]))
+                o["broken_above_half"] = float((h > 0.5).mean()) if len(h) else 0.0
+                o["broken_mean_height"] = float(h.mean()) if len(h) else float("nan")
+                res[kv][(s.strength_seed, s.packing_seed)] = o
+    measures = ("particle_damage", "bond_damage", "broken_shear", "broken_above_half", "peak_near_tensile_t_ms")
+    table = ["| study | value | runs | mean particle damage | bond damage | shear failures | broken bonds above "
+             "mid-height | 80 % peak time (ms) |", "|---|---|---:|---|---|---|---|---|"]
+    summary = {}
+    for (key, v), per in res.items():
+        row = {}
+        for m in measures:
+            a = np.array([o[m] for o in per.values()], dtype=float)
+            row[m] = (float(a.mean()) if len(a) else float("nan"), float(a.std(ddof=1)) if len(a) > 1 else 0.0)
+        summary[f"{key}={v}"] = {"runs": len(per), **{m: list(row[m]) for m in measures}}
+        table.append(f"| {key} | {v} | {len(per)} | " + " | ".join(f"{row[m][0]:.4g} ± {row[m][1]:.2g}"
+                                                                  for m in measures) + " |")
+    spread = summary.get("dt_fraction=0.1", {}).get("particle_damage", [float("nan")] * 2)
+    ctx.numbers["studies"] = {"summary": summary, "seed_spread": spread}
+
+    def val(key, v, m="particle_damage"):
+        return {k: o[m] for k, o in res[(key, v)].items()}
+
+    def diff_text(a, b, key, m="particle_damage"):
+        d, se, n = paired(val(key, a, m), val(key, b, m))
+        ref = np.mean(list(val(key, b, m).values())) if val(key, b, m) else float("nan")
+        return d, se, n, f"{key} {a} - {b}: {d:+.4g} ± {se:.2g} ({d / ref:+.1%}, paired over {n} seeds)"
+
+    crit = "a paired difference beyond 2 standard errors, with the paper's sign"
+    d1, se1, _, t1 = diff_text("0.2", "0.06", "dt_fraction")
+    d2, se2, _, t2 = diff_text("0.1", "0.06", "dt_fraction")
+    ctx.claim("Fig 21", "20 % of the critical step slightly over-predicts damage against 6 %", t1,
+              True if d1 > 2 * se1 else (None if abs(d1) <= 2 * se1 else False), crit)
+    ctx.claim("Fig 21", "10 % of the critical step is enough (agrees with 6 %)", t2,
+              abs(d2) <= 2 * se2 or abs(d2) < 0.01 * spread[0], "|difference| within 2 standard errors or 1 %")
+    d3, se3, _, t3 = diff_text("30e6", "10e6", "sigma_s")
+    ctx.claim("Fig 23", "damage decreases slightly as the shear strength goes 10 -> 30 MPa", t3,
+              True if d3 < -2 * se3 else (None if abs(d3) <= 2 * se3 else False), crit)
+    d4, se4, _, t4 = diff_text("0.1", "0", "cov")
+    ctx.claim("Fig 25", "damage increases slightly as the CoV goes 0 -> 0.1", t4,
+              True if d4 > 2 * se4 else (None if abs(d4) <= 2 * se4 else False), crit)
+    d5, se5, _, t5 = diff_text("0.5", "0", "cov")
+    base0 = np.mean(list(val("cov", "0").values())) if val("cov", "0") else float("nan")
+    ctx.claim("Fig 25", "damage increases strongly as the CoV goes 0 -> 0.5", t5,
+              d5 > 2 * se5 and d5 > 0.2 * base0, crit + " and > 20 %")
+    d6, se6, _, t6 = diff_text("0.5", "0", "cov", "broken_above_half")
+    ctx.claim("Fig 26", "with CoV 0.5 damage also appears far from the bottom", t6.replace("cov", "broken above "
+              "mid-height, cov"), d6 > 2 * se6, "more broken bonds above mid-height (paired, 2 standard errors)")
+    peaks = [o["peak_near_tensile_t_ms"] for o in res[("cov", "0.1")].values()]
+
+    path, md = _fig(ctx, "appendix")
+    plt = _plt()
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    for a, (key, values, _) in zip(ax, STUDIES):
+        for j, v in enumerate(values):
+            ys = [o["particle_damage"] for o in res[(key, v)].values()]
+            a.plot([j] * len(ys), ys, "o", color="0.6", ms=4)
+            if ys:
+                a.errorbar([j], [np.mean(ys)], yerr=[np.std(ys, ddof=1) if len(ys) > 1 else 0], fmt="s",
+                           color="tab:red", capsize=4)
+        a.set_xticks(range(len(values)), values)
+        a.set(xlabel=key, ylabel="mean particle damage at the end", xlim=(-0.5, len(values) - 0.5))
+    ax[0].set_title("Fig 21: time step (fraction of critical)")
+    ax[1].set_title("Fig 23: shear strength (Pa)")
+    ax[2].set_title("Fig 25: CoV of the strengths")
+    fig.suptitle("grey: each seed; red: mean and standard deviation", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    ctx.sections.append(f"""## 3. The Appendix studies (Figs 21, 23, 25)
+
+Each value over {ctx.plan.strength_seeds} strength seeds x {ctx.plan.packing_seeds} packings (seeds
+{PAPER_SEED} and up), {ctx.plan.study_duration * 1e3:g} ms after first contact (in the paper's case
+{ctx.numbers.get('paper', {}).get('timing', {}).get('by_study_duration', float('nan')):.1%} of all breaks of
+{ctx.plan.paper_duration * 1e3:g} ms happen by then), one rank per run. Mean ± standard deviation over the seeds:
+
+{chr(10).join(table)}
+
+Differences are paired: the same strength seed and packing with each value, so the seed noise
+largely cancels. The seed spread of the paper's settings (standard deviation of the mean
+particle damage) is {spread[1]:.3g} on {spread[0]:.4g} ({spread[1] / spread[0] if spread[0] else float('nan'):.1%}).
+The 80 % count peaks at {min(peaks) if peaks else float('nan'):.3f}-{max(peaks) if peaks else float('nan'):.3f} ms
+over these {len(peaks)} runs of the paper's settings (thermo sampling).
+
+{md}
+""")
+    return res
+
+
+# --------------------------------------------------------------------------------------
+# 4. speed against error
+# --------------------------------------------------------------------------------------
+def _bench_module(ctx: Context, name: str):
+    if ctx.repo is None or not (ctx.repo / "bench" / f"{name}.py").exists():
+        return None
+    import importlib.util  # noqa: PLC0415
+
+    spec = importlib.util.spec_from_file_location(f"tbbm_bench_{name}", ctx.repo / "bench" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod       # dataclasses look their module up there
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def work_precision(ctx: Context, base_runs: dict) -> None:
+    plan = ctx.plan
+    ctx.say("work-precision")
+    base = _base_values(ctx, plan.study_duration)
+    fr = [plan.wp_reference] + [f for f in plan.wp_fractions if f != 0.1]
+    specs = [Spec(f"wp_dt={f:g}", {**base, "dt_fraction": repr(f), **({"dt_check": "warn"} if f > 1 else {})})
+             for f in fr]
+    done = run_specs(ctx, specs)
+    ref = done.get(specs[0].name)
+    rows = []
+    spread = ctx.numbers.get("studies", {}).get("seed_spread", [float("nan")] * 2)
+    base_run = base_runs.get(("cov", "0.1"), {}).get((PAPER_SEED, PAPER_SEED))
+    if ref is None:
+        ctx.sections.append("## 4. Speed against error\n\nThe reference run failed.\n")
+        return
+    r0 = outcome(ref)
+    ratio = stability_ratio(ref / "log.lammps")
+    for f in sorted(plan.wp_fractions):
+        o = base_run if f == 0.1 and base_run else (outcome(done[f"wp_dt={f:g}"]) if f"wp_dt={f:g}" in done else None)
+        if o is None:
+            rows.append((f, float("nan"), float("nan"), float("nan"), float("nan"), "failed"))
+            continue
+        ok = math.isfinite(o["ke_end_mJ"]) and o["ke_end_mJ"] < 10 * r0["ke_end_mJ"] + 1
+        rows.append((f, o["particle_damage"] - r0["particle_damage"], o["broken_tension"] - r0["broken_tension"],
+                     o["broken_shear"] - r0["broken_shear"], o["loop_s"] * o.get("ranks", 1),
+                     "stable" if ok else "unstable (kinetic energy grows)"))
+    ctx.numbers["work_precision_impact"] = {"reference": {"fraction": plan.wp_reference, **r0}, "rows": rows,
+                                            "stability_over_critical": ratio}
+    chain, cluster = [], []
+    wp = _bench_module(ctx, "work_precision") if plan.chain_cluster else None
+    if wp is not None:
+        dt_ref: list = []
+        for f in wp.FRACTIONS:
+            chain.append((f, *wp.chain_run(f)))
+            cluster.append((f, *wp.cluster_run(f, None, dt_ref)))
+    ctx.numbers["work_precision_chain"] = chain
+    ctx.numbers["work_precision_cluster"] = cluster
+    good = [r for r in rows if r[5] == "stable" and math.isfinite(r[1])]
+    within = [r[0] for r in good if abs(r[1]) <= spread[1]]
+    ctx.claim("Appendix", "the paper's 10 % of the critical step is accurate enough for the outcome",
+              f"|mean particle damage - reference at {plan.wp_reference:g}|: "
+              + ", ".join(f"{r[0]:g}: {abs(r[1]):.2g}" for r in good) + f"; seed spread {spread[1]:.2g}",
+              0.1 in within, "the error at 0.1 below the seed spread (standard deviation over seeds)")
+    path, md = _fig(ctx, "work_precision")
+    plt = _plt()
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    for a, data, title in ((ax[0], chain, "(a) chain: first frequency"), (ax[1], cluster, "(b) cluster: energy drift")):
+        pts = [(w, e, f) for f, dt, e, w in data if math.isfinite(e)]
+        if pts:
+            a.loglog([p[0] for p in pts], [max(p[1], 1e-16) for p in pts], "o-")
+            for w, e, f in pts:
+                a.annotate(f"{f:g}", (w, max(e, 1e-16)), fontsize=7)
+        a.set(xlabel="wall (s)", ylabel="relative error", title=title)
+    pts = [(r[4], abs(r[1]), r[0], r[5]) for r in rows if math.isfinite(r[1])]
+    for w, e, f, st in pts:
+        ax[2].loglog([w], [max(e, 1e-6)], "o" if st == "stable" else "x", color="tab:blue" if st == "stable" else "r")
+        ax[2].annotate(f"{f:g}", (w, max(e, 1e-6)), fontsize=7)
+    if math.isfinite(spread[1]):
+        ax[2].axhline(spread[1], color="k", ls="--", lw=0.8, label="seed spread (1 sd)")
+        ax[2].legend(fontsize=7)
+    ax[2].set(xlabel="core-seconds (LAMMPS loop)", ylabel="|damage - reference|",
+              title=f"(c) impact vs {plan.wp_reference:g} of critical")
+    fig.suptitle("work-precision: labels are fractions (of the stability limit for a-b, of the eqs 18-21 step for c)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+    def small(data, what):
+        return "\n".join([f"| fraction | dt (s) | {what} | wall (s) |", "|---:|---:|---:|---:|"]
+                         + [f"| {f:g} | {dt:.4g} | {'unstable' if not math.isfinite(e) else f'{e:.3g}'} | {w:.2f} |"
+                            for f, dt, e, w in data])
+
+    impact_rows = "\n".join(f"| {r[0]:g} | {r[1]:+.4g} | {r[2]:+.0f} | {r[3]:+.0f} | {r[4]:.1f} | {r[5]} |"
+                            for r in rows)
+    ctx.sections.append(f"""## 4. Speed against error
+
+(c) The paper's impact ({plan.study_duration * 1e3:g} ms, seeds {PAPER_SEED}) at fractions of the eqs 18-21
+step against the same impact at {plan.wp_reference:g} of it (mean particle damage {r0['particle_damage']:.4f},
+{int(r0['broken_tension'])} tension / {int(r0['broken_shear'])} shear failures, {r0['loop_s'] * r0.get('ranks', 1):.0f}
+core-s). The setup's stability limit (2/omega_max of bonds and contacts) is {ratio:.3f} of that step, so
+fractions above 1 run with `dt_check warn`; contacts that form during the impact are stiffer than
+any at setup. Yardstick: the seed spread {spread[1]:.3g} (section 3).
+
+| fraction | damage - reference | tension failures - ref | shear failures - ref | core-s | state |
+|---:|---:|---:|---:|---:|---|
+{impact_rows}
+
+(a) simply supported chain (first frequency against the discrete eigenvalue) and (b) undamped
+bonded FCC ball (energy drift), fractions of the stability limit (`bench/work_precision.py`):
+
+{small(chain, 'relative error') if chain else '(not run: --quick, or no bench/ checkout)'}
+
+{small(cluster, 'drift / E0') if cluster else ''}
+
+{md}
+""")
+
+
+def switches(ctx: Context, base_runs: dict) -> None:
+    plan = ctx.plan
+    ctx.say("pair style switches")
+    base = _base_values(ctx, plan.study_duration)
+    seeds = [(PAPER_SEED + s, PAPER_SEED) for s in range(plan.strength_seeds)]
+    specs = {label: [Spec(f"switch={label.replace(' ', '-')}_ss{ss}", {**base, **ov}, ss, ps) for ss, ps in seeds]
+             for label, ov in plan.switches}
+    done = run_specs(ctx, [s for group in specs.values() for s in group])
+    ref = {k: o for k, o in base_runs.get(("cov", "0.1"), {}).items() if k in seeds}
+    ref_cost = np.mean([o["core_s_per_step"] for o in ref.values()]) if ref else float("nan")
+    spread = ctx.numbers.get("studies", {}).get("seed_spread", [float("nan")] * 2)
+    rows, nums = [], {}
+    for label, group in specs.items():
+        outs = {(s.strength_seed, s.packing_seed): outcome(done[s.name]) for s in group if s.name in done}
+        d, se, n = paired({k: o["particle_damage"] for k, o in outs.items()},
+                          {k: o["particle_damage"] for k, o in ref.items()})
+        cost = np.mean([o["core_s_per_step"] for o in outs.values()]) if outs else float("nan")
+        safe = bool(math.isfinite(se) and abs(d) + 2 * se <= 0.5 * spread[1])
+        nums[label] = {"speedup": ref_cost / cost, "damage_diff": d, "se": se, "runs": n, "safe": safe}
+        rows.append(f"| {label} | {ref_cost / cost:.2f}x | {d:+.4g} ± {se:.2g} | {d / spread[0]:+.1%} | "
+                    f"{'safe' if safe else 'changes the outcome'} |")
+    ctx.numbers["switches"] = nums
+    ctx.sections.append(f"""## 5. Only what the scene needs: the pair style's switches
+
+Each switch against the default on the same {plan.strength_seeds} strength seeds (packing {PAPER_SEED}),
+{plan.study_duration * 1e3:g} ms, one rank per run ({ctx.jobs} runs at once). Speed-up: LAMMPS loop
+core-seconds per step of the default over the switch's. Safe: the paired change of the mean
+particle damage plus 2 standard errors stays below half the seed spread ({spread[1]:.3g}): the
+switch moves the outcome less than a new strength draw does.
+
+| switch | speed-up | damage change (paired) | relative | for this scene |
+|---|---:|---:|---:|---|
+{chr(10).join(rows)}
+""")
+
+
+def bpm(ctx: Context, base_runs: dict) -> None:
+    plan = ctx.plan
+    mod = _bench_module(ctx, "bench_impact")
+    if mod is None:
+        ctx.sections.append("## 6. LAMMPS' BPM peer\n\nNot run: needs the repository's bench/ (run from a checkout).\n")
+        return
+    ctx.say("LAMMPS' BPM peer")
+    o = base_runs.get(("cov", "0.1"), {}).get((PAPER_SEED, PAPER_SEED))
+    if o is None:
+        return
+    steps = int(o["steps"])
+    folder = ctx.work / "bpm"
+    n = plan.packing.get("n_particles", "4104")
+    por = plan.packing.get("porosity", "0.43")
+    if not (folder / "done").exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / "bench.txt", "w") as fh:
+            old = sys.stdout
+            sys.stdout = fh
+            try:
+                mod.main(["--steps", str(steps), "--ranks", "1", "--n", n, "--porosity", por, "--workdir", str(folder),
+                          "--timeout", "3600"])
+            finally:
+                sys.stdout = old
+        (folder / "done").write_text("")
+    res = {}
+    for engine, intact_col, made_col in (("bpm", "v_intact", None), ("tbbm", "c_bonds[1]", "c_bonds[7]")):
+        log = folder / f"log.{engine}.np1"
+        if not log.exists():
+            continue
+        info = mod.parse_log(log.read_text())
+        th = info["thermo"]
+        n0 = th[0][made_col] if made_col else th[0][intact_col]
+        res[engine] = {"bonds": n0, "broken": n0 - th[-1][intact_col], "loop_s": info["loop_s"],
+                       "steps": info["steps"]}
+    ctx.numbers["bpm"] = res
+    if "bpm" not in res or "tbbm" not in res:
+        ctx.sections.append("## 6. LAMMPS' BPM peer\n\nA run failed; see " + str(folder / "bench.txt") + "\n")
+        return
+    b, t = res["bpm"], res["tbbm"]
+    ctx.sections.append(f"""## 6. LAMMPS' BPM peer
+
+`bench/bench_impact.py` on the same packing, {steps} steps of 7.72e-8 s (the study runs' duration),
+1 rank, both engines in one invocation; BPM's parameters mapped as `shared/docs/bpm-peer.md` says
+(bond constants the means over the bonds; force/torque failure thresholds, not the stress
+criteria; no strength scatter).
+
+| engine | bonds | broken | broken / bonds | loop (s) |
+|---|---:|---:|---:|---:|
+| BPM (`bpm/rotational`, `granular`) | {b['bonds']:.0f} | {b['broken']:.0f} | {b['broken'] / b['bonds']:.4f} | {b['loop_s']:.1f} |
+| tbbm | {t['bonds']:.0f} | {t['broken']:.0f} | {t['broken'] / t['bonds']:.4f} | {t['loop_s']:.1f} |
+
+tbbm is {b['loop_s'] / t['loop_s']:.2f}x faster per step on this case. The bond damage of the tbbm
+run here differs from section 3's because the bench's input has no dumps and another thermo
+interval, not other physics (the same seeds give the same breaks: compare section 3's
+`bond_damage` of seed {PAPER_SEED}, {o['bond_damage']:.4f}).
+""")
+
+
+# --------------------------------------------------------------------------------------
+# 7. hard cases
+# --------------------------------------------------------------------------------------
+def hard_cases(ctx: Context) -> None:
+    from .analysis import Run  # noqa: PLC0415
+
+    plan = ctx.plan
+    ctx.say("hard cases")
+    base = _base_values(ctx, plan.hard_duration)
+    specs = [Spec(f"hard_v={v:g}", {**base, "velocity": repr(v)}) for v in plan.velocities]
+    specs.append(Spec(f"hard_spin={plan.spin:g}", {**base, "spin": repr(plan.spin)}))
+    done = run_specs(ctx, specs)
+    ratio = stability_ratio(done[specs[0].name] / "log.lammps") if specs[0].name in done else float("nan")
+    more = []
+    if math.isfinite(ratio):
+        for share in (0.5, 0.9):
+            f = share * ratio
+            more.append(Spec(f"hard_dt={share:g}limit", {**base, "dt_fraction": f"{f:.6g}", "dt_check": "warn"}))
+    more.append(Spec("hard_sizes=1to5", {**base, "d_min": "0.5e-3", "d_max": "2.5e-3", "d_sd": "0.5e-3"}))
+    done.update(run_specs(ctx, more))
+    ranks = [Spec(f"hard_ranks={r}", dict(base), ranks=r) for r in plan.ranks]
+    done.update(run_specs(ctx, ranks, jobs=1))
+    rows, nums = [], {}
+    for s in specs + more + ranks:
+        if s.name not in done:
+            why = _failure(ctx.work / "logs" / f"{s.name}.log")
+            rows.append(f"| {s.name[5:]} | FAILS: {why} | | | | | | | |")
+            nums[s.name] = {"survived": False}
+            continue
+        run = Run.open(done[s.name])
+        o = outcome(done[s.name])
+        th = run.thermo()
+        e0 = th["KinEng"][0] + th["c_rot"][0]
+        e_max = float(np.max(th["KinEng"] + th["c_rot"]))
+        n_atoms = re.findall(r"with (\d+) atoms", (done[s.name] / "log.lammps").read_text())
+        lost = len(set(n_atoms)) > 1
+        finite = all(np.isfinite(v).all() for v in th.values())
+        grows = e_max > 1.05 * e0 + 1e-12
+        ok = finite and not lost and not grows
+        vz = float(run.series()["vz"][-1])
+        nums[s.name] = {"survived": ok, **o, "energy_max_over_start": e_max / e0 if e0 else float("nan"),
+                        "vz_end": vz}
+        rows.append(f"| {s.name[5:]} | {'survives' if ok else 'FAILS'} | {'yes' if finite else 'NaN'} | "
+                    f"{'lost' if lost else 'kept'} | {e_max / e0:.3f} | {o['bond_damage']:.4f} / {int(o['fragments'])} | "
+                    f"{o['largest_fraction']:.3f} | {vz:+.3f} | {o['loop_s'] * o.get('ranks', 1):.0f} |")
+    ctx.numbers["hard_cases"] = nums
+    rk = [nums.get(f"hard_ranks={r}", {}) for r in plan.ranks]
+    same = all(x.get("broken_bonds") == rk[0].get("broken_bonds") for x in rk)
+    ctx.claim("robustness", f"the same impact on {', '.join(map(str, plan.ranks))} ranks gives the same breaks",
+              ", ".join(f"{r}: {int(x.get('broken_bonds', -1))}" for r, x in zip(plan.ranks, rk)), same,
+              "the same number of broken bonds")
+    ctx.sections.append(f"""## 7. Hard cases
+
+The paper's agglomerate, {plan.hard_duration * 1e3:g} ms after first contact unless the case changes it.
+Survives: no NaN in the thermo output, no atom lost, and the kinetic energy (translational +
+rotational) never more than 5 % above its start (gravity adds well under that here). The
+setup's stability limit is {ratio:.3f} of the eqs 18-21 step; the dt cases run at that share of it
+with `dt_check warn`.
+
+| case | result | finite | atoms | max KE / start | bond damage / fragments | largest fragment | mean vz at the end (m/s) | core-s |
+|---|---|---|---|---:|---|---:|---:|---:|
+{chr(10).join(rows)}
+""")
+
+
+def _failure(log: Path) -> str:
+    """The LAMMPS or tbbm error line of a failed run's log, shortened."""
+    text = log.read_text() if log.exists() else ""
+    lines = [ln for ln in text.splitlines() if "ERROR" in ln or ln.startswith("tbbm impact:")]
+    return (lines[-1].split("ERROR", 1)[-1].strip(" :") if lines else "see the log")[:160].replace("|", "/")
+
+
+# --------------------------------------------------------------------------------------
+# the report
+# --------------------------------------------------------------------------------------
+def write(ctx: Context, started: float) -> Path:
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    import tbbm  # noqa: PLC0415
+
+    table = ["| # | figure | claim | measured | verdict |", "|---:|---|---|---|---|"]
+    for k, c in enumerate(ctx.claims, 1):
+        table.append(f"| {k} | {c.figure} | {c.claim} | {c.measured} | **{c.verdict}** |")
+    crit = "\n".join(f"{k}. {c.criterion}" for k, c in enumerate(ctx.claims, 1))
+    text = f"""# Validation: the paper's claims, measured
+
+Regenerated by `tbbm validate{' --quick' if ctx.plan.name == 'quick' else ''}` (tbbm {tbbm.__version__},
+{time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, {(time.time() - started) / 60:.0f} min); every number is in
+`validation.json`. Paper: Chen et al. 2022 (`shared/seed/chen2022-tbbm-agglomerate-impact.md`).
+{'**Quick mode: a 300-sphere agglomerate and short runs; the numbers check the machinery, not the paper.**' if ctx.plan.name == 'quick' else ''}
+
+## Claims and verdicts
+
+{chr(10).join(table)}
+
+Criteria (a verdict is computed from the measured number by these):
+
+{crit}
+
+""" + "\n".join(ctx.sections)
+    path = ctx.out / "validation.md"
+    path.write_text(text)
+    (ctx.out / "validation.json").write_text(json.dumps(
+        {"plan": asdict(ctx.plan), "claims": [asdict(c) for c in ctx.claims], "numbers": ctx.numbers},
+        indent=1, default=_json_default))
+    return path
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, tuple):
+        return list(o)
+    return str(o)
+
+
+def find_repo(start: Path) -> Optional[Path]:
+    """The tbbm checkout holding `start` (a folder with pyproject.toml naming tbbm and docs/)."""
+    for p in [start, *start.parents]:
+        py = p / "pyproject.toml"
+        if py.exists() and (p / "docs").is_dir() and re.search(r'^name\s*=\s*"tbbm"', py.read_text(), re.M):
+            return p
+    return None
+
+
+PARTS = ("calibration", "paper", "studies", "speed", "hard")
+
+
+def validate(quick: bool = False, out: Optional[Path] = None, work: Optional[Path] = None,
+             jobs: Optional[int] = None, only: Sequence[str] = ()) -> Path:
+    """Run the validation (see the module's notes) and write the report; returns its path."""
+    plan = QUICK if quick else FULL
+    repo = find_repo(Path.cwd())
+    if out is None:
+        if quick:
+            out = Path("runs") / "validate-quick"
+        elif repo is None:
+            raise UserError("tbbm validate: the report goes to docs/ of the tbbm checkout; run it from the "
+                            "repository root, or give --out DIR")
+        else:
+            out = repo / "docs"
+    work = work or (Path("runs") / ("validate-quick" if quick else "validate") / "work")
+    ctx = Context(plan, work.resolve(), out.resolve(), max(1, jobs or (os.cpu_count() or 1)), repo)
+    started = time.time()
+    unknown = set(only) - set(PARTS)
+    if unknown:
+        raise UserError(f"tbbm validate: --only {', '.join(sorted(unknown))}: unknown part (parts: {', '.join(PARTS)})")
+    parts = set(only) or set(PARTS)
+    if "calibration" in parts:
+        calibration(ctx)
+    if "paper" in parts:
+        paper(ctx)
+    base_runs = studies(ctx) if parts & {"studies", "speed"} else {}
+    if "speed" in parts:
+        work_precision(ctx, base_runs)
+        switches(ctx, base_runs)
+        bpm(ctx, base_runs)
+    if "hard" in parts:
+        hard_cases(ctx)
+    path = write(ctx, started)
+    ctx.say(f"report {path} ({(time.time() - started) / 60:.1f} min)")
+    return path
