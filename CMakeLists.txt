@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 # tbbm: Timoshenko beam bond model plugin for LAMMPS.
 #
 # Builds ONE loadable module, tbbmplugin.so, from src_lammps/*.cpp.

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-2.0-only
 """Speed of the paper's agglomerate impact: LAMMPS' BPM peer vs. our tbbm styles.
 
 Usage (from the repository root, with the project's venv active)::

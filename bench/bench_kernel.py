@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-2.0-only
 """Cost of the beam kernel alone (no LAMMPS), this checkout against an older revision.
 
 Usage (from the repository root)::

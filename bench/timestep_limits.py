@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-2.0-only
 """Time-step stability of bonded tbbm systems: measured limits against bounds.
 
 Usage (repository root, venv active)::

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-2.0-only
 """Work-precision: error against wall time as the time step goes from 3 % of the
 stability limit to the limit itself.
 

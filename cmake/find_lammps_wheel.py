@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Locate the LAMMPS PyPI wheel for CMakeLists.txt (prints key=value lines).
 
 Keys: pkg (the lammps package folder), include (<pkg>/include/lammps),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: compute tbbm/atom.  Per-atom damage ratio (broken / initial
    bonds), initial and intact bond counts.

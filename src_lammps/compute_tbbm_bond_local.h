@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: compute tbbm/bond/local.  Per-bond state for dump local.
 ------------------------------------------------------------------------- */

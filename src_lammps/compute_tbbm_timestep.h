@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: compute tbbm/timestep.  The time-step limits found by pair_style
    tbbm at the setup of the last run, for thermo output and library callers.

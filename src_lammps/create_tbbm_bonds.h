@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: create_tbbm_bonds command.  Bonds every pair of a group whose
    contact radii overlap (or one given pair), once, where it stands in the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: fix tbbm/addtorque.  Adds a torque to each atom of a group
    (fix addtorque turns a group torque into forces; beam tests need a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: fix tbbm/wall.  A plane wall, fixed or moving at a constant
    velocity, with the Hertz-Mindlin + rolling law of pair_style tbbm.

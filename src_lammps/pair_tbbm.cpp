@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
    tbbm: Timoshenko beam bond model for LAMMPS (plugin).
    pair_style tbbm: bonded pairs follow the Timoshenko beam law with

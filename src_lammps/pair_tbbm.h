@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: Timoshenko beam bond model for LAMMPS (plugin).
    pair_style tbbm: every pair of particles is either bonded (Timoshenko

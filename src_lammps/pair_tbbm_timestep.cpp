@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
    tbbm: pair_style tbbm, the stability part of the time-step check.
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Batched form of the beam step (tbbm_beam.h) for SIMD: BATCH bonds in
 // structure-of-arrays form, one branch-free loop over lanes that compilers
 // vectorise.  It covers the small-rotation regime, where the scalar code takes

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
    tbbm: write_tbbm_bonds file / read_tbbm_bonds file
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 /* -*- c++ -*- ----------------------------------------------------------
    tbbm: write_tbbm_bonds and read_tbbm_bonds commands.  The bond and
    contact state as a portable text file, the companion of write_data /

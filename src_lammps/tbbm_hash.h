@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // The splitmix64 finaliser: a well-mixed 64-bit value from any 64-bit input.  The strength
 // stream (tbbm_strength.h) and the Lanczos start vector (tbbm_timestep.h) both use it.
 #ifndef TBBM_HASH_H

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Registers the tbbm styles with LAMMPS.  The plugin ABI is declared here, as
 // documented for LAMMPS plugins, since the PyPI wheel ships no lammpsplugin.h.
 

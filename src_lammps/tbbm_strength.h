@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Random bond strengths (eqs 22-24): sigma = S (1 + cov * Z), Z standard normal,
 // truncated to [0, 2 S] by redrawing.  The stream is seeded from (seed, tag_a,
 // tag_b) so the draw does not depend on rank count or atom order.  Pure code.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Time-step limits (tbbm-model.md section 7).  Pure functions, no LAMMPS types.
 //
 // * eqs 18-21: the Rayleigh step of the smallest particle and the single-mass bond

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Small 3-vector helpers for the TBBM kernels: plain double[3], no LAMMPS types.
 #ifndef TBBM_VEC_H
 #define TBBM_VEC_H

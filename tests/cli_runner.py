@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Running the `tbbm` command line from the tests (one copy for all test files)."""
 
 from __future__ import annotations

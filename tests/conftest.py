@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Shared fixtures: in-process LAMMPS instances with the tbbm plugin loaded."""
 
 from __future__ import annotations

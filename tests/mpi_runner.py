@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Running an input under `mpirun -np N lmp` from the tests (one copy for all test files)."""
 
 from __future__ import annotations

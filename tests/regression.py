@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Stored regression references for the engine (pair tbbm + fix tbbm/wall), in the
 style of LAMMPS' unittest/force-styles YAML tests.
 
@@ -381,7 +382,7 @@ def read_reference(path: Path = DATA) -> dict:
 
 # --------------------------------------------------------------------------- comparison
 
-def max_rel(new: np.ndarray, ref: np.ndarray) -> tuple[float, tuple]:
+def worst_rel(new: np.ndarray, ref: np.ndarray) -> tuple[float, tuple]:
     """max |new - ref| / max |ref| (absolute where ref is all zero) and the index of the worst entry."""
     diff = np.abs(np.asarray(new, float) - np.asarray(ref, float))
     scale = float(np.abs(ref).max()) if np.size(ref) else 0.0
@@ -409,7 +410,7 @@ def compare(new: dict, ref: dict, eps: float | None = None) -> list[str]:
             if k in n["counts"] and n["counts"][k] != r["counts"][k]:
                 bad.append(f"{st}_{k}: {n['counts'][k]}, reference {r['counts'][k]} (must be equal)")
         for k in SCALARS:
-            err, _ = max_rel(n[k], r[k])
+            err, _ = worst_rel(n[k], r[k])
             if not err <= eps:
                 bad.append(f"{st}_{k}: {float(n[k])!r}, reference {float(r[k])!r}: relative difference "
                            f"{err:.3e} > {eps:g}")
@@ -417,7 +418,7 @@ def compare(new: dict, ref: dict, eps: float | None = None) -> list[str]:
             if np.shape(n[k]) != np.shape(r[k]):
                 bad.append(f"{st}_{k}: shape {np.shape(n[k])}, reference {np.shape(r[k])}")
                 continue
-            err, idx = max_rel(n[k], r[k])
+            err, idx = worst_rel(n[k], r[k])
             if not err <= eps:
                 where = (f"atom {idx[0] + 1} {names[idx[1]]}" if k in ARRAYS else names[idx[0]])
                 bad.append(f"{st}_{k}: max relative difference {err:.3e} > {eps:g} (relative to "

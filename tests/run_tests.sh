@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-2.0-only
 # The project's test command (README, .ci/run). Runs pytest with the current
 # `python` (activate the environment you installed tbbm into first); extra
 # arguments go to pytest. "No tests collected" counts as a failure.

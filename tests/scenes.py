@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Small scene builders shared by the tests (SI units throughout).
 
 Each function issues plain LAMMPS commands, so a failing test can be replayed
@@ -10,6 +11,7 @@ import math
 from typing import Iterable, Sequence
 
 import numpy as np
+from tbbm.layout import BOND_COLUMNS, NVALUES, SLOT  # noqa: F401  (one definition, tests/test_layout.py)
 
 HEADER = """
 units si
@@ -26,13 +28,7 @@ PAPER_COEFFS = (
 )
 STEEL_WALL = "G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045"
 
-# tbbm::slot layout of one bond's doubles (src_lammps/tbbm_beam.h); TA, TB are the
-# ends' total deformational rotations (rotation vectors, bond-frame components)
-SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, TA=9, TB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
-            STR_C=20, STR_T=21, STR_S=22, INV_A=23, RB_I=24)
-NVALUES = 25
-
-# columns (0-based) of compute tbbm/bond/local rows (docs/compute_tbbm_bond_local.md)
+# columns (0-based) of compute tbbm/bond/local rows, by the names the tests use
 ROW = dict(ID_A=0, ID_B=1, L=2, N=3, SHEAR=4, TWIST=5, BEND=6, SIG_T=7, SIG_S=8, SIG_C=9,
            STATE=13, X=14, MA=17, MB=20, ENERGY=23)
 
@@ -128,13 +124,35 @@ def timoshenko_element(ka: float, kt: float, k4: float, k2: float, l0: float) ->
     return np.block([[Kaa, Kab], [Kab.T, Kbb]])
 
 
-def fcc_ball(spacing: float, radius: float, jitter: float, seed: int) -> np.ndarray:
+def fcc_ball(spacing: float, radius: float, jitter: float, seed: int, radii: tuple[float, float] | None = None):
     """Centres of an FCC packing (nearest-neighbour distance `spacing`) inside a ball of
-    `radius`, each moved by a seeded uniform jitter of at most `jitter` per component."""
+    `radius`, each moved by a seeded uniform jitter of at most `jitter` per component; with
+    `radii` = (lo, hi) also the spheres' radii, uniform in [lo, hi] from the same stream:
+    (centres, radii)."""
     a = spacing * math.sqrt(2.0)
     n = int(math.ceil(radius / a)) + 1
     basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
     grid = np.array([(i, j, k) for i in range(-n, n + 1) for j in range(-n, n + 1) for k in range(-n, n + 1)], float)
     pts = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3)
     pts = pts[np.linalg.norm(pts, axis=1) <= radius]
-    return pts + np.random.default_rng(seed).uniform(-jitter, jitter, pts.shape)
+    rng = np.random.default_rng(seed)
+    centres = pts + rng.uniform(-jitter, jitter, pts.shape)
+    return centres if radii is None else (centres, rng.uniform(radii[0], radii[1], len(pts)))
+
+
+def two_spheres(L, centres, diameter: float, options: str = "", coeffs: str = PAPER_COEFFS,
+                lo: float = -0.05, hi: float = 0.05) -> None:
+    """A box, two spheres at `centres` and pair_style tbbm with `options` and `coeffs`."""
+    box(L, lo, hi)
+    spheres(L, centres, diameter)
+    pair(L, options, coeffs)
+
+
+def max_rel(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max |a| (absolute where a is all zero; inf where either is not finite)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        return math.inf
+    scale = np.abs(a).max() if a.size else 0.0
+    diff = float(np.abs(a - b).max()) if a.size else 0.0
+    return diff / scale if scale > 0 else diff

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """tbbm.analysis on synthetic data with known answers and on a quick run."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Bad input: every error class of the tbbm styles stops LAMMPS with a message
 that names the command and the keyword (or the allowed range / the fix).
 
@@ -52,9 +53,7 @@ def coeffs(drop: tuple[str, ...] = (), **override: str) -> str:
 
 
 def two_spheres(L, options: str = "", pair_coeffs: str = PAPER_COEFFS, centres=TWO) -> None:
-    scenes.box(L)
-    scenes.spheres(L, centres, DIAM)
-    scenes.pair(L, options, pair_coeffs)
+    scenes.two_spheres(L, centres, DIAM, options, pair_coeffs)
 
 
 def n_bonds(L) -> int:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Analytic verification cases 8a-8h of tbbm-model.md, run through LAMMPS.
 
 Common chain set-up (section 8): spheres of R = 1 mm touching (L0 = 2 mm),
@@ -40,12 +41,14 @@ def make_chain(L, n: int, lam: float = 0.45, beam: str = "timoshenko", extra: st
     L.command("create_tbbm_bonds all multiplier 1.2")
 
 
-def relax(L, omega1: float, dt: float, group: str, t_decay: float = 18.0) -> None:
-    """Damped dynamics of `group`, critical for the lowest mode omega1, for t_decay/omega1."""
+def relax(L, omega1: float, dt: float, group: str, t_decay: float = 18.0, extra: str = "") -> None:
+    """Damped dynamics of `group`, critical for the lowest mode omega1, for t_decay/omega1
+    (`extra`: more commands after the damping fixes, e.g. supports)."""
     L.commands_string(f"""
 fix integ {group} nve/sphere
 fix damp {group} viscous {2 * MASS * omega1:.17g}
 fix dampw {group} viscous/sphere {2 * INERTIA * omega1:.17g}
+{extra}
 timestep {dt}
 """)
     L.command(f"run {int(math.ceil(t_decay / (omega1 * dt)))}")
@@ -170,14 +173,7 @@ group mid id {mid}
 group ends id 1 {n + 1}
 fix load mid addforce 0 {P:.17g} 0
 """)
-    L.commands_string(f"""
-fix integ all nve/sphere
-fix damp all viscous {2 * MASS * omega1:.17g}
-fix dampw all viscous/sphere {2 * INERTIA * omega1:.17g}
-fix pin ends setforce 0 0 0
-timestep {2e-7 if lam > 0.5 else 5e-7}
-""")
-    L.command(f"run {int(math.ceil(18 / (omega1 * (2e-7 if lam > 0.5 else 5e-7))))}")
+    relax(L, omega1, 2e-7 if lam > 0.5 else 5e-7, "all", extra="fix pin ends setforce 0 0 0")
     x = scenes.by_id(L, "x")
     assert x[mid - 1, 1] / P == pytest.approx(v_theory, rel=1e-4)
     if n == 20:

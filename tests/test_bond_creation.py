@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """create_tbbm_bonds: which pairs are bonded, bond radius, strengths (eqs 22-24)."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Portable bond state: write_data + write_tbbm_bonds, then read_data + read_tbbm_bonds.
 
 write_data cannot carry the bond state itself (read_data reads at most 255

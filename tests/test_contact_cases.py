@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Hertz-Mindlin contact verification (tbbm-model.md section 6 and case 8i).
 
 R = 0.75 mm glass (G = 26 GPa, nu = 0.2, rho = 2650) on a steel wall (G = 81 GPa,

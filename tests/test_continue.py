@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """`tbbm continue`: a run that was cut off goes on from its last restart file."""
 
 from __future__ import annotations

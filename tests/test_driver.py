@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """The driver's robustness (`tbbm impact`, `tbbm pack`, `tbbm report`): Ctrl-C, user errors as
 one line, the step budget, one rule for seeds and multipliers."""
 

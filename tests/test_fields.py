@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Coarse-grained fields: a uniform stress comes back uniform, a uniform ratio stays the ratio."""
 
 from __future__ import annotations

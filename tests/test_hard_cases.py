@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Hard cases of tbbm-model.md section 9: 1 (time step near the limit),
 3 (large rotations), 4 (10-50 m/s impacts, hand-over to Hertz), 5 (periodic
 and processor boundaries) and 7 (degenerate bonds).
@@ -26,7 +27,7 @@ import pytest
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
 from scenes import (by_id as local_by_id, PAPER_COEFFS, SLOT, STEEL_WALL, beam_constants, bond_state, box, pair,
-                    fcc_ball, spheres, timoshenko_element)
+                    fcc_ball, max_rel, spheres, timoshenko_element, two_spheres)
 
 R = 0.75e-3                # sphere radius of cases 8f/8g
 RHO = 2650.0
@@ -111,9 +112,6 @@ def read_atom_dump(path: Path) -> tuple[list[str], np.ndarray]:
     return lines[start].split()[2:], a[np.argsort(a[:, 0])]
 
 
-def max_rel(a: np.ndarray, b: np.ndarray) -> float:
-    s = np.abs(a).max()
-    return float(np.abs(a - b).max() / s) if s > 0 else float(np.abs(a - b).max())
 
 
 # =========================================================================== case 1
@@ -521,7 +519,7 @@ def test_settings_that_would_break_rank_independence_are_refused(lmp, setting, m
     """The pair needs newton on (each pair computed once, by its keeper's rank) and
     ghost velocities (the bond update uses the partner's omega); anything else is
     refused rather than silently giving rank-dependent results."""
-    two_spheres(lmp, (-R, 0, 0), (R, 0, 0))
+    two_spheres(lmp, [(-R, 0, 0), (R, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     lmp.commands_string(f"create_tbbm_bonds all multiplier 1.2\n{setting}\nfix integ all nve/sphere\ntimestep 1e-8\n")
     with pytest.raises(Exception, match=message):
         lmp.command("run 1")
@@ -529,26 +527,22 @@ def test_settings_that_would_break_rank_independence_are_refused(lmp, setting, m
 
 # =========================================================================== case 7
 
-def two_spheres(L, p1, p2, options: str = "", coeffs: str = PAPER_COEFFS) -> None:
-    box(L, -0.01, 0.01)
-    spheres(L, [p1, p2], 2 * R)
-    pair(L, options, coeffs)
 
 
 def test_zero_length_bond_is_an_error(lmp):
-    two_spheres(lmp, (0, 0, 0), (0, 0, 0))
+    two_spheres(lmp, [(0, 0, 0), (0, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     with pytest.raises(Exception, match="zero-length"):
         lmp.command("create_tbbm_bonds single 1 2")
 
 
 def test_zero_length_bond_is_an_error_group(lmp):
-    two_spheres(lmp, (1e-3, 0, 0), (1e-3, 0, 0))
+    two_spheres(lmp, [(1e-3, 0, 0), (1e-3, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     with pytest.raises(Exception, match="zero-length"):
         lmp.command("create_tbbm_bonds all multiplier 1.2")
 
 
 def test_zero_bond_radius_is_an_error(lmp):
-    two_spheres(lmp, (-R, 0, 0), (R, 0, 0))
+    two_spheres(lmp, [(-R, 0, 0), (R, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     with pytest.raises(Exception, match="bond_radius"):
         lmp.command("create_tbbm_bonds single 1 2 bond_radius 0")
 
@@ -564,7 +558,7 @@ def test_zero_lambda_is_an_error(lmp):
 def test_zero_radius_is_an_error(lmp):
     """R = 0 after bonding: the pair's run check refuses it (zero mass cannot be
     set at all: LAMMPS rejects `set mass 0`)."""
-    two_spheres(lmp, (-R, 0, 0), (R, 0, 0))
+    two_spheres(lmp, [(-R, 0, 0), (R, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     lmp.commands_string("create_tbbm_bonds all multiplier 1.2\nset atom 1 diameter 0\ntimestep 1e-9\n")
     with pytest.raises(Exception, match="radius"):
         lmp.command("run 0")
@@ -574,7 +568,7 @@ def test_zero_radius_is_an_error(lmp):
 
 def test_vanishing_bond_length_stiffness_caught_by_dt_check(lmp):
     """L0 = 1 nm: k_a ~ 1/L0 makes the critical step 4e-9 s; the run is refused, not NaN."""
-    two_spheres(lmp, (0, 0, 0), (1e-9, 0, 0))
+    two_spheres(lmp, [(0, 0, 0), (1e-9, 0, 0)], 2 * R, lo=-0.01, hi=0.01)
     lmp.commands_string("create_tbbm_bonds single 1 2\nfix integ all nve/sphere\ntimestep 8e-8\n")
     with pytest.raises(Exception, match="exceeds the critical step"):
         lmp.command("run 1")
@@ -584,7 +578,7 @@ def test_vanishing_bond_length_stiffness_caught_by_dt_check(lmp):
 def test_bond_flipped_within_one_step_breaks_with_mode_4(lmp, options):
     """Swap the two ends by `set`: the axis reverses within one step, the bond
     breaks as flipped (mode 4) and no load or NaN results."""
-    two_spheres(lmp, (-R, 0, 0), (R, 0, 0), options)
+    two_spheres(lmp, [(-R, 0, 0), (R, 0, 0)], 2 * R, options, lo=-0.01, hi=0.01)
     lmp.commands_string("""create_tbbm_bonds all multiplier 1.2
 compute b all tbbm/bonds
 compute br all tbbm/breaks
@@ -610,7 +604,7 @@ def test_coincident_bonded_atoms_error_or_break_without_nan(lmp, options):
     """Both ends of a bond moved onto one point (L = 0): either a deliberate error
     or the bond breaks (as degenerate/flipped); never NaN forces, positions or
     stored bond state."""
-    two_spheres(lmp, (-R, 0, 0), (R, 0, 0), options)
+    two_spheres(lmp, [(-R, 0, 0), (R, 0, 0)], 2 * R, options, lo=-0.01, hi=0.01)
     lmp.commands_string("""create_tbbm_bonds all multiplier 1.2
 compute b all tbbm/bonds
 fix integ all nve/sphere

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Install plumbing: after `pip install .`, LAMMPS finds the tbbm plugin by itself.
 
 Every check runs in a subprocess whose environment has no LD_LIBRARY_PATH,

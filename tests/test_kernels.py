@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Compile and run the C++ unit tests of the pure physics kernels (no LAMMPS)."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Outputs a breakage study needs: per-atom damage, global counts, per-bond rows, particle
 stresses; and the moving wall."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Tests of tbbm.packing and tbbm.lammps_data (fast: small packings)."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Rank-count independence, restart and data-file round trips (tbbm-model.md section 9, case 5).
 
 Scene: a jittered FCC ball of 429 glass spheres (R = 0.70-0.85 mm), bonded at
@@ -38,7 +39,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state
+from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state, fcc_ball, max_rel
 
 COEFFS = PAPER_COEFFS.replace("cov 0", "cov 0.1")
 DT = 7.7e-8           # 9.97 % of the Rayleigh step of the 0.70 mm spheres
@@ -64,26 +65,9 @@ BOND_COLS = ("id_a id_b length N Q Mt Mb sigT sigS sigC strT strS strC state nx 
 
 # --------------------------------------------------------------------------- scene
 
-def fcc_ball(spacing: float, radius: float, jitter: float, seed: int):
-    """Centres of an FCC lattice (nearest-neighbour distance `spacing`) inside a
-    ball, jittered uniformly by +-jitter, and radii uniform in [0.70, 0.85] mm."""
-    a = spacing * np.sqrt(2.0)
-    n = int(np.ceil(radius / a)) + 1
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    pts = []
-    for i in range(-n, n + 1):
-        for j in range(-n, n + 1):
-            for k in range(-n, n + 1):
-                for b in basis:
-                    p = (np.array([i, j, k]) + b) * a
-                    if np.linalg.norm(p) <= radius:
-                        pts.append(p)
-    pts = np.array(pts)
-    rng = np.random.default_rng(seed)
-    return pts + rng.uniform(-jitter, jitter, pts.shape), rng.uniform(0.70e-3, 0.85e-3, len(pts))
 
 
-CENTRES, RADII = fcc_ball(1.7e-3, 4.2 * 1.7e-3, 0.03e-3, 1)
+CENTRES, RADII = fcc_ball(1.7e-3, 4.2 * 1.7e-3, 0.03e-3, 1, radii=(0.70e-3, 0.85e-3))
 Z_WALL = float(CENTRES[:, 2].min() - 0.851e-3)   # just below the lowest sphere
 WALL = f"fix w all tbbm/wall plane 0 0 {Z_WALL:.17g} 0 0 1 {STEEL_WALL}"
 
@@ -148,9 +132,6 @@ def snapshot(L) -> dict:
     return s
 
 
-def max_rel(a: np.ndarray, b: np.ndarray) -> float:
-    scale = np.abs(a).max()
-    return float(np.abs(a - b).max() / scale) if scale > 0 else float(np.abs(a - b).max())
 
 
 def assert_same_atoms(a: dict, b: dict, rtol: float, what: str) -> None:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Parameters from the driver: `--set KEY=VALUE`, TOML scenario files, ImpactScenario.with_overrides,
 one-line errors, every value in params.json and the report header, separate seeds."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Regression references of the engine (LAMMPS unittest/force-styles style).
 
 The scene, the stored quantities, the tolerance and the regeneration command
@@ -66,7 +67,7 @@ def test_virial_consistent(states):
     V = states["volume"]
     for st in ("init", "run"):
         total = -states[st]["atom_virial"].sum(0) / V
-        err, _ = reg.max_rel(total, states[st]["stress"])
+        err, _ = reg.worst_rel(total, states[st]["stress"])
         assert err < 1e-13, f"{st}: sum of per-atom virials differs from the global virial by {err:.2e}"
 
 

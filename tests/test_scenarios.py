@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Scenario rendering and the run folder (tbbm.scenarios, tbbm.run, `tbbm impact`)."""
 
 from __future__ import annotations
@@ -59,6 +60,54 @@ def test_bad_material_and_bond_values():
     with pytest.raises(ValueError, match=r"BondParams: lam must be in \(0, 1\]"):
         BondParams(lam=1.2)
     BondParams(cov=1.0, lam=1.0)    # the closed ends are accepted
+
+
+def test_dt_fraction_above_one_needs_dt_check_warn():
+    """Stability studies run above the critical step only when the pair style is told to warn."""
+    with pytest.raises(ValueError, match=r"up to 10 with pair\.dt_check=warn"):
+        ImpactScenario(dt_fraction=1.5)
+    from tbbm.scenarios import PairOptions
+
+    assert ImpactScenario(dt_fraction=2.0, pair=PairOptions(dt_check="warn")).dt_fraction == 2.0
+    with pytest.raises(ValueError, match=r"dt_fraction must be in \(0, 1\]"):
+        ImpactScenario(dt_fraction=11.0, pair=PairOptions(dt_check="no"))
+
+
+def test_spin_is_a_rigid_rotation_about_the_centre_of_mass(tmp_path, lmp):
+    """spin w: every sphere gets v = v_impact + w y x (r - r_cm) and omega = w y, so the linear
+    momentum is M v_impact and the angular momentum about the centre of mass is I_total w y
+    (orbital plus the spheres' own, 2/5 m r^2 w), to round-off."""
+    import os
+
+    from tbbm.run import prepare
+
+    p = pk.pack(pk.PackingParams(n_particles=150, porosity=0.46, seed=4))
+    s = ImpactScenario(spin=700.0, angle=30.0)
+    infile, dt, _ = prepare(s, p, tmp_path / "r")
+    text = infile.read_text()
+    text = text[:text.index("\nrun ")] + "\nrun 0\n"
+    old = os.getcwd()
+    os.chdir(infile.parent)
+    try:
+        lmp.commands_string(text)
+    finally:
+        os.chdir(old)
+    n = lmp.get_natoms()
+    x = np.ctypeslib.as_array(lmp.numpy.extract_atom("x"))[:n].copy()
+    v = np.ctypeslib.as_array(lmp.numpy.extract_atom("v"))[:n].copy()
+    w = np.ctypeslib.as_array(lmp.numpy.extract_atom("omega"))[:n].copy()
+    m = np.ctypeslib.as_array(lmp.numpy.extract_atom("rmass"))[:n].copy()
+    r = np.ctypeslib.as_array(lmp.numpy.extract_atom("radius"))[:n].copy()
+    vt, vn = 4.0 * math.sin(math.radians(30)), 4.0 * math.cos(math.radians(30))
+    c = (m[:, None] * x).sum(0) / m.sum()
+    np.testing.assert_allclose((m[:, None] * v).sum(0) / m.sum(), [vt, 0, -vn], atol=1e-12 * 700 * 0.01)
+    np.testing.assert_allclose(w, np.tile([0, 700.0, 0], (n, 1)), rtol=0, atol=1e-12)
+    d = x - c
+    L = (m[:, None] * np.cross(d, v - [vt, 0, -vn])).sum(0) + (0.4 * m * r * r)[:, None] * w
+    inertia = (m * (d[:, 0] ** 2 + d[:, 2] ** 2)).sum() + (0.4 * m * r * r).sum()
+    np.testing.assert_allclose(L, [0, inertia * 700.0, 0], rtol=0, atol=1e-10 * inertia * 700.0)
+    with pytest.raises(ValueError, match="spin must be finite"):
+        ImpactScenario(spin=math.inf)
 
 
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """State changes between runs keep the bond state right (issue: no silent wrong answers).
 
 - Run setup adds no increment, whichever way the run starts: `run N`, `run N pre no`,

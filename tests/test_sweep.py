@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """`tbbm sweep`: a parameter times strength seeds, --jobs, resume, the comparison."""
 
 from __future__ import annotations

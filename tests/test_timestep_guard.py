@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """The time-step check of pair_style tbbm (docs/pair_tbbm.md, "Time-step check").
 
 Two limits are checked at the setup of every run:

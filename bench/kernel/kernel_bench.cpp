@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Micro-benchmark of the beam kernels alone (no LAMMPS): ns per bond update of
 // the batched (SIMD) step that the pair style runs for bonds in the small-rotation
 // regime, and of the scalar step that handles the rest.  Built by

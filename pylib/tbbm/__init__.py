@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """tbbm: Timoshenko beam bond model for bonded-particle DEM in LAMMPS.
 
 Importing this package

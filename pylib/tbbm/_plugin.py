@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Where the compiled LAMMPS plugin lives and how LAMMPS gets to load it.
 
 This module must stay importable on its own and cheaply: the `lammps` package

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Reading a run folder and the first analyses: thermo series, bond failures,
 the final bond network and its fragments, per-frame damage.
 
@@ -19,12 +20,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .errors import UserError
+from .layout import BOND_COLUMNS, BREAK_COLUMNS, NVALUES  # noqa: F401  (BOND_COLUMNS: re-exported)
 
-BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_t", "sigma_s", "sigma_c",
-                "str_t", "str_s", "str_c", "state", "nx", "ny", "nz",
-                "ma_x", "ma_y", "ma_z", "mb_x", "mb_y", "mb_z", "energy")
 BOND_FILE_VERSION = 2    # write_tbbm_bonds layout: end rotations (tbbm-model.md section 2b)
-BREAK_COLUMNS = ("step", "time", "id_a", "id_b", "x", "y", "z", "mode", "sigma_t", "sigma_s", "sigma_c")
 MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
 
@@ -213,7 +211,7 @@ class BondTable:
     id_a: np.ndarray
     id_b: np.ndarray
     state: np.ndarray     # 0 intact, 1 tension, 2 shear, 3 compression, 4 flip
-    values: np.ndarray    # (n, 25): the tbbm::slot values
+    values: np.ndarray    # (n, NVALUES): the tbbm::slot values (tbbm.layout.SLOT)
 
     @property
     def intact(self) -> np.ndarray:
@@ -415,7 +413,7 @@ class Run:
                 raise UserError(f"{self.path}: neither final.bonds nor a per-bond dump to read the bonds from")
             a = snaps[0][1]
             table = BondTable(a[:, 0].astype(np.int64), a[:, 1].astype(np.int64), np.zeros(len(a), int),
-                              np.full((len(a), 25), np.nan))
+                              np.full((len(a), NVALUES), np.nan))
         b = self.breaks()
         mode = {(min(int(i), int(j)), max(int(i), int(j))): int(m) for i, j, m in zip(b.id_a, b.id_b, b.mode)}
         state = np.array([mode.get((min(int(i), int(j)), max(int(i), int(j))), 0)

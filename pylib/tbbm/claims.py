@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Measurements behind the paper's claims (Chen et al. 2022, Figs 9-20), each a number from a
 run folder (``tbbm.analysis.Run``) or a thermo table; ``tbbm.validate`` turns them into verdicts.
 

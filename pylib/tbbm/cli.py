@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Command-line interface: ``tbbm <subcommand>``.
 
 Subcommands register themselves in :data:`SUBCOMMANDS` through

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Errors the user can fix (a bad argument, an unusable path, a folder that is not a run).
 
 The CLI prints them as one line, ``tbbm <command>: <message>``, and exits with status 2;

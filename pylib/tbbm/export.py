@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Pictures and 3D files of a run: particles coloured by damage (the paper's
 Figs 9-11) as PNG, and legacy VTK files of particles and bonds that ParaView and
 OVITO open."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Coarse-grained fields on a plane (the paper's Fig 20): damage and maximum
 principal stress, with a Gaussian kernel (default width 1.5 particle diameters).
 

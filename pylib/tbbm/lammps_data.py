@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """LAMMPS data files for packed agglomerates: a writer and a small reader.
 
 :func:`write_data` writes a :class:`tbbm.packing.Packing` (or plain arrays)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Setting scenario parameters by name: ``tbbm impact --set KEY=VALUE``, TOML scenario files
 (``--scenario FILE.toml``) and ``ImpactScenario.with_overrides``.
 

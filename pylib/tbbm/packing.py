@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Spherical agglomerates packed to a target porosity by collective rearrangement.
 
 The paper (Chen et al. 2022, sec. 3.3) builds its agglomerate with the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Figures and a Markdown report from a finished run folder (the paper's
 Figs 13, 17 and 18 so far), written into ``<run>/report/``."""
 

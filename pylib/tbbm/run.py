@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Running scenarios: one output folder per run, holding the exact input, the
 parameters, the data file, the log and the dumps, so a run is reproducible from
 its folder.  In-process through ``lammps.lammps`` or as ``mpirun -np N lmp``;

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Scenarios: dataclasses of parameters (defaults = the paper's Tables 3-5) that
 render plain LAMMPS inputs for the tbbm styles.
 

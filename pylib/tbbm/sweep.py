@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """Parameter studies: ``tbbm sweep``.
 
 A sweep is a grid of parameter values (``--vary KEY=V1,V2,...``, repeatable: the grid is their

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-only
 """``tbbm validate``: the paper's claims, its Appendix studies, speed against error, the pair
 style's switches, LAMMPS' BPM peer and the hard cases, measured and written as one report.
 
@@ -288,7 +289,7 @@ def _probe(ctx: Context, name: str, extra: Dict[str, str]) -> Path:
     shutil.rmtree(folder, ignore_errors=True)
     sc = apply_overrides(ImpactScenario(), {**_base_values(ctx, ctx.plan.probe_duration), **extra})
     infile, dt, steps = prepare(sc, pack(sc.packing), folder)
-    every = max(1, int(round(ctx.plan.probe_every / dt)))
+    every = 10 * max(1, int(round(ctx.plan.probe_every / (10 * dt))))    # on thermo steps, to compare
     text = infile.read_text()
     text = re.sub(r"^thermo \d+$", "thermo 10", text, flags=re.M)
     text = text.replace("thermo_style custom step v_t", "variable zc equal xcm(all,z)\nthermo_style custom step v_t v_zc")

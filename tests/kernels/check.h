@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // The counting checks of the kernel unit tests: each prints a line when it fails;
 // main prints "N passed, N failed" (one definition per test program).
 #ifndef TBBM_TEST_CHECK_H

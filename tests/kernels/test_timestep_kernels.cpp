@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-only
 // Unit tests of the stability-limit kernels of tbbm_timestep.h (no LAMMPS): build with
 //   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_timestep_kernels.cpp
 // Prints one line per failed check and "N passed, N failed" at the end.
