@@ -75,8 +75,8 @@ def test_dt_fraction_above_one_needs_dt_check_warn():
 
 def test_spin_is_a_rigid_rotation_about_the_centre_of_mass(tmp_path, lmp):
     """spin w: every sphere gets v = v_impact + w y x (r - r_cm) and omega = w y, so the linear
-    momentum is M v_impact and the angular momentum about the centre of mass is I_total w y
-    (orbital plus the spheres' own, 2/5 m r^2 w), to round-off."""
+    momentum is M v_impact and the angular momentum about the centre of mass is I w y, I the
+    inertia tensor of the agglomerate about it (the spheres' own 2/5 m r^2 included), to round-off."""
     import os
 
     from tbbm.run import prepare
@@ -103,9 +103,11 @@ def test_spin_is_a_rigid_rotation_about_the_centre_of_mass(tmp_path, lmp):
     np.testing.assert_allclose((m[:, None] * v).sum(0) / m.sum(), [vt, 0, -vn], atol=1e-12 * 700 * 0.01)
     np.testing.assert_allclose(w, np.tile([0, 700.0, 0], (n, 1)), rtol=0, atol=1e-12)
     d = x - c
-    L = (m[:, None] * np.cross(d, v - [vt, 0, -vn])).sum(0) + (0.4 * m * r * r)[:, None] * w
-    inertia = (m * (d[:, 0] ** 2 + d[:, 2] ** 2)).sum() + (0.4 * m * r * r).sum()
-    np.testing.assert_allclose(L, [0, inertia * 700.0, 0], rtol=0, atol=1e-10 * inertia * 700.0)
+    L = (m[:, None] * np.cross(d, v - [vt, 0, -vn])).sum(0) + ((0.4 * m * r * r)[:, None] * w).sum(0)
+    inertia = np.einsum("i,ij->", m, d * d) * np.eye(3) - np.einsum("i,ij,ik->jk", m, d, d) \
+        + (0.4 * m * r * r).sum() * np.eye(3)
+    expected = inertia @ [0, 700.0, 0]
+    np.testing.assert_allclose(L, expected, rtol=0, atol=1e-12 * abs(expected[1]))
     with pytest.raises(ValueError, match="spin must be finite"):
         ImpactScenario(spin=math.inf)
 
