@@ -870,28 +870,40 @@ void PairTBBM::compute_bonds(bool increment)
   double **db;
   bond_arrays(ib, db);
 
-  list_i.clear();
-  list_j.clear();
-  list_s.clear();
-  list_state.clear();
-  for (int i = 0; i < nlocal; i++) {
-    int *bi = ib[i];
-    for (int k = 0; k < maxbond && bi[2 * k]; k++) {
-      if (bi[2 * k + 1] != INTACT) continue;
-      double *s = db[i] + k * slot::NVALUES;
-      int j = find_atom(bi[2 * k]);
-      if (j < 0)
-        error->one(FLERR,
-                   "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
-                   "comm_modify cutoff above the longest bond, {:.4g} m now)",
-                   bi[2 * k], tag[i], s[slot::LPREV]);
-      if (periodic) j = domain->closest_image(i, j);
-      list_i.push_back(i);
-      list_j.push_back(j);
-      list_s.push_back(s);
-      list_state.push_back(&bi[2 * k + 1]);
+  // the list of intact bonds holds local and ghost indices: it stays valid until the
+  // next neighbor build (atoms migrate, sort, ghosts renumber), a setup, or the
+  // storage moving; in between only breaks change it (taken out below, in order)
+  const bool stale = update->setupflag || neighbor->lastcall != bonds_built_at || nlocal != bonds_nlocal ||
+      (nlocal && (db[0] != bonds_db0 || ib[0] != bonds_ib0));
+  if (stale) {
+    list_i.clear();
+    list_j.clear();
+    list_s.clear();
+    list_state.clear();
+    for (int i = 0; i < nlocal; i++) {
+      int *bi = ib[i];
+      for (int k = 0; k < maxbond && bi[2 * k]; k++) {
+        if (bi[2 * k + 1] != INTACT) continue;
+        double *s = db[i] + k * slot::NVALUES;
+        int j = find_atom(bi[2 * k]);
+        if (j < 0)
+          error->one(FLERR,
+                     "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
+                     "comm_modify cutoff above the longest bond, {:.4g} m now)",
+                     bi[2 * k], tag[i], s[slot::LPREV]);
+        if (periodic) j = domain->closest_image(i, j);
+        list_i.push_back(i);
+        list_j.push_back(j);
+        list_s.push_back(s);
+        list_state.push_back(&bi[2 * k + 1]);
+      }
     }
+    bonds_built_at = neighbor->lastcall;
+    bonds_nlocal = nlocal;
+    bonds_db0 = nlocal ? db[0] : nullptr;
+    bonds_ib0 = nlocal ? ib[0] : nullptr;
   }
+  int broke = 0;
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
@@ -945,6 +957,7 @@ void PairTBBM::compute_bonds(bool increment)
         if (mode != INTACT) {
           *list_state[m] = mode;
           record_break(i, j, s, mode);
+          broke++;
           continue;
         }
       } else {
@@ -978,6 +991,21 @@ void PairTBBM::compute_bonds(bool increment)
         ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
                      -d[1], -d[2]);
     }
+  }
+  if (broke) {    // keep the list in its order, without the bonds that broke
+    int w = 0;
+    for (int m = 0; m < nb; m++)
+      if (*list_state[m] == INTACT) {
+        list_i[w] = list_i[m];
+        list_j[w] = list_j[m];
+        list_s[w] = list_s[m];
+        list_state[w] = list_state[m];
+        w++;
+      }
+    list_i.resize(w);
+    list_j.resize(w);
+    list_s.resize(w);
+    list_state.resize(w);
   }
   if (!increment) report_moved_bonds(moved);
 }
@@ -1037,6 +1065,10 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.compression = st.compression;
   b.shear = st.shear;
   breaks.push_back(b);
+  if (contacts) {    // the pair is a contact candidate from now on (compute_contacts)
+    cand_a.push_back(i);
+    cand_b.push_back(j);
+  }
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
@@ -1113,66 +1145,76 @@ void PairTBBM::compute_contacts(bool increment)
     old_count[i] = n;
   }
 
-  const int inum = list->inum;
-  const int *ilist = list->ilist, *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    const double *xi = xf + 3 * i;
-    const double radi = radius[i];
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      // distance first: most neighbours are apart, so this branch predicts well
-      const double *xj = xf + 3 * j;
-      const double rsq = (xj[0] - xi[0]) * (xj[0] - xi[0]) + (xj[1] - xi[1]) * (xj[1] - xi[1]) +
-          (xj[2] - xi[2]) * (xj[2] - xi[2]);
-      const double radsum = radi + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      // a = keeper (lower tag), b = partner; a ghost keeper's owner takes the pair
-      const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-      if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
-      const double r = std::sqrt(rsq);
-      if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
-      double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
-      double n[3];
-      scale3(1.0 / r, d, n);
-
-      const int slot_new = new_count[a];
-      if (slot_new == maxcontact)
-        error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
-                   tag[a], maxcontact);
-      double *hist = dc[a] + 3 * slot_new;
-      hist[0] = hist[1] = hist[2] = 0.0;
-      const size_t base = (size_t) a * maxcontact;
-      for (int m = 0; m < old_count[a]; m++)
-        if (old_tag[base + m] == tag[b]) {
-          for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + m) * 3 + c];
-          break;
-        }
-      ic[a][slot_new] = tag[b];
-      new_count[a] = slot_new + 1;
-
-      const double Ra = radius[a], Rb = radius[b];
-      const double ma = rmass[a], mb = rmass[b];
-      ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
-      ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
-      ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
-      hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
-                    increment, hist, res);
-      for (int c = 0; c < 3; c++) {
-        f[a][c] += res.fa[c];
-        f[b][c] -= res.fa[c];
-        torque[a][c] += res.ta[c];
-        torque[b][c] += res.tb[c];
+  // the candidate pairs: the neighbor list's pairs whose keeper (the lower-tag atom, the
+  // one that takes the pair) is local and that are not bonded; kept until the next
+  // neighbor build, with the pairs of bonds that broke since appended (record_break)
+  if (update->setupflag || neighbor->lastcall != contacts_built_at || nlocal != contacts_nlocal) {
+    cand_a.clear();
+    cand_b.clear();
+    const int inum = list->inum;
+    const int *ilist = list->ilist, *numneigh = list->numneigh;
+    int **firstneigh = list->firstneigh;
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      const int *jlist = firstneigh[i];
+      for (int jj = 0; jj < numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
+        if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
+        cand_a.push_back(a);
+        cand_b.push_back(b);
       }
-      roll_sum[a] += res.roll;
-      roll_sum[b] += res.roll;
-      if (evflag)
-        ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
     }
+    contacts_built_at = neighbor->lastcall;
+    contacts_nlocal = nlocal;
+  }
+
+  const int ncand = (int) cand_a.size();
+  for (int m = 0; m < ncand; m++) {
+    const int a = cand_a[m], b = cand_b[m];
+    const double *xa = xf + 3 * a, *xb = xf + 3 * b;
+    const double rsq = (xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
+        (xb[2] - xa[2]) * (xb[2] - xa[2]);
+    const double radsum = radius[a] + radius[b];
+    if (rsq >= radsum * radsum) continue;
+    const double r = std::sqrt(rsq);
+    if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
+    double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
+    double n[3];
+    scale3(1.0 / r, d, n);
+
+    const int slot_new = new_count[a];
+    if (slot_new == maxcontact)
+      error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
+                 tag[a], maxcontact);
+    double *hist = dc[a] + 3 * slot_new;
+    hist[0] = hist[1] = hist[2] = 0.0;
+    const size_t base = (size_t) a * maxcontact;
+    for (int h = 0; h < old_count[a]; h++)
+      if (old_tag[base + h] == tag[b]) {
+        for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + h) * 3 + c];
+        break;
+      }
+    ic[a][slot_new] = tag[b];
+    new_count[a] = slot_new + 1;
+
+    const double Ra = radius[a], Rb = radius[b];
+    const double ma = rmass[a], mb = rmass[b];
+    ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
+    ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
+    ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
+                  increment, hist, res);
+    for (int c = 0; c < 3; c++) {
+      f[a][c] += res.fa[c];
+      f[b][c] -= res.fa[c];
+      torque[a][c] += res.ta[c];
+      torque[b][c] += res.tb[c];
+    }
+    roll_sum[a] += res.roll;
+    roll_sum[b] += res.roll;
+    if (evflag)
+      ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
   }
   if (rolling) apply_rolling();
 }

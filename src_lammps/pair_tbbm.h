@@ -131,10 +131,19 @@ class PairTBBM : public Pair {
   std::vector<tagint> old_tag;
   std::vector<double> old_xi;
 
-  // compute-time list of the intact bonds kept by local atoms
+  // the intact bonds kept by local atoms, rebuilt at neighbor builds and setups
   std::vector<int> list_i, list_j;
   std::vector<double *> list_s;
   std::vector<int *> list_state;
+  bigint bonds_built_at = -1;
+  int bonds_nlocal = -1;
+  const double *bonds_db0 = nullptr;
+  const int *bonds_ib0 = nullptr;
+  // contact candidates: local keeper a, partner b (unbonded neighbor pairs, and bonds broken
+  // since the last neighbor build), rebuilt with the neighbor list
+  std::vector<int> cand_a, cand_b;
+  bigint contacts_built_at = -1;
+  int contacts_nlocal = -1;
 
   void allocate();
   void compute_bonds(bool increment);
