@@ -46,7 +46,8 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
   if (!(nlen > 0.0)) error->all(FLERR, "fix tbbm/wall: the plane normal must be non-zero");
   scale3(1.0 / nlen, normal, normal);
 
-  bool hasE = false, hasG = false, hasnu = false, hase = false, hasmus = false, hasmur = false;
+  // the wall's material and contact coefficients: the keys and ranges of pair_coeff (tbbm_coeffs.h)
+  bool hasE = false, hasG = false, hasnu = false;
   double G = 0.0;
   int iarg = 10;
   while (iarg < narg) {
@@ -57,43 +58,32 @@ FixTBBMWall::FixTBBMWall(LAMMPS *lmp, int narg, char **arg) :
       iarg += 4;
       continue;
     }
-    if (key != "E" && key != "G" && key != "nu" && key != "e" && key != "mu_s" && key != "mu_r")
-      error->all(FLERR, "fix tbbm/wall: unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, velocity)", key);
+    const CoeffKey *k = find_coeff(key);
+    if (!(key == "E" || key == "G" || key == "nu" || (k && k->group == CONTACT)))
+      error->all(FLERR, "fix tbbm/wall: unknown keyword {} (allowed: {}, velocity)", key, coeff_names(CONTACT));
     if (iarg + 2 > narg) error->all(FLERR, "fix tbbm/wall: keyword {} needs a value", key);
     const double v = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-    if (key == "E" || key == "G") {
-      if (!(v > 0.0)) error->all(FLERR, "fix tbbm/wall: {} must be > 0, got {}", key, arg[iarg + 1]);
-      if (key == "E") {
-        wall_E = v;
-        hasE = true;
-      } else {
-        G = v;
-        hasG = true;
-      }
+    const std::string bad = out_of_range(k ? k->range : key == "nu" ? Range::poisson : Range::positive, v);
+    if (!bad.empty()) error->all(FLERR, "fix tbbm/wall: {} {}, got {}", key, bad, arg[iarg + 1]);
+    if (key == "E") {
+      wall_material.E = v;
+      hasE = true;
+    } else if (key == "G") {
+      G = v;
+      hasG = true;
     } else if (key == "nu") {
-      if (!(v > -1.0 && v < 0.5)) error->all(FLERR, "fix tbbm/wall: nu must be in (-1, 0.5), got {}", arg[iarg + 1]);
-      wall_nu = v;
+      wall_material.nu = v;
       hasnu = true;
-    } else if (key == "e") {
-      if (!(v > 0.0 && v <= 1.0)) error->all(FLERR, "fix tbbm/wall: e must be in (0, 1], got {}", arg[iarg + 1]);
-      restitution = v;
-      hase = true;
-    } else if (key == "mu_s" || key == "mu_r") {
-      if (!(v >= 0.0)) error->all(FLERR, "fix tbbm/wall: {} must be >= 0, got {}", key, arg[iarg + 1]);
-      if (key == "mu_s") {
-        mu_s = v;
-        hasmus = true;
-      } else {
-        mu_r = v;
-        hasmur = true;
-      }
+    } else {
+      wall_coeffs.set(*k, v);
     }
     iarg += 2;
   }
   if (hasE == hasG) error->all(FLERR, "fix tbbm/wall: give exactly one of E or G for the wall material");
-  if (!hasnu || !hase || !hasmus || !hasmur)
+  if (!hasnu || !wall_coeffs.complete(CONTACT))
     error->all(FLERR, "fix tbbm/wall: keywords nu, e, mu_s and mu_r are all required");
-  if (hasG) wall_E = 2.0 * G * (1.0 + wall_nu);
+  if (hasG) wall_material.E = 2.0 * G * (1.0 + wall_material.nu);
+  wall_material.set = true;
 
   vector_flag = 1;
   size_vector = 8;
@@ -131,10 +121,11 @@ void FixTBBMWall::init()
   const int n = atom->ntypes;
   law.assign(n + 1, ContactLaw());
   for (int t = 1; t <= n; t++) {
-    const double E = pair->type_young(t), nu = pair->type_poisson(t);
-    if (!(E > 0.0)) error->all(FLERR, "fix tbbm/wall: atom type {} has no material in pair_style tbbm", t);
-    law[t] = contact_law(E, nu, wall_E, wall_nu, restitution, mu_s, mu_r, pair->rolling_enabled(),
-                         pair->clamp_enabled());
+    const Material &m = pair->type_material(t);
+    if (!m.set) error->all(FLERR, "fix tbbm/wall: atom type {} has no material in pair_style tbbm", t);
+    const double *c = wall_coeffs.v;
+    law[t] = contact_law(m.E, m.nu, wall_material.E, wall_material.nu, c[C_RESTITUTION], c[C_MU_S], c[C_MU_R],
+                         pair->rolling_enabled(), pair->clamp_enabled());
   }
 }
 

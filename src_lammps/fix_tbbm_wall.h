@@ -9,6 +9,7 @@
 
 #include "fix.h"
 
+#include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 
 #include <vector>
@@ -45,7 +46,8 @@ class FixTBBMWall : public Fix {
   double point[3], normal[3], vwall[3];
   double point0[3], segment_dt;    // a moving wall is at point0 + vwall * segment_steps * dt
   bigint segment_steps;
-  double wall_E, wall_nu, restitution, mu_s, mu_r;
+  tbbm::Material wall_material;
+  tbbm::PairCoeffs wall_coeffs;    // its contact coefficients (e, mu_s, mu_r)
   std::vector<tbbm::ContactLaw> law;    // per particle type
   double **history;                     // tangential spring per atom
   double wall_local[5], wall_all[5];    // force on the wall (3), normal force, contacts

@@ -37,20 +37,6 @@ using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
-// which pair_coeff keywords a type pair has received
-enum : int {
-  HAVE_E = 1 << 0,
-  HAVE_MUS = 1 << 1,
-  HAVE_MUR = 1 << 2,
-  HAVE_BE = 1 << 3,
-  HAVE_BNU = 1 << 4,
-  HAVE_LAMBDA = 1 << 5,
-  HAVE_SC = 1 << 6,
-  HAVE_ST = 1 << 7,
-  HAVE_SS = 1 << 8
-};
-constexpr int CONTACT_KEYS = HAVE_E | HAVE_MUS | HAVE_MUR;
-constexpr int BOND_KEYS = HAVE_BE | HAVE_BNU | HAVE_LAMBDA | HAVE_SC | HAVE_ST | HAVE_SS;
 constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
@@ -78,10 +64,7 @@ std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tag
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp), young(nullptr), poisson(nullptr), matset(nullptr), coeffset(nullptr), restitution(nullptr),
-    mu_s(nullptr), mu_r(nullptr), bondset(nullptr), bond_E(nullptr), bond_nu(nullptr), bond_lambda(nullptr),
-    str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
-    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
+    Pair(lmp), maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
     natoms_seen(0),
     last_step(-1)
 {
@@ -110,23 +93,6 @@ PairTBBM::~PairTBBM()
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
-    memory->destroy(young);
-    memory->destroy(poisson);
-    memory->destroy(matset);
-    memory->destroy(coeffset);
-    memory->destroy(restitution);
-    memory->destroy(mu_s);
-    memory->destroy(mu_r);
-    memory->destroy(bondset);
-    memory->destroy(bond_E);
-    memory->destroy(bond_nu);
-    memory->destroy(bond_lambda);
-    memory->destroy(str_c);
-    memory->destroy(str_t);
-    memory->destroy(str_s);
-    memory->destroy(cov_c);
-    memory->destroy(cov_t);
-    memory->destroy(cov_s);
     memory->destroy(maxrad_type);
   }
 }
@@ -142,36 +108,13 @@ void PairTBBM::allocate()
   const int n = atom->ntypes + 1;
   memory->create(setflag, n, n, "pair:setflag");
   memory->create(cutsq, n, n, "pair:cutsq");
-  memory->create(young, n, "pair:young");
-  memory->create(poisson, n, "pair:poisson");
-  memory->create(matset, n, "pair:matset");
   memory->create(maxrad_type, n, "pair:maxrad_type");
-  memory->create(coeffset, n, n, "pair:coeffset");
-  memory->create(restitution, n, n, "pair:restitution");
-  memory->create(mu_s, n, n, "pair:mu_s");
-  memory->create(mu_r, n, n, "pair:mu_r");
-  memory->create(bondset, n, n, "pair:bondset");
-  memory->create(bond_E, n, n, "pair:bond_E");
-  memory->create(bond_nu, n, n, "pair:bond_nu");
-  memory->create(bond_lambda, n, n, "pair:bond_lambda");
-  memory->create(str_c, n, n, "pair:str_c");
-  memory->create(str_t, n, n, "pair:str_t");
-  memory->create(str_s, n, n, "pair:str_s");
-  memory->create(cov_c, n, n, "pair:cov_c");
-  memory->create(cov_t, n, n, "pair:cov_t");
-  memory->create(cov_s, n, n, "pair:cov_s");
   for (int i = 0; i < n; i++) {
-    young[i] = poisson[i] = maxrad_type[i] = 0.0;
-    matset[i] = 0;
-    for (int j = 0; j < n; j++) {
-      setflag[i][j] = 1;
-      coeffset[i][j] = 0;
-      restitution[i][j] = mu_s[i][j] = mu_r[i][j] = 0.0;
-      bond_E[i][j] = bond_nu[i][j] = bond_lambda[i][j] = 0.0;
-      str_c[i][j] = str_t[i][j] = str_s[i][j] = 0.0;
-      cov_c[i][j] = cov_t[i][j] = cov_s[i][j] = 0.0;
-    }
+    maxrad_type[i] = 0.0;
+    for (int j = 0; j < n; j++) setflag[i][j] = 1;
   }
+  material.assign(n, Material());
+  coeffs.assign(n * n, PairCoeffs());
   law.assign(n * n, ContactLaw());
 }
 
@@ -287,94 +230,34 @@ void PairTBBM::coeff(int narg, char **arg)
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
   if ((narg - 2) % 2) error->all(FLERR, "pair_coeff (tbbm): every keyword needs a value");
 
-  auto positive = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x > 0.0) || !std::isfinite(x)) error->all(FLERR, "pair_coeff (tbbm): {} must be > 0, got {}", key, v);
-    return x;
-  };
-  auto nonnegative = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x >= 0.0) || !std::isfinite(x))
-      error->all(FLERR, "pair_coeff (tbbm): {} must be >= 0, got {}", key, v);
-    return x;
-  };
-  // a coefficient of variation: with truncation by redraw to [0, 2 S] the effective CoV
-  // stays below 0.58 whatever the input, and above 1 most draws would be redrawn
-  auto variation = [&](const std::string &key, const char *v) {
-    const double x = nonnegative(key, v);
-    if (x > 1.0)
-      error->all(FLERR, "pair_coeff (tbbm): {} must be <= 1 (strengths are truncated to [0, 2 S] by redrawing; "
-                 "above 1 most draws are redrawn), got {}", key, v);
-    return x;
-  };
-  auto poisson_ratio = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x > -1.0 && x < 0.5)) error->all(FLERR, "pair_coeff (tbbm): {} must be in (-1, 0.5), got {}", key, v);
+  auto value = [&](const std::string &key, const char *v, Range range) {
+    const double x = utils::numeric(FLERR, v, false, lmp);
+    const std::string bad = out_of_range(range, x);
+    if (!bad.empty()) error->all(FLERR, "pair_coeff (tbbm): {} {}, got {}", key, bad, v);
     return x;
   };
 
   // material (per type): only on lines whose two type ranges coincide
   double mE = 0.0, mG = 0.0, mnu = 0.0;
   bool hasE = false, hasG = false, hasnu = false;
-  int have = 0;
-  double ve = 0, vmus = 0, vmur = 0, vbe = 0, vbnu = 0, vlam = 0, vsc = 0, vst = 0, vss = 0;
-  double vcc = -1, vct = -1, vcs = -1;
+  PairCoeffs line;    // what this line gives
   for (int iarg = 2; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];
     const char *v = arg[iarg + 1];
     if (key == "E") {
-      mE = positive(key, v);
+      mE = value(key, v, Range::positive);
       hasE = true;
     } else if (key == "G") {
-      mG = positive(key, v);
+      mG = value(key, v, Range::positive);
       hasG = true;
     } else if (key == "nu") {
-      mnu = poisson_ratio(key, v);
+      mnu = value(key, v, Range::poisson);
       hasnu = true;
-    } else if (key == "e") {
-      ve = utils::numeric(FLERR, v, false, lmp);
-      if (!(ve > 0.0 && ve <= 1.0)) error->all(FLERR, "pair_coeff (tbbm): e must be in (0, 1], got {}", v);
-      have |= HAVE_E;
-    } else if (key == "mu_s") {
-      vmus = nonnegative(key, v);
-      have |= HAVE_MUS;
-    } else if (key == "mu_r") {
-      vmur = nonnegative(key, v);
-      have |= HAVE_MUR;
-    } else if (key == "bond_E") {
-      vbe = positive(key, v);
-      have |= HAVE_BE;
-    } else if (key == "bond_nu") {
-      vbnu = poisson_ratio(key, v);
-      have |= HAVE_BNU;
-    } else if (key == "lambda") {
-      vlam = positive(key, v);
-      if (vlam > 1.0)
-        error->all(FLERR, "pair_coeff (tbbm): lambda must be <= 1 (the bond radius lambda min(R_a, R_b) cannot "
-                   "exceed the smaller particle), got {}", v);
-      have |= HAVE_LAMBDA;
-    } else if (key == "sigma_c") {
-      vsc = positive(key, v);
-      have |= HAVE_SC;
-    } else if (key == "sigma_t") {
-      vst = positive(key, v);
-      have |= HAVE_ST;
-    } else if (key == "sigma_s") {
-      vss = positive(key, v);
-      have |= HAVE_SS;
-    } else if (key == "cov") {
-      vcc = vct = vcs = variation(key, v);
-    } else if (key == "cov_c") {
-      vcc = variation(key, v);
-    } else if (key == "cov_t") {
-      vct = variation(key, v);
-    } else if (key == "cov_s") {
-      vcs = variation(key, v);
+    } else if (const CoeffKey *k = find_coeff(key)) {
+      line.set(*k, value(key, v, k->range));
     } else {
-      error->all(FLERR,
-                 "pair_coeff (tbbm): unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, bond_E, bond_nu, "
-                 "lambda, sigma_c, sigma_t, sigma_s, cov, cov_c, cov_t, cov_s)",
-                 key);
+      error->all(FLERR, "pair_coeff (tbbm): unknown keyword {} (allowed: {})", key,
+                 coeff_names(CONTACT | BOND | SCATTER));
     }
   }
 
@@ -387,30 +270,17 @@ void PairTBBM::coeff(int narg, char **arg)
                  "pair_coeff (tbbm): material keywords E/G/nu set a type's own material; use them on "
                  "pair_coeff I I (or * *), not on {} {}",
                  arg[0], arg[1]);
-    for (int i = ilo; i <= ihi; i++) {
-      young[i] = hasE ? mE : 2.0 * mG * (1.0 + mnu);
-      poisson[i] = mnu;
-      matset[i] = 1;
-    }
+    for (int i = ilo; i <= ihi; i++) material[i] = Material{hasE ? mE : 2.0 * mG * (1.0 + mnu), mnu, true};
   }
 
-  for (int i = ilo; i <= ihi; i++) {
+  const int ntp = atom->ntypes + 1;
+  for (int i = ilo; i <= ihi; i++)
     for (int j = MAX(jlo, i); j <= jhi; j++) {
-      if (have & HAVE_E) restitution[i][j] = ve;
-      if (have & HAVE_MUS) mu_s[i][j] = vmus;
-      if (have & HAVE_MUR) mu_r[i][j] = vmur;
-      if (have & HAVE_BE) bond_E[i][j] = vbe;
-      if (have & HAVE_BNU) bond_nu[i][j] = vbnu;
-      if (have & HAVE_LAMBDA) bond_lambda[i][j] = vlam;
-      if (have & HAVE_SC) str_c[i][j] = vsc;
-      if (have & HAVE_ST) str_t[i][j] = vst;
-      if (have & HAVE_SS) str_s[i][j] = vss;
-      if (vcc >= 0.0) cov_c[i][j] = vcc;
-      if (vct >= 0.0) cov_t[i][j] = vct;
-      if (vcs >= 0.0) cov_s[i][j] = vcs;
-      coeffset[i][j] |= have;
+      PairCoeffs &pc = coeffs[i * ntp + j];
+      for (int c = 0; c < NCOEFF; c++)
+        if (line.has(c)) pc.v[c] = line.v[c];
+      pc.given |= line.given;
     }
-  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -587,20 +457,20 @@ void PairTBBM::bond_arrays(int **&ib, double **&db)
 
 bool PairTBBM::bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const
 {
-  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
-  if ((coeffset[i][j] & BOND_KEYS) != BOND_KEYS) return false;
-  E = bond_E[i][j];
-  nu = bond_nu[i][j];
-  lambda = bond_lambda[i][j];
+  const PairCoeffs &pc = pair_coeffs(itype, jtype);
+  if (!pc.complete(BOND)) return false;
+  E = pc.v[C_BOND_E];
+  nu = pc.v[C_BOND_NU];
+  lambda = pc.v[C_LAMBDA];
   return true;
 }
 
 void PairTBBM::draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared,
                                    double &sc, double &st, double &ss) const
 {
-  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
+  const double *v = pair_coeffs(itype, jtype).v;
   PairRandom rng((std::uint64_t) seed, (std::uint64_t) MIN(ta, tb), (std::uint64_t) MAX(ta, tb));
-  Strengths s = draw_strengths(rng, str_c[i][j], str_t[i][j], str_s[i][j], cov_c[i][j], cov_t[i][j], cov_s[i][j],
+  Strengths s = draw_strengths(rng, v[C_SIGMA_C], v[C_SIGMA_T], v[C_SIGMA_S], v[C_COV_C], v[C_COV_T], v[C_COV_S],
                                shared);
   sc = s.c;
   st = s.t;
@@ -679,47 +549,25 @@ void PairTBBM::warn_translation_only_integrators()
 
 double PairTBBM::init_one(int i, int j)
 {
-  if (contacts && (coeffset[i][j] & CONTACT_KEYS) != CONTACT_KEYS) {
-    std::string miss;
-    if (!(coeffset[i][j] & HAVE_E)) miss += " e";
-    if (!(coeffset[i][j] & HAVE_MUS)) miss += " mu_s";
-    if (!(coeffset[i][j] & HAVE_MUR)) miss += " mu_r";
-    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j, miss);
-  }
-  const int bonds = coeffset[i][j] & BOND_KEYS;
-  if (bonds && bonds != BOND_KEYS) {
-    std::string miss;
-    const std::pair<int, const char *> keys[] = {{HAVE_BE, "bond_E"},  {HAVE_BNU, "bond_nu"}, {HAVE_LAMBDA, "lambda"},
-                                                 {HAVE_SC, "sigma_c"}, {HAVE_ST, "sigma_t"},  {HAVE_SS, "sigma_s"}};
-    for (const auto &k : keys)
-      if (!(bonds & k.first)) miss += std::string(" ") + k.second;
+  const int ntp = atom->ntypes + 1;
+  PairCoeffs &pc = coeffs[i * ntp + j];
+  if (contacts && !pc.complete(CONTACT))
+    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j,
+               pc.missing(CONTACT));
+  if (pc.any(BOND) && !pc.complete(BOND))
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition, missing:{}", i, j,
-               miss);
-  }
+               pc.missing(BOND));
   for (int t : {i, j})
-    if (!matset[t])
+    if (!material[t].set)
       error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
                  t, t, t);
 
-  const ContactLaw l = contact_law(young[i], poisson[i], young[j], poisson[j],
-                                   restitution[i][j] > 0.0 ? restitution[i][j] : 1.0, mu_s[i][j], mu_r[i][j],
-                                   rolling, clamp);
-  law[i * (atom->ntypes + 1) + j] = l;
-  law[j * (atom->ntypes + 1) + i] = l;
-
-  coeffset[j][i] = coeffset[i][j];
-  restitution[j][i] = restitution[i][j];
-  mu_s[j][i] = mu_s[i][j];
-  mu_r[j][i] = mu_r[i][j];
-  bond_E[j][i] = bond_E[i][j];
-  bond_nu[j][i] = bond_nu[i][j];
-  bond_lambda[j][i] = bond_lambda[i][j];
-  str_c[j][i] = str_c[i][j];
-  str_t[j][i] = str_t[i][j];
-  str_s[j][i] = str_s[i][j];
-  cov_c[j][i] = cov_c[i][j];
-  cov_t[j][i] = cov_t[i][j];
-  cov_s[j][i] = cov_s[i][j];
+  const double e = pc.v[C_RESTITUTION];
+  const ContactLaw l = contact_law(material[i].E, material[i].nu, material[j].E, material[j].nu, e > 0.0 ? e : 1.0,
+                                   pc.v[C_MU_S], pc.v[C_MU_R], rolling, clamp);
+  law[i * ntp + j] = l;
+  law[j * ntp + i] = l;
+  coeffs[j * ntp + i] = pc;
 
   return maxrad_type[i] + maxrad_type[j];
 }
@@ -751,7 +599,7 @@ void PairTBBM::check_timestep()
                  rmass[i]);
     if (!contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
-    const double E = young[type[i]], nu = poisson[type[i]];
+    const double E = material[type[i]].E, nu = material[type[i]].nu;
     local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
   }
   int **ib;
@@ -1256,16 +1104,18 @@ void PairTBBM::write_restart(FILE *fp)
   fwrite(&shear_fac, sizeof(double), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
-    fwrite(&matset[i], sizeof(int), 1, fp);
-    fwrite(&young[i], sizeof(double), 1, fp);
-    fwrite(&poisson[i], sizeof(double), 1, fp);
+    const int set = material[i].set;
+    fwrite(&set, sizeof(int), 1, fp);
+    fwrite(&material[i].E, sizeof(double), 1, fp);
+    fwrite(&material[i].nu, sizeof(double), 1, fp);
   }
+  // per type pair: the given bits and the NCOEFF values in tbbm::Coeff order
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      fwrite(&coeffset[i][j], sizeof(int), 1, fp);
-      double vals[12] = {restitution[i][j], mu_s[i][j],  mu_r[i][j],  bond_E[i][j], bond_nu[i][j], bond_lambda[i][j],
-                         str_c[i][j],       str_t[i][j], str_s[i][j], cov_c[i][j],  cov_t[i][j],   cov_s[i][j]};
-      fwrite(vals, sizeof(double), 12, fp);
+      const PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      const int given = (int) pc.given;
+      fwrite(&given, sizeof(int), 1, fp);
+      fwrite(pc.v, sizeof(double), NCOEFF, fp);
     }
 }
 
@@ -1299,27 +1149,27 @@ void PairTBBM::read_restart(FILE *fp)
   maxcontact = restart_slots[1] = iset[7];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
+    int set = 0;
+    double mat[2] = {0.0, 0.0};
     if (me == 0) {
-      utils::sfread(FLERR, &matset[i], sizeof(int), 1, fp, nullptr, error);
-      utils::sfread(FLERR, &young[i], sizeof(double), 1, fp, nullptr, error);
-      utils::sfread(FLERR, &poisson[i], sizeof(double), 1, fp, nullptr, error);
+      utils::sfread(FLERR, &set, sizeof(int), 1, fp, nullptr, error);
+      utils::sfread(FLERR, mat, sizeof(double), 2, fp, nullptr, error);
     }
-    MPI_Bcast(&matset[i], 1, MPI_INT, 0, world);
-    MPI_Bcast(&young[i], 1, MPI_DOUBLE, 0, world);
-    MPI_Bcast(&poisson[i], 1, MPI_DOUBLE, 0, world);
+    MPI_Bcast(&set, 1, MPI_INT, 0, world);
+    MPI_Bcast(mat, 2, MPI_DOUBLE, 0, world);
+    material[i] = Material{mat[0], mat[1], set != 0};
   }
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      double vals[12];
+      PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      int given = 0;
       if (me == 0) {
-        utils::sfread(FLERR, &coeffset[i][j], sizeof(int), 1, fp, nullptr, error);
-        utils::sfread(FLERR, vals, sizeof(double), 12, fp, nullptr, error);
+        utils::sfread(FLERR, &given, sizeof(int), 1, fp, nullptr, error);
+        utils::sfread(FLERR, pc.v, sizeof(double), NCOEFF, fp, nullptr, error);
       }
-      MPI_Bcast(&coeffset[i][j], 1, MPI_INT, 0, world);
-      MPI_Bcast(vals, 12, MPI_DOUBLE, 0, world);
-      double *dst[12] = {&restitution[i][j], &mu_s[i][j],  &mu_r[i][j],  &bond_E[i][j], &bond_nu[i][j], &bond_lambda[i][j],
-                         &str_c[i][j],       &str_t[i][j], &str_s[i][j], &cov_c[i][j],  &cov_t[i][j],   &cov_s[i][j]};
-      for (int m = 0; m < 12; m++) *dst[m] = vals[m];
+      MPI_Bcast(&given, 1, MPI_INT, 0, world);
+      MPI_Bcast(pc.v, NCOEFF, MPI_DOUBLE, 0, world);
+      pc.given = (unsigned) given;
     }
 }
 

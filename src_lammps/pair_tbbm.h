@@ -12,6 +12,7 @@
 #include "pair.h"
 
 #include "tbbm_beam.h"
+#include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 
 #include <string>
@@ -75,8 +76,12 @@ class PairTBBM : public Pair {
                            double &st, double &ss) const;
   bool timoshenko() const { return beam_timoshenko; }
   // per-type material for walls and checks
-  double type_young(int itype) const { return young[itype]; }
-  double type_poisson(int itype) const { return poisson[itype]; }
+  const tbbm::Material &type_material(int itype) const { return material[itype]; }
+  // the coefficients of a type pair (either order)
+  const tbbm::PairCoeffs &pair_coeffs(int itype, int jtype) const
+  {
+    return coeffs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
+  }
   bool rolling_enabled() const { return rolling; }
   bool clamp_enabled() const { return clamp; }
   // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
@@ -113,14 +118,11 @@ class PairTBBM : public Pair {
   int dt_check;    // 0 off, 1 warn, 2 error
   int restart_slots[2];    // max_bonds, max_contacts of a restart file read (-1: none)
 
-  // per type (material), per type pair (contact and bond coefficients)
-  double *young, *poisson;
-  int *matset;
-  int **coeffset;
-  double **restitution, **mu_s, **mu_r;
-  int **bondset;
-  double **bond_E, **bond_nu, **bond_lambda, **str_c, **str_t, **str_s, **cov_c, **cov_t, **cov_s;
-  std::vector<tbbm::ContactLaw> law;    // per type pair, derived in init_one
+  // per type (material), per type pair i * (ntypes + 1) + j (contact and bond coefficients,
+  // tbbm_coeffs.h), and the contact law derived from them in init_one
+  std::vector<tbbm::Material> material;
+  std::vector<tbbm::PairCoeffs> coeffs;
+  std::vector<tbbm::ContactLaw> law;
 
   double *maxrad_type;    // largest radius per type, for the cutoff
   int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid, idx_nbond0;
