@@ -51,19 +51,17 @@ void ComputeTBBMAtom::compute_peratom()
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   for (int i = 0; i < nall; i++) values[i][0] = values[i][1] = values[i][2] = 0.0;
 
-  int **ib;
-  double **db;
-  pair->bond_arrays(ib, db);
-  const int maxbond = pair->max_bonds();
   // intact bonds: both ends (an intact bond's partner is always local or a ghost);
   // bonds given: the stored count, which does not depend on ghost reach
-  for (int i = 0; i < nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      if (ib[i][2 * k + 1] != tbbm::INTACT) continue;
+  for (int i = 0; i < nlocal; i++) {
+    const BondSlots b = pair->bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != tbbm::INTACT) continue;
       values[i][2] += 1.0;
-      const int j = pair->find_atom(ib[i][2 * k]);
+      const int j = pair->find_atom(b.partner(k));
       if (j >= 0) values[j][2] += 1.0;
     }
+  }
   comm->reverse_comm(this);
   const int *n0 = pair->initial_bonds();
   for (int i = 0; i < nlocal; i++) values[i][1] = n0[i];

@@ -51,10 +51,6 @@ void ComputeTBBMBondLocal::compute_local()
 {
   init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_local = update->ntimestep;
-  int **ib;
-  double **db;
-  pair->bond_arrays(ib, db);
-  const int maxbond = pair->max_bonds();
   const double cs = pair->shear_factor();
   const BeamOptions &opt = pair->beam_options();
   int *mask = atom->mask;
@@ -63,7 +59,7 @@ void ComputeTBBMBondLocal::compute_local()
   int count = 0;
   for (int i = 0; i < atom->nlocal; i++)
     if (mask[i] & groupbit)
-      for (int k = 0; k < maxbond && ib[i][2 * k]; k++) count++;
+      count += pair->bonds_of(i).count();
   if (count > nmax) {
     memory->destroy(rows);
     nmax = count;
@@ -75,14 +71,15 @@ void ComputeTBBMBondLocal::compute_local()
   int m = 0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      const double *s = db[i] + k * slot::NVALUES;
+    const BondSlots b = pair->bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      const double *s = b.values(k);
       double ma[3], mb[3];
       beam_moments(s, opt, ma, mb);
       const BeamStress st = beam_stress(s, ma, mb, cs);
       double *r = rows[m++];
       r[0] = tag[i];
-      r[1] = ib[i][2 * k];
+      r[1] = b.partner(k);
       r[2] = s[slot::LPREV];
       r[3] = s[slot::N];
       r[4] = beam_shear_force(s, ma, mb);
@@ -94,7 +91,7 @@ void ComputeTBBMBondLocal::compute_local()
       r[10] = s[slot::STR_T];
       r[11] = s[slot::STR_S];
       r[12] = s[slot::STR_C];
-      r[13] = ib[i][2 * k + 1];
+      r[13] = b.state(k);
       for (int c = 0; c < 3; c++) {
         r[14 + c] = s[slot::X + c];
         r[17 + c] = ma[c];

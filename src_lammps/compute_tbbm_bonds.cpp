@@ -57,20 +57,17 @@ void ComputeTBBMBonds::compute_vector()
 {
   init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_vector = update->ntimestep;
-  int **ib;
-  double **db;
-  pair->bond_arrays(ib, db);
-  const int maxbond = pair->max_bonds();
   const double cs = pair->shear_factor();
   int *mask = atom->mask;
   double local[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+    const BondSlots b = pair->bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
       local[6] += 1.0;
-      const int state = ib[i][2 * k + 1];
+      const int state = b.state(k);
       if (state == INTACT) {
-        const double *s = db[i] + k * slot::NVALUES;
+        const double *s = b.values(k);
         double ma[3], mb[3];
         beam_moments(s, pair->beam_options(), ma, mb);
         const BeamStress st = beam_stress(s, ma, mb, cs);

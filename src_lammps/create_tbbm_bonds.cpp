@@ -21,6 +21,8 @@
 #include "pair_tbbm.h"
 #include "utils.h"
 
+#include "tbbm_strength.h"
+
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -230,25 +232,25 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
 {
   tagint *tag = atom->tag;
   int *type = atom->type;
-  int **ib;
-  double **db;
-  pair->bond_arrays(ib, db);
-  const int maxbond = pair->max_bonds();
-
-  int k = 0;
-  for (; k < maxbond && ib[i][2 * k]; k++)
-    if (ib[i][2 * k] == tag[j]) return false;
+  BondSlots bonds = pair->bonds_of(i);
+  const int maxbond = bonds.capacity();
+  if (bonds.find(tag[j]) >= 0) return false;
+  const int k = bonds.count();
   if (k == maxbond)
     error->one(FLERR, "create_tbbm_bonds: atom {} would keep more than max_bonds = {} bonds; raise pair_style tbbm "
                "max_bonds", tag[i], maxbond);
 
-  double E, nu, lambda;
-  if (!pair->bond_coeffs(type[i], type[j], E, nu, lambda))
+  // the bond's material and strengths: the type pair's coefficients (pair_coeff), the
+  // strengths drawn from the pair's own stream (seed and the two IDs: independent of the
+  // rank count and of the order bonds are made in)
+  const PairCoeffs &pc = pair->pair_coeffs(type[i], type[j]);
+  if (!pc.complete(BOND))
     error->one(FLERR,
                "create_tbbm_bonds: no bond coefficients for atom types {} {} (give bond_E, bond_nu, lambda, "
                "sigma_c, sigma_t, sigma_s in pair_coeff)",
                type[i], type[j]);
-  if (rb < 0.0) rb = -rb * lambda * MIN(atom->radius[i], atom->radius[j]);
+  const double *v = pc.v;
+  if (rb < 0.0) rb = -rb * v[C_LAMBDA] * MIN(atom->radius[i], atom->radius[j]);
   double d[3];
   for (int c = 0; c < 3; c++) d[c] = atom->x[j][c] - atom->x[i][c];
   const double L0 = norm3(d);
@@ -257,11 +259,11 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
                tag[j]);
   if (!(rb > 0.0)) error->one(FLERR, "create_tbbm_bonds: bond radius of atoms {} {} is not > 0", tag[i], tag[j]);
 
-  double sc, st, ss;
-  pair->draw_bond_strengths(tag[i], tag[j], type[i], type[j], seed, shared, sc, st, ss);
-  const BeamStiffness kb = beam_stiffness(E, nu, rb, L0, pair->timoshenko());
-  beam_init(db[i] + k * slot::NVALUES, d, rb, kb, sc, st, ss);
-  ib[i][2 * k] = tag[j];
-  ib[i][2 * k + 1] = INTACT;
+  PairRandom rng((std::uint64_t) seed, (std::uint64_t) MIN(tag[i], tag[j]), (std::uint64_t) MAX(tag[i], tag[j]));
+  const Strengths str = draw_strengths(rng, v[C_SIGMA_C], v[C_SIGMA_T], v[C_SIGMA_S], v[C_COV_C], v[C_COV_T],
+                                       v[C_COV_S], shared);
+  const BeamStiffness kb = beam_stiffness(v[C_BOND_E], v[C_BOND_NU], rb, L0, pair->timoshenko());
+  beam_init(bonds.values(k), d, rb, kb, str.c, str.t, str.s);
+  bonds.set(k, tag[j], INTACT);
   return true;
 }

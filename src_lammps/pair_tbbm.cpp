@@ -337,18 +337,17 @@ void PairTBBM::ensure_storage()
 
 void PairTBBM::recount_initial_bonds()
 {
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   tagint *tag = atom->tag;
   int *n0 = atom->ivector[idx_nbond0];
   const int nlocal = atom->nlocal, nprocs = comm->nprocs;
   std::vector<tagint> mine;    // both ends of every bond kept here
-  for (int i = 0; i < nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+  for (int i = 0; i < nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
       mine.push_back(tag[i]);
-      mine.push_back(ib[i][2 * k]);
+      mine.push_back(b.partner(k));
     }
+  }
   const std::vector<tagint> ends = all_sorted(world, nprocs, mine);
   for (int i = 0; i < nlocal; i++) {
     const auto range = std::equal_range(ends.begin(), ends.end(), tag[i]);
@@ -368,13 +367,12 @@ void PairTBBM::check_atom_ids()
 {
   tagint *tag = atom->tag;
   int *selfid = atom->ivector[idx_selfid];
-  int **ib, **ic = atom->iarray[idx_icontact];
-  double **db, **dc = atom->darray[idx_dcontact];
-  bond_arrays(ib, db);
+  int **ic = atom->iarray[idx_icontact];
+  double **dc = atom->darray[idx_dcontact];
   const int nlocal = atom->nlocal;
   tagint local[3] = {0, 0, 0}, all[3];    // has state, an old ID, its new ID
   for (int i = 0; i < nlocal; i++) {
-    if (ib[i][0] || ic[i][0]) local[0] = 1;
+    if (bonds_of(i).count() || ic[i][0]) local[0] = 1;
     if (selfid[i] && selfid[i] != tag[i] && !local[1]) {
       local[1] = selfid[i];
       local[2] = tag[i];
@@ -395,20 +393,20 @@ void PairTBBM::check_atom_ids()
     auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
     bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
     for (int i = 0; i < nlocal; i++) {
+      BondSlots b = bonds_of(i);
       int kept = 0;
-      for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-        if (!exists(ib[i][2 * k])) {
-          removed[ib[i][2 * k + 1] == INTACT ? 0 : 1]++;
+      for (int k = 0, n = b.count(); k < n; k++) {
+        if (!exists(b.partner(k))) {
+          removed[b.state(k) == INTACT ? 0 : 1]++;
           continue;
         }
         if (kept != k) {
-          ib[i][2 * kept] = ib[i][2 * k];
-          ib[i][2 * kept + 1] = ib[i][2 * k + 1];
-          std::copy(db[i] + k * slot::NVALUES, db[i] + (k + 1) * slot::NVALUES, db[i] + kept * slot::NVALUES);
+          b.set(kept, b.partner(k), b.state(k));
+          std::copy(b.values(k), b.values(k) + slot::NVALUES, b.values(kept));
         }
         kept++;
       }
-      for (int k = kept; k < maxbond; k++) ib[i][2 * k] = ib[i][2 * k + 1] = 0;
+      for (int k = kept; k < maxbond; k++) b.clear(k);
       kept = 0;
       for (int k = 0; k < maxcontact && ic[i][k]; k++) {
         if (!exists(ic[i][k])) {
@@ -455,28 +453,6 @@ void PairTBBM::bond_arrays(int **&ib, double **&db)
 
 /* ---------------------------------------------------------------------- */
 
-bool PairTBBM::bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const
-{
-  const PairCoeffs &pc = pair_coeffs(itype, jtype);
-  if (!pc.complete(BOND)) return false;
-  E = pc.v[C_BOND_E];
-  nu = pc.v[C_BOND_NU];
-  lambda = pc.v[C_LAMBDA];
-  return true;
-}
-
-void PairTBBM::draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared,
-                                   double &sc, double &st, double &ss) const
-{
-  const double *v = pair_coeffs(itype, jtype).v;
-  PairRandom rng((std::uint64_t) seed, (std::uint64_t) MIN(ta, tb), (std::uint64_t) MAX(ta, tb));
-  Strengths s = draw_strengths(rng, v[C_SIGMA_C], v[C_SIGMA_T], v[C_SIGMA_S], v[C_COV_C], v[C_COV_T], v[C_COV_S],
-                               shared);
-  sc = s.c;
-  st = s.t;
-  ss = s.s;
-}
-
 /* ---------------------------------------------------------------------- */
 
 void PairTBBM::init_style()
@@ -510,13 +486,12 @@ void PairTBBM::init_style()
   MPI_Allreduce(local.data(), maxrad_type, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
 
   // ghosts must reach every bond partner
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   double maxlen = 0.0;
-  for (int i = 0; i < atom->nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
-      if (ib[i][2 * k + 1] == INTACT) maxlen = MAX(maxlen, db[i][k * slot::NVALUES + slot::LPREV]);
+  for (int i = 0; i < atom->nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++)
+      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.values(k)[slot::LPREV]);
+  }
   double allmax;
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
   const double need = 1.2 * allmax + neighbor->skin;
@@ -602,14 +577,12 @@ void PairTBBM::check_timestep()
     const double E = material[type[i]].E, nu = material[type[i]].nu;
     local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
   }
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   for (int i = 0; i < nlocal; i++) {
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      if (ib[i][2 * k + 1] != INTACT) continue;
-      const double *s = db[i] + k * slot::NVALUES;
-      const int j = find_atom(ib[i][2 * k]);
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != INTACT) continue;
+      const double *s = b.values(k);
+      const int j = find_atom(b.partner(k));
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
       local_kmax = MAX(local_kmax, s[slot::KA]);
@@ -729,21 +702,21 @@ void PairTBBM::compute_bonds(bool increment)
     list_s.clear();
     list_state.clear();
     for (int i = 0; i < nlocal; i++) {
-      int *bi = ib[i];
-      for (int k = 0; k < maxbond && bi[2 * k]; k++) {
-        if (bi[2 * k + 1] != INTACT) continue;
-        double *s = db[i] + k * slot::NVALUES;
-        int j = find_atom(bi[2 * k]);
+      BondSlots b = bonds_of(i);
+      for (int k = 0, n = b.count(); k < n; k++) {
+        if (b.state(k) != INTACT) continue;
+        double *s = b.values(k);
+        int j = find_atom(b.partner(k));
         if (j < 0)
           error->one(FLERR,
                      "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
                      "comm_modify cutoff above the longest bond, {:.4g} m now)",
-                     bi[2 * k], tag[i], s[slot::LPREV]);
+                     b.partner(k), tag[i], s[slot::LPREV]);
         if (periodic) j = domain->closest_image(i, j);
         list_i.push_back(i);
         list_j.push_back(j);
         list_s.push_back(s);
-        list_state.push_back(&bi[2 * k + 1]);
+        list_state.push_back(b.state_ptr(k));
       }
     }
     bonds_built_at = neighbor->lastcall;
@@ -889,10 +862,9 @@ void PairTBBM::report_moved_bonds(const double *moved)
 
 bool PairTBBM::intact_bond(int a, tagint tb) const
 {
-  const int *ib = atom->iarray[idx_ibond][a];
-  for (int k = 0; k < maxbond && ib[2 * k]; k++)
-    if (ib[2 * k] == tb) return ib[2 * k + 1] == INTACT;
-  return false;
+  const BondSlots b = bonds_of(a);
+  const int k = b.find(tb);
+  return k >= 0 && b.state(k) == INTACT;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -970,9 +942,8 @@ void PairTBBM::compute_contacts(bool increment)
   const int nlocal = atom->nlocal;
   const int ntp = atom->ntypes + 1;
   const double dt = update->dt;
-  int **ib, **ic = atom->iarray[idx_icontact];
-  double **db, **dc = atom->darray[idx_dcontact];
-  bond_arrays(ib, db);
+  int **ic = atom->iarray[idx_icontact];
+  double **dc = atom->darray[idx_dcontact];
   const double *xf = atom->x[0];
 
   // take the old contact lists aside; the new ones are rebuilt from this step's contacts

@@ -20,6 +20,46 @@
 
 namespace LAMMPS_NS {
 
+// One atom's bond slots in the store fix (i2_tbbm_bondtag, d2_tbbm_bond): slot k holds the
+// partner's ID (0: empty; slots fill from 0 without gaps), the bond's state (tbbm::BondState)
+// and its tbbm::slot::NVALUES doubles.  Every style reads and writes bonds through this view.
+class BondSlots {
+ public:
+  // fix property/atom has integer arrays only: the IDs are stored as int, so tagint must be
+  // int (LAMMPS built with -DLAMMPS_SMALLBIG or SMALLSMALL, as the PyPI wheel is)
+  static_assert(sizeof(tagint) == sizeof(int), "tbbm stores atom IDs in int arrays: needs 32-bit tagint");
+  BondSlots(int *ib, double *db, int capacity) : ib_(ib), db_(db), cap_(capacity) {}
+  int capacity() const { return cap_; }
+  int count() const
+  {
+    int k = 0;
+    while (k < cap_ && ib_[2 * k]) k++;
+    return k;
+  }
+  tagint partner(int k) const { return ib_[2 * k]; }
+  int state(int k) const { return ib_[2 * k + 1]; }
+  int *state_ptr(int k) { return &ib_[2 * k + 1]; }
+  double *values(int k) const { return db_ + k * tbbm::slot::NVALUES; }
+  void set(int k, tagint partner, int state)
+  {
+    ib_[2 * k] = partner;
+    ib_[2 * k + 1] = state;
+  }
+  void clear(int k) { ib_[2 * k] = ib_[2 * k + 1] = 0; }
+  // slot of the bond with `partner`, or -1
+  int find(tagint partner) const
+  {
+    for (int k = 0; k < cap_ && ib_[2 * k]; k++)
+      if (ib_[2 * k] == partner) return k;
+    return -1;
+  }
+
+ private:
+  int *ib_;
+  double *db_;
+  int cap_;
+};
+
 // One bond failure, kept on the rank of the bond's lower-tag atom.
 struct TBBMBreak {
   bigint step;
@@ -59,8 +99,12 @@ class PairTBBM : public Pair {
   int max_contacts() const { return maxcontact; }
   double shear_factor() const { return shear_fac; }
   const tbbm::BeamOptions &beam_options() const { return beam_opt; }
-  // per-atom bond slots: ibond[i][2k] partner tag (0 = empty), ibond[i][2k+1] state;
-  // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
+  // the bond slots of local atom i (valid until atoms grow)
+  BondSlots bonds_of(int i) const
+  {
+    return BondSlots(atom->iarray[idx_ibond][i], atom->darray[idx_dbond][i], maxbond);
+  }
+  // the whole store (the batched kernel addresses all bonds from one base)
   void bond_arrays(int **&ibond, double **&dbond);
   int contact_tag_index() const { return idx_icontact; }
   int contact_xi_index() const { return idx_dcontact; }
@@ -70,10 +114,6 @@ class PairTBBM : public Pair {
   const int *initial_bonds() const { return atom->ivector[idx_nbond0]; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
-  // bond coefficients of a type pair; false if none were given
-  bool bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const;
-  void draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared, double &sc,
-                           double &st, double &ss) const;
   bool timoshenko() const { return beam_timoshenko; }
   // per-type material for walls and checks
   const tbbm::Material &type_material(int itype) const { return material[itype]; }

@@ -60,19 +60,16 @@ double PairTBBM::stability_omega2(int &iterations)
   int *type = atom->type;
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
-
   // the elements: intact bonds of local keepers, as compute_bonds takes them
   std::vector<BondElem> bonds;
-  for (int i = 0; i < nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      if (ib[i][2 * k + 1] != INTACT) continue;
-      int j = find_atom(ib[i][2 * k]);
+  for (int i = 0; i < nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != INTACT) continue;
+      int j = find_atom(b.partner(k));
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
-      const double *s = db[i] + k * slot::NVALUES;
+      const double *s = b.values(k);
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
       if (!(L > 0.0) || !(s[slot::L0] > 0.0)) continue;    // degenerate: compute_bonds breaks it
@@ -87,6 +84,7 @@ double PairTBBM::stability_omega2(int &iterations)
       e.L0 = s[slot::L0];
       bonds.push_back(e);
     }
+  }
 
   // unbonded overlapping pairs, as compute_contacts takes them (keeper = lower tag)
   std::vector<ContactElem> conts;

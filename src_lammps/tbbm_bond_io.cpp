@@ -252,20 +252,20 @@ void WriteTBBMBonds::command(int narg, char **arg)
   if (narg != 1) error->all(FLERR, "write_tbbm_bonds: expected one file name");
   PairTBBM *pair = PairTBBM::require(lmp, "write_tbbm_bonds");
   lmp->init();
-  int **ib, **ic = atom->iarray[pair->contact_tag_index()];
-  double **db, **dc = atom->darray[pair->contact_xi_index()];
-  pair->bond_arrays(ib, db);
-  const int maxbond = pair->max_bonds(), maxcontact = pair->max_contacts();
+  int **ic = atom->iarray[pair->contact_tag_index()];
+  double **dc = atom->darray[pair->contact_xi_index()];
+  const int maxcontact = pair->max_contacts();
   const int wb = 3 + slot::NVALUES, wc = 5;
   tagint *tag = atom->tag;
 
   std::vector<double> bonds, contacts;
   for (int i = 0; i < atom->nlocal; i++) {
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+    const BondSlots b = pair->bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
       bonds.push_back(tag[i]);
-      bonds.push_back(ib[i][2 * k]);
-      bonds.push_back(ib[i][2 * k + 1]);
-      for (int m = 0; m < slot::NVALUES; m++) bonds.push_back(db[i][k * slot::NVALUES + m]);
+      bonds.push_back(b.partner(k));
+      bonds.push_back(b.state(k));
+      for (int m = 0; m < slot::NVALUES; m++) bonds.push_back(b.values(k)[m]);
     }
     for (int k = 0; k < maxcontact && ic[i][k]; k++) {
       contacts.push_back(tag[i]);
@@ -380,9 +380,8 @@ void ReadTBBMBonds::command(int narg, char **arg)
   walls = utils::split_words(wall_names);
   const size_t nb = bonds.size() / wb, nc = contacts.size() / wc;
 
-  int **ib, **ic = atom->iarray[pair->contact_tag_index()];
-  double **db, **dc = atom->darray[pair->contact_xi_index()];
-  pair->bond_arrays(ib, db);
+  int **ic = atom->iarray[pair->contact_tag_index()];
+  double **dc = atom->darray[pair->contact_xi_index()];
   const int maxbond = pair->max_bonds(), maxcontact = pair->max_contacts();
   const int nlocal = atom->nlocal;
   auto owned = [&](double id) {
@@ -432,7 +431,8 @@ void ReadTBBMBonds::command(int narg, char **arg)
 
   // replace the whole state
   for (int i = 0; i < nlocal; i++) {
-    for (int k = 0; k < maxbond; k++) ib[i][2 * k] = ib[i][2 * k + 1] = 0;
+    BondSlots b = pair->bonds_of(i);
+    for (int k = 0; k < maxbond; k++) b.clear(k);
     for (int k = 0; k < maxcontact; k++) ic[i][k] = 0;
     fill[i] = cfill[i] = 0;
   }
@@ -441,9 +441,9 @@ void ReadTBBMBonds::command(int narg, char **arg)
     const int i = owned(v[0]);
     if (i < 0) continue;
     const int k = fill[i]++;
-    ib[i][2 * k] = (tagint) v[1];
-    ib[i][2 * k + 1] = (int) v[2];
-    for (int m = 0; m < slot::NVALUES; m++) db[i][k * slot::NVALUES + m] = v[3 + m];
+    BondSlots b = pair->bonds_of(i);
+    b.set(k, (tagint) v[1], (int) v[2]);
+    for (int m = 0; m < slot::NVALUES; m++) b.values(k)[m] = v[3 + m];
   }
   for (size_t r = 0; r < nc; r++) {
     const double *v = &contacts[r * wc];
