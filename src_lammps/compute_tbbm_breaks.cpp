@@ -29,12 +29,16 @@ ComputeTBBMBreaks::ComputeTBBMBreaks(LAMMPS *lmp, int narg, char **arg) :
   size_local_rows = 0;
 }
 
+// (the pair forgets a reader whose compute is gone: PairTBBM::prune_break_readers)
 ComputeTBBMBreaks::~ComputeTBBMBreaks() { memory->destroy(rows); }
 
 void ComputeTBBMBreaks::init()
 {
   PairTBBM *p = PairTBBM::require(lmp, "compute tbbm/breaks");
-  if (p != pair) cursor = p->breaks.size();    // report failures from now on
+  if (p != pair) {    // report failures from now on
+    cursor = p->breaks_end();
+    p->set_break_reader(id, cursor);
+  }
   pair = p;
 }
 
@@ -42,9 +46,7 @@ void ComputeTBBMBreaks::compute_local()
 {
   init();    // also when read before any run (from Python, or after a new pair_style)
   invoked_local = update->ntimestep;
-  const auto &rec = pair->breaks;
-  if (cursor > rec.size()) cursor = rec.size();
-  const int count = (int) (rec.size() - cursor);
+  const int count = (int) (pair->breaks_end() - cursor);
   if (count > nmax) {
     memory->destroy(rows);
     nmax = count;
@@ -53,7 +55,7 @@ void ComputeTBBMBreaks::compute_local()
   array_local = rows;
   size_local_rows = count;
   for (int m = 0; m < count; m++) {
-    const TBBMBreak &b = rec[cursor + m];
+    const TBBMBreak &b = pair->break_number(cursor + m);
     double *r = rows[m];
     r[0] = (double) b.step;
     r[1] = b.time;
@@ -65,5 +67,6 @@ void ComputeTBBMBreaks::compute_local()
     r[9] = b.shear;
     r[10] = b.compression;
   }
-  cursor = rec.size();
+  cursor = pair->breaks_end();
+  pair->set_break_reader(id, cursor);    // what every reader has read is dropped
 }

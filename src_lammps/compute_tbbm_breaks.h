@@ -21,7 +21,7 @@ class ComputeTBBMBreaks : public Compute {
   void compute_local() override;
 
  private:
-  std::size_t cursor;    // first record not yet reported
+  bigint cursor;    // number of the first break not yet reported (PairTBBM::break_number)
   int nmax;
   double **rows;
   class PairTBBM *pair;

@@ -14,6 +14,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "compute.h"
 #include "domain.h"
 #include "error.h"
 #include "fix.h"
@@ -867,6 +868,44 @@ bool PairTBBM::intact_bond(int a, tagint tb) const
   return k >= 0 && b.state(k) == INTACT;
 }
 
+/* ----------------------------------------------------------------------
+   the break log's readers: a reader has read every break before its cursor;
+   what all readers have read is dropped
+------------------------------------------------------------------------- */
+
+void PairTBBM::set_break_reader(const std::string &id, bigint cursor)
+{
+  break_readers[id] = cursor;
+  bigint least = breaks_end();
+  for (const auto &r : break_readers) least = MIN(least, r.second);
+  if (least > breaks_first) {
+    breaks.erase(breaks.begin(), breaks.begin() + (least - breaks_first));
+    breaks_first = least;
+  }
+  break_log_size = (double) breaks.size();
+}
+
+void PairTBBM::prune_break_readers()
+{
+  bool gone = false;
+  for (auto it = break_readers.begin(); it != break_readers.end();) {
+    Compute *c = modify->get_compute_by_id(it->first);
+    if (c && strcmp(c->style, "tbbm/breaks") == 0) {
+      ++it;
+    } else {
+      it = break_readers.erase(it);
+      gone = true;
+    }
+  }
+  if (!gone) return;
+  if (break_readers.empty()) {
+    breaks_first = breaks_end();
+    breaks.clear();
+  } else
+    set_break_reader(break_readers.begin()->first, break_readers.begin()->second);
+  break_log_size = (double) breaks.size();
+}
+
 /* ---------------------------------------------------------------------- */
 
 void PairTBBM::record_break(int i, int j, const double *s, int mode)
@@ -884,7 +923,12 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.tension = st.tension;
   b.compression = st.compression;
   b.shear = st.shear;
-  breaks.push_back(b);
+  prune_break_readers();
+  if (break_readers.empty())
+    breaks_first++;    // nobody reads it: count it only
+  else
+    breaks.push_back(b);
+  break_log_size = (double) breaks.size();
   if (contacts) {    // the pair is a contact candidate from now on (compute_contacts)
     cand_a.push_back(i);
     cand_b.push_back(j);

@@ -15,6 +15,7 @@
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -133,7 +134,12 @@ class PairTBBM : public Pair {
     if (roll_applied.size() < (size_t) atom->nlocal) roll_applied.resize(atom->nlocal, 0.0);
     roll_applied[i] += mag;
   }
-  std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
+  // the break log: this rank's failures that some compute tbbm/breaks has not read yet.
+  // Breaks are numbered from 0 since the pair style was defined; each reader (by compute ID)
+  // has a cursor, and what every reader has passed is dropped (nothing is kept without one).
+  bigint breaks_end() const { return breaks_first + (bigint) breaks.size(); }
+  const TBBMBreak &break_number(bigint n) const { return breaks[n - breaks_first]; }
+  void set_break_reader(const std::string &id, bigint cursor);
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
   struct TimestepLimits {
@@ -207,6 +213,11 @@ class PairTBBM : public Pair {
   double handover[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
+  std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...
+  bigint breaks_first = 0;
+  std::map<std::string, bigint> break_readers;
+  void prune_break_readers();    // forget readers whose compute was deleted (uncompute)
+  double break_log_size = 0.0;    // breaks.size(), for extract("break_log")
   std::string store_command() const;
 };
 

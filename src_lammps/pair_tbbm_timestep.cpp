@@ -242,5 +242,6 @@ void *PairTBBM::extract(const char *str, int &dim)
   if (strcmp(str, "dt_critical") == 0) return (void *) &dtlim.critical;
   if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
   if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
+  if (strcmp(str, "break_log") == 0) return (void *) &break_log_size;    // breaks kept for readers
   return nullptr;
 }

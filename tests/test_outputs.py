@@ -55,6 +55,42 @@ run 12000
     np.testing.assert_array_equal(v, [2, 1, 0, 0, 0, 0, 3, 0])
 
 
+def test_break_log_is_bounded_by_its_readers(lmp):
+    """The pair keeps a failure only until every compute tbbm/breaks has read it: without a
+    reader nothing is kept; what all readers have read is dropped; a deleted reader holds
+    nothing back; each reader reports every failure once.  The chain's bonds stretch at 0.3,
+    0.1 and 0.4 m/s, so 3-4 breaks near step 2875, 1-2 near 3833, 2-3 near 11500."""
+    L = lmp
+    chain4(L)
+    L.commands_string("""
+group a id 1
+group c id 3
+group d id 4
+fix m1 a move linear -0.3 0 0
+fix m3 c move linear 0.1 0 0
+fix m4 d move linear 0.5 0 0
+run 100
+""")
+    assert L.extract_pair("break_log") == 0.0
+    L.commands_string("compute br1 all tbbm/breaks\ncompute br2 all tbbm/breaks\nrun 3000")
+
+    def read(cid):
+        return np.array(L.numpy.extract_compute(cid, 2, 2)).reshape(-1, 11)
+
+    first = read("br1")
+    assert first[:, 2:4].tolist() == [[3, 4]] and L.extract_pair("break_log") == 1.0    # br2 holds it
+    L.command("run 1000")
+    assert L.extract_pair("break_log") == 2.0
+    both = read("br2")
+    assert sorted(map(tuple, both[:, 2:4].tolist())) == [(1, 2), (3, 4)]
+    assert L.extract_pair("break_log") == 1.0        # 1-2: br1 has not read it
+    L.command("uncompute br1")
+    L.command("run 8000")
+    assert L.extract_pair("break_log") == 1.0        # 2-3 only: br1's share is gone
+    last = read("br2")
+    assert last[:, 2:4].tolist() == [[2, 3]] and L.extract_pair("break_log") == 0.0
+
+
 def test_bond_rows_and_near_strength_count(lmp):
     """A doublet stretched to 85 % of its tensile strength: the row holds the ids, length,
     N = k_a dL, sigma_T = N/A, the strengths and state 0; it counts as above 80 % of its tensile
