@@ -20,10 +20,10 @@ What it does:
    multiplier x mean diameter (``--bpm-bonds list`` instead gives BPM exactly
    the pairs |xi - xj| <= 1.2 (Ri + Rj) through the data file), bond
    constants the means over those bonds.
-3. Runs the same impact with ``pair_style tbbm`` (template
-   ``bench/templates/tbbm_impact.in``) if LAMMPS knows that style; otherwise
-   says so and skips it.
-4. Both: plane wall at z below the agglomerate with a 10 um gap, all
+3. Runs the same impact with ``pair_style tbbm``: the input ``tbbm impact`` renders
+   (``tbbm.scenarios.ImpactScenario``, without dumps), if LAMMPS knows that style;
+   otherwise says so and skips it.
+4. Both: the agglomerate 10 um above the plane wall z = 0, all
    particles at -4 m/s, gravity 9.81 m/s^2, time step 7.72e-8 s (10 % of
    the critical step), a fixed number of steps, on 1 and 2 MPI ranks
    (``mpirun -np R lmp``).  Each run's LAMMPS log gives the loop time and
@@ -66,7 +66,8 @@ ROOT = HERE.parent
 # this checkout's tbbm first (an installed copy may be older)
 sys.path.insert(0, str(ROOT / "pylib"))
 import tbbm.packing  # noqa: E402
-from tbbm.lammps_data import write_data  # noqa: E402
+from tbbm.run import write_agglomerate  # noqa: E402
+from tbbm.scenarios import BondParams, ImpactScenario, PairOptions  # noqa: E402
 from tbbm.packing import Packing, PackingParams, bond_pairs, coordination, pack  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
@@ -85,6 +86,16 @@ GRAVITY = 9.81
 SKIN = 2e-4          # neighbour skin (m), the same for both engines
 COMM_CUTOFF = 3e-3   # ghost cutoff (m): covers the longest bond plus stretch
 KROLL = 1e7          # stiff SDS rolling spring approximating a constant torque
+
+
+def tbbm_scenario(args, thermo: int, switch: str = "") -> ImpactScenario:
+    """The tbbm side: the driver's impact scenario (the paper's parameters, the input `tbbm
+    impact` runs) without dumps, with the bench's thermo interval, contact-radius multiplier
+    and a pair_style switch ("rolling no", ...)."""
+    words = switch.split()
+    options = {k: (v == "yes" if v in ("yes", "no") else v) for k, v in zip(words[::2], words[1::2])}
+    return ImpactScenario(dumps=False, thermo_every=thermo, velocity=-VZ, gap=GAP, gravity=GRAVITY,
+                          bonds=BondParams(multiplier=args.multiplier), pair=PairOptions(**options))
 
 
 def effective_moduli(g1, nu1, g2, nu2):
@@ -329,13 +340,11 @@ def main(argv=None) -> int:
           f"(CPU {pk.info.get('cpu_s', float('nan')):.2f} s); "
           f"bonds at multiplier {args.multiplier}: {nb} ({bpp:.2f} per particle); "
           f"mass {pk.mass(DENSITY) * 1e3:.2f} g")
-    zbottom = float(np.min(pk.positions[:, 2] - pk.radii))
-    zwall = zbottom - GAP
-    travel = abs(VZ) * DT * args.steps
-    margin = (2e-3, 2e-3, 2e-3, 2e-3, GAP + travel + 2e-3, 2e-3)
+    # both engines: the agglomerate as the driver places it, GAP above the plane z = 0
+    scenario = tbbm_scenario(args, thermo)
+    zwall = 0.0
     sphere_data = work / "agglomerate.data"
-    write_data(sphere_data, pk, density=DENSITY, box_margin=margin, atom_style="sphere",
-               title="tbbm bench agglomerate")
+    write_agglomerate(scenario, pk, sphere_data)
 
     pairs = bond_pairs(pk, args.multiplier)
     d_mean = float(np.mean(2 * pk.radii))
@@ -343,8 +352,7 @@ def main(argv=None) -> int:
     if args.bpm_bonds == "list":
         bpm_pairs = pairs
         bond_create = "# bonds: read from the data file (pairs |xi-xj| <= m (Ri+Rj))"
-        write_data(bpm_data, pk, density=DENSITY, box_margin=margin, atom_style="bpm/sphere",
-                   bonds=pairs, title="tbbm bench agglomerate with bonds")
+        write_agglomerate(scenario, pk, bpm_data, atom_style="bpm/sphere", bonds=pairs)
     else:
         rc = args.multiplier * d_mean
         bpm_pairs = np.asarray(cKDTree(pk.positions).query_pairs(rc, output_type="ndarray"))
@@ -352,8 +360,7 @@ def main(argv=None) -> int:
             f"neighbor        {rc:.17g} bin\n"
             f"create_bonds    many all all 1 0.0 {rc:.17g}"
         )
-        write_data(bpm_data, pk, density=DENSITY, box_margin=margin, atom_style="bpm/sphere",
-                   title="tbbm bench agglomerate")
+        write_agglomerate(scenario, pk, bpm_data, atom_style="bpm/sphere")
     maxb = int(np.bincount(bpm_pairs.ravel(), minlength=pk.n).max())
     kc = bpm_constants(pk, bpm_pairs)
 
@@ -373,7 +380,7 @@ def main(argv=None) -> int:
         E_W=e_w, NU_W=nu_w, E_REST_W=E_REST_W, XGT_W=math.sqrt(4 * gs_w / es_w),
         MU_S_W=MU_S_W, MU_R_W=MU_R, BOND_CREATE=bond_create, **kc,
     )
-    tbbm_values = dict(common, DATA=sphere_data.name, PAIR_OPTIONS="")
+    tbbm_script = scenario.render(sphere_data.name, DT, steps=args.steps)
     print(f"# BPM: {len(bpm_pairs)} bonds ({args.bpm_bonds}); bond_coeff means: "
           + ", ".join(f"{k} {v:.4g}" for k, v in kc.items()))
     print(f"# wall at z = {zwall * 1e3:.4f} mm (gap {GAP * 1e6:.0f} um), {args.steps} steps of "
@@ -384,17 +391,16 @@ def main(argv=None) -> int:
     # 2. runs -------------------------------------------------------------------
     engines = []
     if args.only in (None, "bpm"):
-        engines.append(("bpm", HERE / "templates" / "bpm_impact.in", bpm_values, "Bond"))
+        engines.append(("bpm", render(HERE / "templates" / "bpm_impact.in", bpm_values), "Bond"))
     if args.only in (None, "tbbm"):
         ok, why = tbbm_available(work)
         if ok:
-            engines.append(("tbbm", HERE / "templates" / "tbbm_impact.in", tbbm_values, "Pair"))
+            engines.append(("tbbm", tbbm_script, "Pair"))
         else:
             print(f"# tbbm: skipped: this LAMMPS does not know pair_style tbbm ({why}). "
                   "Install the plugin (pip install .) or set LAMMPS_PLUGIN_PATH.")
     results: list[RunResult] = []
-    for engine, tpl, values, section in engines:
-        script = render(tpl, values)
+    for engine, script, section in engines:
         timeout = args.timeout
         for nr in ranks:
             best = None
@@ -415,7 +421,7 @@ def main(argv=None) -> int:
                     n0 = int(round(th[0]["v_intact"]))
                     broken = n0 - int(round(th[-1]["v_intact"]))
                 else:
-                    n0 = int(round(th[0]["c_bonds[7]"]))
+                    n0 = int(round(th[0]["c_bonds[1]"]))    # all intact at step 0
                     broken = n0 - int(round(th[-1]["c_bonds[1]"]))
                 sec = info["sections"]
                 rr = RunResult(
@@ -440,7 +446,7 @@ def main(argv=None) -> int:
     # 3. table ------------------------------------------------------------------
     md = report(args, pk, nb, bpp, t_pack, cached, results, ranks)
     if args.switches and any(e[0] == "tbbm" for e in engines):
-        md += "\n" + switches_table(args, work, tbbm_values, ranks[0])
+        md += "\n" + switches_table(args, work, ranks[0])
     print()
     print(md)
     if args.results:
@@ -452,18 +458,19 @@ def main(argv=None) -> int:
 SWITCHES = ("", "rolling no", "beam euler", "twisting no", "bending no", "contacts no")
 
 
-def switches_table(args, work: Path, values: dict, nr: int) -> str:
+def switches_table(args, work: Path, nr: int) -> str:
     """What each pair_style switch saves in step cost and changes in the outcome (broken bonds
     after the same steps), fastest of --repeat runs each."""
     rows = []
     for options in SWITCHES:
-        script = render(HERE / "templates" / "tbbm_impact.in", dict(values, PAIR_OPTIONS=options))
+        scenario = tbbm_scenario(args, max(1, args.steps // 4), options)
+        script = scenario.render("agglomerate.data", DT, steps=args.steps)
         best = None
         for rep in range(args.repeat):
             name = f"tbbm.switch-{options.replace(' ', '-') or 'default'}.np{nr}.r{rep}"
             info = parse_log(run_lammps(work, name, script, nr, args.timeout))
             th = info["thermo"]
-            broken = int(round(th[0]["c_bonds[7]"])) - int(round(th[-1]["c_bonds[1]"]))
+            broken = int(round(th[0]["c_bonds[1]"])) - int(round(th[-1]["c_bonds[1]"]))
             if best is None or info["loop_s"] < best[0]:
                 best = (info["loop_s"], broken, info["cpu_pct"])
         rows.append((options or "(default)", *best))

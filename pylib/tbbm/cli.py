@@ -120,6 +120,26 @@ def _remove_made(made: List[Path]) -> None:
             pass
 
 
+def _example_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("folder", help="where to write in.impact and agglomerate.data (made if missing)")
+    _scenario_args(p)
+
+
+@subcommand("example", "write a scenario (default: the paper's case) as a plain LAMMPS input and data file",
+            _example_args)
+def _example(args: argparse.Namespace) -> int:
+    from .run import write_example  # noqa: PLC0415
+
+    if args.list_params:
+        return _list_params()
+    scenario = scenario_of(args)
+    if scenario.impacts != 1:
+        raise UserError("only a scenario of one impact (impacts = 1) can be written as an example")
+    infile, data = write_example(args.folder, scenario)
+    print(f"tbbm example: wrote {infile} and {data}; run with: cd {args.folder} && lmp -in in.impact")
+    return 0
+
+
 @subcommand("pack", "pack a spherical agglomerate and write it as a LAMMPS data file", _pack_args)
 def _pack(args: argparse.Namespace) -> int:
     import time as _time  # noqa: PLC0415
@@ -300,6 +320,9 @@ def _impact(args: argparse.Namespace) -> int:
         mpirun = _mpi_command(args.nprocs, "in.impact")[0]
         if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
             raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
+    if not scenario.dumps:
+        raise UserError("dumps=no is for timing runs rendered from Python (bench/); tbbm impact needs the dumps "
+                        "for its status, analysis and report")
     least = scenario.min_total_steps(params)
     if least > args.max_steps and not args.force:
         raise _over_budget(f"at least {least} steps ({_sim_time(scenario.impacts * scenario.simulated_time())} "

@@ -238,6 +238,21 @@ def last_complete_frame(outdir: Path, dt: float, t0: float) -> tuple[dict | None
     return {"step": step, "time": step * dt - t0, "frames": count}, sizes
 
 
+def write_agglomerate(scenario: ImpactScenario, packing: Packing, path: Path, atom_style: str = "sphere",
+                      **extra) -> np.ndarray:
+    """The agglomerate as `scenario` places it (`place`: lowest point `gap` above the plane z = 0)
+    in a LAMMPS data file, the box from the plane to 1 mm beyond the largest sphere; `extra` goes
+    to lammps_data.write_data (bonds of a bpm/sphere file).  Returns the positions."""
+    x = scenario.place(packing)
+    lo = x.min(axis=0) - packing.radii.max() - 1e-3
+    hi = x.max(axis=0) + packing.radii.max() + 1e-3
+    lo[2] = 0.0
+    lammps_data.write_data(path, positions=x, radii=packing.radii, density=scenario.density,
+                           box=np.column_stack([lo, hi]), atom_style=atom_style,
+                           title="tbbm impact agglomerate", **extra)
+    return x
+
+
 def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides: dict | None = None
             ) -> tuple[Path, float, int]:
     """Write the data file, the input and the parameters into `outdir` (which must not hold
@@ -250,13 +265,7 @@ def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides:
     if (outdir / STATUS).exists() or (outdir / "in.impact").exists():
         raise FileExistsError(f"tbbm run: {outdir} already holds a run; choose another --out folder")
     outdir.mkdir(parents=True, exist_ok=True)
-    x = scenario.place(packing)
-    lo = x.min(axis=0) - packing.radii.max() - 1e-3
-    hi = x.max(axis=0) + packing.radii.max() + 1e-3
-    lo[2] = 0.0
-    lammps_data.write_data(outdir / "agglomerate.data", positions=x, radii=packing.radii,
-                           density=scenario.density, box=np.column_stack([lo, hi]),
-                           title="tbbm impact agglomerate")
+    write_agglomerate(scenario, packing, outdir / "agglomerate.data")
     dt = scenario.timestep(packing)
     text = scenario.render("agglomerate.data", dt)
     (outdir / "in.impact").write_text(text)
@@ -432,3 +441,37 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
     infile.write_text(scenario.render_continue(restart.name, dt, step))
     return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit,
                     {"continued_from": step, "earlier": status}, log_arg="none", keep_restarts=keep_restarts)
+
+
+EXAMPLE_HEADER = """# SPDX-License-Identifier: GPL-2.0-only
+# The paper's case (Chen et al. 2022, section 3): 4104 glass spheres bonded by a binder hit a
+# steel plane at 4 m/s; parameters of Tables 3-5.  Written by `tbbm example` from
+# tbbm.scenarios.ImpactScenario(), the input `tbbm impact` runs (do not edit: regenerate).
+# From this folder:
+#   lmp -in in.impact                      (the paper's 4 ms after first contact)
+#   mpirun -np 2 lmp -in in.impact
+#   lmp -in in.impact -var steps 1000      (a short look)
+"""
+
+
+def write_example(folder: str | Path, scenario: ImpactScenario | None = None) -> tuple[Path, Path]:
+    """Write `scenario`'s (default: the paper's) input and data file into `folder` as a plain
+    LAMMPS example: in.impact (the run's length a `steps` index variable) and
+    agglomerate.data.  Returns their paths."""
+    import shutil  # noqa: PLC0415
+
+    from .packing import pack  # noqa: PLC0415
+
+    scenario = scenario or ImpactScenario()
+    if scenario.impacts != 1:
+        raise ValueError("write_example: only a scenario of one impact (impacts = 1)")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="tbbm-example-") as tmp:
+        infile, dt, steps = prepare(scenario, pack(scenario.packing), Path(tmp) / "run")
+        text, n = re.subn(r"^run (\d+)$", r"variable steps index \1\nrun ${steps}", infile.read_text(), count=1,
+                          flags=re.M)
+        assert n == 1
+        (folder / "in.impact").write_text(EXAMPLE_HEADER + text)
+        shutil.copyfile(infile.parent / "agglomerate.data", folder / "agglomerate.data")
+    return folder / "in.impact", folder / "agglomerate.data"

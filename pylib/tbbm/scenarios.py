@@ -229,6 +229,7 @@ class ImpactScenario:
     thermo_every: int = 200
     restart_every: float = 1e-3     # simulated seconds between restart files (rounded to atom dumps; 0: none)
     impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
+    dumps: bool = True              # atom, bond and break dumps and restart files (off: timing runs)
     pair: PairOptions = field(default_factory=PairOptions)
     packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
 
@@ -334,9 +335,10 @@ class ImpactScenario:
         k = self.dump_steps(dt)
         return max(1, int(round(self.restart_every / (k * dt)))) * k
 
-    def render(self, data_file: str, dt: float) -> str:
+    def render(self, data_file: str, dt: float, steps: int | None = None) -> str:
         """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
-        with time step `dt` (normally `timestep(packing)`)."""
+        with time step `dt` (normally `timestep(packing)`), for `steps` time steps if given (a
+        benchmark's fixed count) instead of `duration` after first contact."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
         t0 = self.gap / vn
@@ -354,7 +356,7 @@ create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.s
 
 {self._setup(dt)}
 {self._launch(vt, vn)}
-{self._runs(dt, vt, vn)}write_tbbm_bonds final.bonds
+{self._runs(dt, vt, vn, steps)}write_tbbm_bonds final.bonds
 """
 
     def _launch(self, vt: float, vn: float) -> str:
@@ -400,23 +402,8 @@ write_tbbm_bonds final.bonds
         bond_steps = dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))
         more = "" if continue_after is None else f" append yes delay {continue_after + 1}"
         restart = self.restart_steps(dt)
-        return f"""fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
-fix grav all gravity {self.gravity:.17g} vector 0 0 -1
-fix integ all nve/sphere
-
-compute bonds all tbbm/bonds
-compute dmg all tbbm/atom
-compute rot all erotate/sphere
-compute breaks all tbbm/breaks
+        dumps = f"""compute breaks all tbbm/breaks
 compute stress all stress/atom NULL virial
-variable t equal time-{t0:.17g}
-
-timestep {dt:.17g}
-
-thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
-thermo_modify norm no format float %.10g flush yes
-thermo {self.thermo_every}
-
 dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3] &
      c_stress[1] c_stress[2] c_stress[3] c_stress[4] c_stress[5] c_stress[6]
 dump_modify atoms sort id format float %.17g colname c_dmg[1] damage colname c_dmg[2] bonds0 colname c_dmg[3] bonds &
@@ -428,16 +415,32 @@ compute bl all tbbm/bond/local
 dump bnd all local {bond_steps} bonds.dump c_bl[*]
 dump_modify bnd format float %.10g{more}
 {f"restart {restart} restart.*.tbbm" if restart else "# no restart files (restart_every 0)"}
+""" if self.dumps else "# no dumps and no restart files (dumps no)\n"
+        return f"""fix wall all tbbm/wall plane 0 0 0 0 0 1 {self.wall.keywords()}
+fix grav all gravity {self.gravity:.17g} vector 0 0 -1
+fix integ all nve/sphere
 
+compute bonds all tbbm/bonds
+compute dmg all tbbm/atom
+compute rot all erotate/sphere
+variable t equal time-{t0:.17g}
+
+timestep {dt:.17g}
+
+thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
+thermo_modify norm no format float %.10g flush yes
+thermo {self.thermo_every}
+
+{dumps}
 # a file {STOP_FILE} next to this input (tbbm makes it on Ctrl-C) ends the run cleanly
 variable tbbm_stop equal is_file({STOP_FILE})
 fix tbbm_stop all halt {STOP_CHECK_EVERY} v_tbbm_stop > 0.5 error soft message yes
 """
 
-    def _runs(self, dt: float, vt: float, vn: float) -> str:
+    def _runs(self, dt: float, vt: float, vn: float, steps: int | None = None) -> str:
         """One run per impact; before each later one, every particle is lifted so that the lowest
         is `gap` above the plane and launched again (spins and bond state kept)."""
-        n = self.steps(dt)
+        n = self.steps(dt) if steps is None else int(steps)
         if self.impacts == 1:
             return f"run {n}\n"
         return f"""variable zr atom z-radius

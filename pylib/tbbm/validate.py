@@ -807,13 +807,13 @@ def bpm(ctx: Context, base_runs: dict) -> None:
                 sys.stdout = old
         (folder / "done").write_text("")
     res = {}
-    for engine, intact_col, made_col in (("bpm", "v_intact", None), ("tbbm", "c_bonds[1]", "c_bonds[7]")):
+    for engine, intact_col in (("bpm", "v_intact"), ("tbbm", "c_bonds[1]")):
         log = folder / f"log.{engine}.np1"
         if not log.exists():
             continue
         info = mod.parse_log(log.read_text())
         th = info["thermo"]
-        n0 = th[0][made_col] if made_col else th[0][intact_col]
+        n0 = th[0][intact_col]    # all intact at step 0
         res[engine] = {"bonds": n0, "broken": n0 - th[-1][intact_col], "loop_s": info["loop_s"],
                        "steps": info["steps"]}
     ctx.numbers["bpm"] = res
