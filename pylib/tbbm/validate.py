@@ -133,7 +133,10 @@ def run_specs(ctx: Context, specs: Sequence[Spec], jobs: Optional[int] = None) -
 
     (ctx.work / "runs").mkdir(parents=True, exist_ok=True)
     (ctx.work / "logs").mkdir(exist_ok=True)
-    todo = [s for s in specs if status_of(ctx.work / "runs" / s.name) != "analysed"]
+    # a run that failed is a result too (a blow-up of a hard case): kept, not retried; delete
+    # its .failed marker to run it again
+    failed = {s.name for s in specs if (ctx.work / "runs" / f"{s.name}.failed").exists()}
+    todo = [s for s in specs if s.name not in failed and status_of(ctx.work / "runs" / s.name) != "analysed"]
     if todo:
         ctx.say(f"{len(todo)} runs to do ({len(specs) - len(todo)} reused), {jobs or ctx.jobs} at once")
 
@@ -141,8 +144,10 @@ def run_specs(ctx: Context, specs: Sequence[Spec], jobs: Optional[int] = None) -
         args = ["--np", str(s.ranks), "--max-steps", "20000000", "--force"]
         t = time.time()
         name, rc = run_point(ctx.work, Point(s.name, s.values, s.strength_seed, s.packing_seed), args)
-        ctx.say(f"  {name}: " + ("done" if rc == 0 else f"FAILED (exit {rc}, {ctx.work / 'logs' / name}.log)")
-                + f" ({time.time() - t:.0f} s)")
+        log = ctx.work / "logs" / f"{name}.log"
+        if rc != 0:
+            (ctx.work / "runs" / f"{name}.failed").write_text(f"exit {rc}: {_failure(log)}\n")
+        ctx.say(f"  {name}: " + ("done" if rc == 0 else f"FAILED (exit {rc}, {log})") + f" ({time.time() - t:.0f} s)")
         return name, rc
 
     with ThreadPoolExecutor(max_workers=max(1, jobs or ctx.jobs)) as pool:
@@ -501,10 +506,36 @@ their own strength) peaks at {coarse['peak_t'] * 1e3:.3f} ms in the thermo outpu
 | ever reached 80 % of its own strength and still intact | {read_pk['ever']['early_peak']:.0f} at {read_pk['ever']['early_peak_t'] * 1e3:.3f} ms | {read_pk['ever']['late_peak']:.0f} at {read_pk['ever']['late_peak_t'] * 1e3:.3f} ms |
 | own strength, wall 10x softer (G = 8.1 GPa), smoothed | {soft_pk['early_peak']:.1f} at {soft_pk['early_peak_t'] * 1e3:.3f} ms | {soft_pk['late_peak']:.1f} at {soft_pk['late_peak_t'] * 1e3:.3f} ms |
 
+{near80_verdict(coarse, fine, sub, read_pk, soft_pk)}
+
 The packing's part is in section 3: the time of the peak over {plan.strength_seeds} strength seeds
 x {plan.packing_seeds} packings.
 """)
     return runs["paper"]
+
+
+def near80_verdict(coarse: dict, fine: dict, sub: dict, readings: dict, soft: dict, paper_t: float = 0.26e-3,
+                   within: float = 0.05e-3) -> str:
+    """What the readings of section 2.1 say about the paper's timing, sentence by measured sentence."""
+    cand = {"the report's thermo sampling": coarse, "every 10 steps, smoothed": fine,
+            **{f"sampled every {k}": v for k, v in sub.items()},
+            "80 % of the nominal strength": readings["mean"], "ever reached, still intact": readings["ever"],
+            "a 10x softer wall": soft}
+    near = [name for name, p in cand.items() if abs(p["peak_t"] - paper_t) <= within]
+    late = [name for name, p in cand.items() if abs(p["late_peak_t"] - paper_t) <= within]
+    out = [f"Readings whose highest peak is within {within * 1e3:g} ms of {paper_t * 1e3:g} ms: "
+           + (", ".join(near) if near else "none") + "."]
+    if late:
+        out.append(f"Readings with a later (lower) peak in that window: {', '.join(late)}.")
+    shift = soft["early_peak_t"] - fine["early_peak_t"]
+    out.append(f"A 10x softer wall moves the early peak by {shift * 1e3:+.3f} ms "
+               f"({shift / fine['early_peak_t']:+.0%}) and changes its height by "
+               f"{soft['early_peak'] / fine['early_peak'] - 1:+.0%}: the early peak "
+               + ("follows the contact stiffness (the first compression wave from the contact)."
+                  if abs(shift) > 0.2 * fine["early_peak_t"] else "does not follow the contact stiffness."))
+    ratio = fine["late_peak"] / fine["early_peak"] if fine["early_peak"] else float("nan")
+    out.append(f"The late peak is {ratio:.0%} of the early one in our run.")
+    return " ".join(out)
 
 
 # --------------------------------------------------------------------------------------
@@ -651,7 +682,7 @@ def work_precision(ctx: Context, base_runs: dict) -> None:
     ctx.say("work-precision")
     base = _base_values(ctx, plan.study_duration)
     fr = [plan.wp_reference] + [f for f in plan.wp_fractions if f != 0.1]
-    specs = [Spec(f"wp_dt={f:g}", {**base, "dt_fraction": repr(f), **({"dt_check": "warn"} if f > 1 else {})})
+    specs = [Spec(f"wp_dt={f:g}", {**base, "dt_fraction": repr(f), **({"dt_check": "warn"} if f >= 1 else {})})
              for f in fr]
     done = run_specs(ctx, specs)
     ref = done.get(specs[0].name)
