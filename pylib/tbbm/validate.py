@@ -599,7 +599,8 @@ def studies(ctx: Context) -> dict:
     def diff_text(a, b, key, m="particle_damage"):
         d, se, n = paired(val(key, a, m), val(key, b, m))
         ref = np.mean(list(val(key, b, m).values())) if val(key, b, m) else float("nan")
-        return d, se, n, f"{key} {a} - {b}: {d:+.4g} ± {se:.2g} ({d / ref:+.1%}, paired over {n} seeds)"
+        rel = f"{d / ref:+.1%}, " if ref else ""
+        return d, se, n, f"{key} {a} - {b}: {d:+.4g} ± {se:.2g} ({rel}paired over {n} seeds)"
 
     crit = "a paired difference beyond 2 standard errors, with the paper's sign"
     d1, se1, _, t1 = diff_text("0.2", "0.06", "dt_fraction")
