@@ -208,6 +208,12 @@ void FixTBBMWall::post_force(int /*vflag*/)
       continue;
     }
     const double R = radius[i], m = rmass[i];
+    if (delta > OVERLAP_LIMIT * R)
+      error->one(FLERR,
+                 "fix tbbm/wall: atom {} is {:.3g} of its radius inside the wall at step {}: the run is blowing up "
+                 "(the time step {:.4g} s is too large for the stiffness the contact reached; the stability limit "
+                 "at setup was {:.4g} s, without walls) or the atom was placed inside the wall. Reduce the time step",
+                 atom->tag[i], delta / R, update->ntimestep, dt, pair->timestep_limits().stable);
     ContactBody a{v[i], omega[i], R, 0.4 * m * R * R};
     ContactBody b{vwall, zero, 0.0, 0.0};
     ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};

@@ -1042,6 +1042,13 @@ void PairTBBM::compute_contacts(bool increment)
     if (rsq >= radsum * radsum) continue;
     const double r = std::sqrt(rsq);
     if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
+    if (radsum - r > OVERLAP_LIMIT * MIN(radius[a], radius[b]))
+      error->one(FLERR,
+                 "pair_style tbbm: atoms {} and {} overlap by {:.3g} of the smaller radius at step {}: the run is "
+                 "blowing up (the time step {:.4g} s is too large for the stiffness the contact reached; the "
+                 "stability limit at setup was {:.4g} s, and contacts stiffen as they compress) or the particles "
+                 "were placed inside each other. Reduce the time step",
+                 tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt, dtlim.stable);
     double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
     double n[3];
     scale3(1.0 / r, d, n);

@@ -12,6 +12,11 @@
 
 namespace tbbm {
 
+// Hertz-Mindlin is a small-overlap law: an overlap beyond this fraction of the smaller radius
+// means the run is blowing up (a time step too large for the stiffness the contact reached) or
+// the particles were placed inside each other; the styles stop there with an error
+constexpr double OVERLAP_LIMIT = 0.5;
+
 // Effective moduli of two materials (E, nu) (G from E and nu).
 inline double effective_young(double Ea, double nua, double Eb, double nub)
 {

@@ -267,3 +267,13 @@ def test_scenario_limits(kwargs, text):
     with pytest.raises(ValueError, match=re.escape("ImpactScenario: " + text)):
         ImpactScenario(**kwargs)
     ImpactScenario(velocity=100.0, duration=1e-4)    # the limits themselves are allowed
+
+
+def test_a_lammps_error_is_one_message_not_a_traceback(tmp_path):
+    """A run LAMMPS stops (here an impact at twice the critical step, which blows up) ends
+    `tbbm impact` with exit 1 and LAMMPS' message, naming the log; no Python traceback."""
+    proc = run_cli("impact", "--quick", "--out", str(tmp_path / "r"), "--no-report", "--no-progress",
+                   "--set", "dt_fraction=2", "--set", "dt_check=warn", cwd=tmp_path)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "LAMMPS stopped the run" in proc.stderr and "blowing up" in proc.stderr and "log.lammps" in proc.stderr

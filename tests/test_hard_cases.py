@@ -625,6 +625,29 @@ set atom * x 0 y 0 z 0
     assert np.isfinite(state).all(), f"stored bond state has NaN: {state}"
 
 
+@pytest.mark.parametrize("target", ["pair", "wall"])
+def test_blow_up_stops_with_a_clear_error(lmp, target):
+    """A time step far too large for a hard contact: the overlap runs away within a few steps;
+    the styles stop once it passes half the smaller radius, saying that the run is blowing up and
+    what to do (not LAMMPS' 'Too many neighbor bins' many steps later); below that the contact
+    runs as before."""
+    two_spheres(lmp, [(-R, 0, 0), (R + 1e-6, 0, 0)], 2 * R, "contacts yes dt_check no", lo=-0.05, hi=0.05)
+    if target == "wall":
+        lmp.commands_string(f"""delete_atoms group all
+create_atoms 1 single 0 0 {R + 1e-6} units box
+set type 1 diameter {2 * R} density 2650
+fix wall all tbbm/wall plane 0 0 0 0 0 1 {STEEL_WALL}
+velocity all set 0 0 -50
+""")
+    else:
+        lmp.commands_string("set atom 1 vx 50\nset atom 2 vx -50")
+    # 1e-5 s: the spheres close 0.67 R (the wall 0.33 R) per step; a few hundred steps of
+    # 1e-8 s would resolve this contact
+    lmp.commands_string("fix integ all nve/sphere\ntimestep 1e-5")
+    with pytest.raises(Exception, match=r"the run is blowing up .*Reduce the time step"):
+        lmp.command("run 20")
+
+
 def test_compression_failure_hands_energy_to_hertz(tmp_path):
     """A bonded pair driven together until the bond fails in compression (sigma_C = 300 MPa at
     0.2 mm overlap, 10 % of a radius): the Hertz contact that takes over is 14x stiffer there

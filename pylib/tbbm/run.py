@@ -353,6 +353,10 @@ def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, 
                         L.file(infile.name)
                         input_completed = True
                         reached = int(L.extract_global("ntimestep"))
+                    except Exception as exc:    # a LAMMPS error: its message, without a traceback
+                        if type(exc).__name__ not in ("MPIAbortException", "Exception") or "ERROR" not in str(exc):
+                            raise
+                        raise RuntimeError(f"LAMMPS stopped the run: {str(exc).strip()} (see {log})") from None
                     finally:
                         L.close()
             else:
