@@ -14,6 +14,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "compute.h"
 #include "domain.h"
 #include "error.h"
 #include "fix.h"
@@ -37,20 +38,6 @@ using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
-// which pair_coeff keywords a type pair has received
-enum : int {
-  HAVE_E = 1 << 0,
-  HAVE_MUS = 1 << 1,
-  HAVE_MUR = 1 << 2,
-  HAVE_BE = 1 << 3,
-  HAVE_BNU = 1 << 4,
-  HAVE_LAMBDA = 1 << 5,
-  HAVE_SC = 1 << 6,
-  HAVE_ST = 1 << 7,
-  HAVE_SS = 1 << 8
-};
-constexpr int CONTACT_KEYS = HAVE_E | HAVE_MUS | HAVE_MUR;
-constexpr int BOND_KEYS = HAVE_BE | HAVE_BNU | HAVE_LAMBDA | HAVE_SC | HAVE_ST | HAVE_SS;
 constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
@@ -78,10 +65,7 @@ std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tag
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp), young(nullptr), poisson(nullptr), matset(nullptr), coeffset(nullptr), restitution(nullptr),
-    mu_s(nullptr), mu_r(nullptr), bondset(nullptr), bond_E(nullptr), bond_nu(nullptr), bond_lambda(nullptr),
-    str_c(nullptr), str_t(nullptr), str_s(nullptr), cov_c(nullptr), cov_t(nullptr), cov_s(nullptr),
-    maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
+    Pair(lmp), maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
     natoms_seen(0),
     last_step(-1)
 {
@@ -110,23 +94,6 @@ PairTBBM::~PairTBBM()
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
-    memory->destroy(young);
-    memory->destroy(poisson);
-    memory->destroy(matset);
-    memory->destroy(coeffset);
-    memory->destroy(restitution);
-    memory->destroy(mu_s);
-    memory->destroy(mu_r);
-    memory->destroy(bondset);
-    memory->destroy(bond_E);
-    memory->destroy(bond_nu);
-    memory->destroy(bond_lambda);
-    memory->destroy(str_c);
-    memory->destroy(str_t);
-    memory->destroy(str_s);
-    memory->destroy(cov_c);
-    memory->destroy(cov_t);
-    memory->destroy(cov_s);
     memory->destroy(maxrad_type);
   }
 }
@@ -142,36 +109,13 @@ void PairTBBM::allocate()
   const int n = atom->ntypes + 1;
   memory->create(setflag, n, n, "pair:setflag");
   memory->create(cutsq, n, n, "pair:cutsq");
-  memory->create(young, n, "pair:young");
-  memory->create(poisson, n, "pair:poisson");
-  memory->create(matset, n, "pair:matset");
   memory->create(maxrad_type, n, "pair:maxrad_type");
-  memory->create(coeffset, n, n, "pair:coeffset");
-  memory->create(restitution, n, n, "pair:restitution");
-  memory->create(mu_s, n, n, "pair:mu_s");
-  memory->create(mu_r, n, n, "pair:mu_r");
-  memory->create(bondset, n, n, "pair:bondset");
-  memory->create(bond_E, n, n, "pair:bond_E");
-  memory->create(bond_nu, n, n, "pair:bond_nu");
-  memory->create(bond_lambda, n, n, "pair:bond_lambda");
-  memory->create(str_c, n, n, "pair:str_c");
-  memory->create(str_t, n, n, "pair:str_t");
-  memory->create(str_s, n, n, "pair:str_s");
-  memory->create(cov_c, n, n, "pair:cov_c");
-  memory->create(cov_t, n, n, "pair:cov_t");
-  memory->create(cov_s, n, n, "pair:cov_s");
   for (int i = 0; i < n; i++) {
-    young[i] = poisson[i] = maxrad_type[i] = 0.0;
-    matset[i] = 0;
-    for (int j = 0; j < n; j++) {
-      setflag[i][j] = 1;
-      coeffset[i][j] = 0;
-      restitution[i][j] = mu_s[i][j] = mu_r[i][j] = 0.0;
-      bond_E[i][j] = bond_nu[i][j] = bond_lambda[i][j] = 0.0;
-      str_c[i][j] = str_t[i][j] = str_s[i][j] = 0.0;
-      cov_c[i][j] = cov_t[i][j] = cov_s[i][j] = 0.0;
-    }
+    maxrad_type[i] = 0.0;
+    for (int j = 0; j < n; j++) setflag[i][j] = 1;
   }
+  material.assign(n, Material());
+  coeffs.assign(n * n, PairCoeffs());
   law.assign(n * n, ContactLaw());
 }
 
@@ -287,94 +231,34 @@ void PairTBBM::coeff(int narg, char **arg)
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
   if ((narg - 2) % 2) error->all(FLERR, "pair_coeff (tbbm): every keyword needs a value");
 
-  auto positive = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x > 0.0) || !std::isfinite(x)) error->all(FLERR, "pair_coeff (tbbm): {} must be > 0, got {}", key, v);
-    return x;
-  };
-  auto nonnegative = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x >= 0.0) || !std::isfinite(x))
-      error->all(FLERR, "pair_coeff (tbbm): {} must be >= 0, got {}", key, v);
-    return x;
-  };
-  // a coefficient of variation: with truncation by redraw to [0, 2 S] the effective CoV
-  // stays below 0.58 whatever the input, and above 1 most draws would be redrawn
-  auto variation = [&](const std::string &key, const char *v) {
-    const double x = nonnegative(key, v);
-    if (x > 1.0)
-      error->all(FLERR, "pair_coeff (tbbm): {} must be <= 1 (strengths are truncated to [0, 2 S] by redrawing; "
-                 "above 1 most draws are redrawn), got {}", key, v);
-    return x;
-  };
-  auto poisson_ratio = [&](const std::string &key, const char *v) {
-    double x = utils::numeric(FLERR, v, false, lmp);
-    if (!(x > -1.0 && x < 0.5)) error->all(FLERR, "pair_coeff (tbbm): {} must be in (-1, 0.5), got {}", key, v);
+  auto value = [&](const std::string &key, const char *v, Range range) {
+    const double x = utils::numeric(FLERR, v, false, lmp);
+    const std::string bad = out_of_range(range, x);
+    if (!bad.empty()) error->all(FLERR, "pair_coeff (tbbm): {} {}, got {}", key, bad, v);
     return x;
   };
 
   // material (per type): only on lines whose two type ranges coincide
   double mE = 0.0, mG = 0.0, mnu = 0.0;
   bool hasE = false, hasG = false, hasnu = false;
-  int have = 0;
-  double ve = 0, vmus = 0, vmur = 0, vbe = 0, vbnu = 0, vlam = 0, vsc = 0, vst = 0, vss = 0;
-  double vcc = -1, vct = -1, vcs = -1;
+  PairCoeffs line;    // what this line gives
   for (int iarg = 2; iarg < narg; iarg += 2) {
     const std::string key = arg[iarg];
     const char *v = arg[iarg + 1];
     if (key == "E") {
-      mE = positive(key, v);
+      mE = value(key, v, Range::positive);
       hasE = true;
     } else if (key == "G") {
-      mG = positive(key, v);
+      mG = value(key, v, Range::positive);
       hasG = true;
     } else if (key == "nu") {
-      mnu = poisson_ratio(key, v);
+      mnu = value(key, v, Range::poisson);
       hasnu = true;
-    } else if (key == "e") {
-      ve = utils::numeric(FLERR, v, false, lmp);
-      if (!(ve > 0.0 && ve <= 1.0)) error->all(FLERR, "pair_coeff (tbbm): e must be in (0, 1], got {}", v);
-      have |= HAVE_E;
-    } else if (key == "mu_s") {
-      vmus = nonnegative(key, v);
-      have |= HAVE_MUS;
-    } else if (key == "mu_r") {
-      vmur = nonnegative(key, v);
-      have |= HAVE_MUR;
-    } else if (key == "bond_E") {
-      vbe = positive(key, v);
-      have |= HAVE_BE;
-    } else if (key == "bond_nu") {
-      vbnu = poisson_ratio(key, v);
-      have |= HAVE_BNU;
-    } else if (key == "lambda") {
-      vlam = positive(key, v);
-      if (vlam > 1.0)
-        error->all(FLERR, "pair_coeff (tbbm): lambda must be <= 1 (the bond radius lambda min(R_a, R_b) cannot "
-                   "exceed the smaller particle), got {}", v);
-      have |= HAVE_LAMBDA;
-    } else if (key == "sigma_c") {
-      vsc = positive(key, v);
-      have |= HAVE_SC;
-    } else if (key == "sigma_t") {
-      vst = positive(key, v);
-      have |= HAVE_ST;
-    } else if (key == "sigma_s") {
-      vss = positive(key, v);
-      have |= HAVE_SS;
-    } else if (key == "cov") {
-      vcc = vct = vcs = variation(key, v);
-    } else if (key == "cov_c") {
-      vcc = variation(key, v);
-    } else if (key == "cov_t") {
-      vct = variation(key, v);
-    } else if (key == "cov_s") {
-      vcs = variation(key, v);
+    } else if (const CoeffKey *k = find_coeff(key)) {
+      line.set(*k, value(key, v, k->range));
     } else {
-      error->all(FLERR,
-                 "pair_coeff (tbbm): unknown keyword {} (allowed: E, G, nu, e, mu_s, mu_r, bond_E, bond_nu, "
-                 "lambda, sigma_c, sigma_t, sigma_s, cov, cov_c, cov_t, cov_s)",
-                 key);
+      error->all(FLERR, "pair_coeff (tbbm): unknown keyword {} (allowed: {})", key,
+                 coeff_names(CONTACT | BOND | SCATTER));
     }
   }
 
@@ -387,30 +271,17 @@ void PairTBBM::coeff(int narg, char **arg)
                  "pair_coeff (tbbm): material keywords E/G/nu set a type's own material; use them on "
                  "pair_coeff I I (or * *), not on {} {}",
                  arg[0], arg[1]);
-    for (int i = ilo; i <= ihi; i++) {
-      young[i] = hasE ? mE : 2.0 * mG * (1.0 + mnu);
-      poisson[i] = mnu;
-      matset[i] = 1;
-    }
+    for (int i = ilo; i <= ihi; i++) material[i] = Material{hasE ? mE : 2.0 * mG * (1.0 + mnu), mnu, true};
   }
 
-  for (int i = ilo; i <= ihi; i++) {
+  const int ntp = atom->ntypes + 1;
+  for (int i = ilo; i <= ihi; i++)
     for (int j = MAX(jlo, i); j <= jhi; j++) {
-      if (have & HAVE_E) restitution[i][j] = ve;
-      if (have & HAVE_MUS) mu_s[i][j] = vmus;
-      if (have & HAVE_MUR) mu_r[i][j] = vmur;
-      if (have & HAVE_BE) bond_E[i][j] = vbe;
-      if (have & HAVE_BNU) bond_nu[i][j] = vbnu;
-      if (have & HAVE_LAMBDA) bond_lambda[i][j] = vlam;
-      if (have & HAVE_SC) str_c[i][j] = vsc;
-      if (have & HAVE_ST) str_t[i][j] = vst;
-      if (have & HAVE_SS) str_s[i][j] = vss;
-      if (vcc >= 0.0) cov_c[i][j] = vcc;
-      if (vct >= 0.0) cov_t[i][j] = vct;
-      if (vcs >= 0.0) cov_s[i][j] = vcs;
-      coeffset[i][j] |= have;
+      PairCoeffs &pc = coeffs[i * ntp + j];
+      for (int c = 0; c < NCOEFF; c++)
+        if (line.has(c)) pc.v[c] = line.v[c];
+      pc.given |= line.given;
     }
-  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -467,18 +338,17 @@ void PairTBBM::ensure_storage()
 
 void PairTBBM::recount_initial_bonds()
 {
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   tagint *tag = atom->tag;
   int *n0 = atom->ivector[idx_nbond0];
   const int nlocal = atom->nlocal, nprocs = comm->nprocs;
   std::vector<tagint> mine;    // both ends of every bond kept here
-  for (int i = 0; i < nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
+  for (int i = 0; i < nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
       mine.push_back(tag[i]);
-      mine.push_back(ib[i][2 * k]);
+      mine.push_back(b.partner(k));
     }
+  }
   const std::vector<tagint> ends = all_sorted(world, nprocs, mine);
   for (int i = 0; i < nlocal; i++) {
     const auto range = std::equal_range(ends.begin(), ends.end(), tag[i]);
@@ -498,13 +368,12 @@ void PairTBBM::check_atom_ids()
 {
   tagint *tag = atom->tag;
   int *selfid = atom->ivector[idx_selfid];
-  int **ib, **ic = atom->iarray[idx_icontact];
-  double **db, **dc = atom->darray[idx_dcontact];
-  bond_arrays(ib, db);
+  int **ic = atom->iarray[idx_icontact];
+  double **dc = atom->darray[idx_dcontact];
   const int nlocal = atom->nlocal;
   tagint local[3] = {0, 0, 0}, all[3];    // has state, an old ID, its new ID
   for (int i = 0; i < nlocal; i++) {
-    if (ib[i][0] || ic[i][0]) local[0] = 1;
+    if (bonds_of(i).count() || ic[i][0]) local[0] = 1;
     if (selfid[i] && selfid[i] != tag[i] && !local[1]) {
       local[1] = selfid[i];
       local[2] = tag[i];
@@ -525,20 +394,20 @@ void PairTBBM::check_atom_ids()
     auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
     bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
     for (int i = 0; i < nlocal; i++) {
+      BondSlots b = bonds_of(i);
       int kept = 0;
-      for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-        if (!exists(ib[i][2 * k])) {
-          removed[ib[i][2 * k + 1] == INTACT ? 0 : 1]++;
+      for (int k = 0, n = b.count(); k < n; k++) {
+        if (!exists(b.partner(k))) {
+          removed[b.state(k) == INTACT ? 0 : 1]++;
           continue;
         }
         if (kept != k) {
-          ib[i][2 * kept] = ib[i][2 * k];
-          ib[i][2 * kept + 1] = ib[i][2 * k + 1];
-          std::copy(db[i] + k * slot::NVALUES, db[i] + (k + 1) * slot::NVALUES, db[i] + kept * slot::NVALUES);
+          b.set(kept, b.partner(k), b.state(k));
+          std::copy(b.values(k), b.values(k) + slot::NVALUES, b.values(kept));
         }
         kept++;
       }
-      for (int k = kept; k < maxbond; k++) ib[i][2 * k] = ib[i][2 * k + 1] = 0;
+      for (int k = kept; k < maxbond; k++) b.clear(k);
       kept = 0;
       for (int k = 0; k < maxcontact && ic[i][k]; k++) {
         if (!exists(ic[i][k])) {
@@ -585,28 +454,6 @@ void PairTBBM::bond_arrays(int **&ib, double **&db)
 
 /* ---------------------------------------------------------------------- */
 
-bool PairTBBM::bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const
-{
-  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
-  if ((coeffset[i][j] & BOND_KEYS) != BOND_KEYS) return false;
-  E = bond_E[i][j];
-  nu = bond_nu[i][j];
-  lambda = bond_lambda[i][j];
-  return true;
-}
-
-void PairTBBM::draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared,
-                                   double &sc, double &st, double &ss) const
-{
-  const int i = MIN(itype, jtype), j = MAX(itype, jtype);
-  PairRandom rng((std::uint64_t) seed, (std::uint64_t) MIN(ta, tb), (std::uint64_t) MAX(ta, tb));
-  Strengths s = draw_strengths(rng, str_c[i][j], str_t[i][j], str_s[i][j], cov_c[i][j], cov_t[i][j], cov_s[i][j],
-                               shared);
-  sc = s.c;
-  st = s.t;
-  ss = s.s;
-}
-
 /* ---------------------------------------------------------------------- */
 
 void PairTBBM::init_style()
@@ -640,13 +487,12 @@ void PairTBBM::init_style()
   MPI_Allreduce(local.data(), maxrad_type, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
 
   // ghosts must reach every bond partner
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   double maxlen = 0.0;
-  for (int i = 0; i < atom->nlocal; i++)
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++)
-      if (ib[i][2 * k + 1] == INTACT) maxlen = MAX(maxlen, db[i][k * slot::NVALUES + slot::LPREV]);
+  for (int i = 0; i < atom->nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++)
+      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.values(k)[slot::LPREV]);
+  }
   double allmax;
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
   const double need = 1.2 * allmax + neighbor->skin;
@@ -679,47 +525,25 @@ void PairTBBM::warn_translation_only_integrators()
 
 double PairTBBM::init_one(int i, int j)
 {
-  if (contacts && (coeffset[i][j] & CONTACT_KEYS) != CONTACT_KEYS) {
-    std::string miss;
-    if (!(coeffset[i][j] & HAVE_E)) miss += " e";
-    if (!(coeffset[i][j] & HAVE_MUS)) miss += " mu_s";
-    if (!(coeffset[i][j] & HAVE_MUR)) miss += " mu_r";
-    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j, miss);
-  }
-  const int bonds = coeffset[i][j] & BOND_KEYS;
-  if (bonds && bonds != BOND_KEYS) {
-    std::string miss;
-    const std::pair<int, const char *> keys[] = {{HAVE_BE, "bond_E"},  {HAVE_BNU, "bond_nu"}, {HAVE_LAMBDA, "lambda"},
-                                                 {HAVE_SC, "sigma_c"}, {HAVE_ST, "sigma_t"},  {HAVE_SS, "sigma_s"}};
-    for (const auto &k : keys)
-      if (!(bonds & k.first)) miss += std::string(" ") + k.second;
+  const int ntp = atom->ntypes + 1;
+  PairCoeffs &pc = coeffs[i * ntp + j];
+  if (contacts && !pc.complete(CONTACT))
+    error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j,
+               pc.missing(CONTACT));
+  if (pc.any(BOND) && !pc.complete(BOND))
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition, missing:{}", i, j,
-               miss);
-  }
+               pc.missing(BOND));
   for (int t : {i, j})
-    if (!matset[t])
+    if (!material[t].set)
       error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
                  t, t, t);
 
-  const ContactLaw l = contact_law(young[i], poisson[i], young[j], poisson[j],
-                                   restitution[i][j] > 0.0 ? restitution[i][j] : 1.0, mu_s[i][j], mu_r[i][j],
-                                   rolling, clamp);
-  law[i * (atom->ntypes + 1) + j] = l;
-  law[j * (atom->ntypes + 1) + i] = l;
-
-  coeffset[j][i] = coeffset[i][j];
-  restitution[j][i] = restitution[i][j];
-  mu_s[j][i] = mu_s[i][j];
-  mu_r[j][i] = mu_r[i][j];
-  bond_E[j][i] = bond_E[i][j];
-  bond_nu[j][i] = bond_nu[i][j];
-  bond_lambda[j][i] = bond_lambda[i][j];
-  str_c[j][i] = str_c[i][j];
-  str_t[j][i] = str_t[i][j];
-  str_s[j][i] = str_s[i][j];
-  cov_c[j][i] = cov_c[i][j];
-  cov_t[j][i] = cov_t[i][j];
-  cov_s[j][i] = cov_s[i][j];
+  const double e = pc.v[C_RESTITUTION];
+  const ContactLaw l = contact_law(material[i].E, material[i].nu, material[j].E, material[j].nu, e > 0.0 ? e : 1.0,
+                                   pc.v[C_MU_S], pc.v[C_MU_R], rolling, clamp);
+  law[i * ntp + j] = l;
+  law[j * ntp + i] = l;
+  coeffs[j * ntp + i] = pc;
 
   return maxrad_type[i] + maxrad_type[j];
 }
@@ -751,17 +575,15 @@ void PairTBBM::check_timestep()
                  rmass[i]);
     if (!contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
-    const double E = young[type[i]], nu = poisson[type[i]];
+    const double E = material[type[i]].E, nu = material[type[i]].nu;
     local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
   }
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
   for (int i = 0; i < nlocal; i++) {
-    for (int k = 0; k < maxbond && ib[i][2 * k]; k++) {
-      if (ib[i][2 * k + 1] != INTACT) continue;
-      const double *s = db[i] + k * slot::NVALUES;
-      const int j = find_atom(ib[i][2 * k]);
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != INTACT) continue;
+      const double *s = b.values(k);
+      const int j = find_atom(b.partner(k));
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
       local_kmax = MAX(local_kmax, s[slot::KA]);
@@ -870,28 +692,40 @@ void PairTBBM::compute_bonds(bool increment)
   double **db;
   bond_arrays(ib, db);
 
-  list_i.clear();
-  list_j.clear();
-  list_s.clear();
-  list_state.clear();
-  for (int i = 0; i < nlocal; i++) {
-    int *bi = ib[i];
-    for (int k = 0; k < maxbond && bi[2 * k]; k++) {
-      if (bi[2 * k + 1] != INTACT) continue;
-      double *s = db[i] + k * slot::NVALUES;
-      int j = find_atom(bi[2 * k]);
-      if (j < 0)
-        error->one(FLERR,
-                   "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
-                   "comm_modify cutoff above the longest bond, {:.4g} m now)",
-                   bi[2 * k], tag[i], s[slot::LPREV]);
-      if (periodic) j = domain->closest_image(i, j);
-      list_i.push_back(i);
-      list_j.push_back(j);
-      list_s.push_back(s);
-      list_state.push_back(&bi[2 * k + 1]);
+  // the list of intact bonds holds local and ghost indices: it stays valid until the
+  // next neighbor build (atoms migrate, sort, ghosts renumber), a setup, or the
+  // storage moving; in between only breaks change it (taken out below, in order)
+  const bool stale = update->setupflag || neighbor->lastcall != bonds_built_at || nlocal != bonds_nlocal ||
+      (nlocal && (db[0] != bonds_db0 || ib[0] != bonds_ib0));
+  if (stale) {
+    list_i.clear();
+    list_j.clear();
+    list_s.clear();
+    list_state.clear();
+    for (int i = 0; i < nlocal; i++) {
+      BondSlots b = bonds_of(i);
+      for (int k = 0, n = b.count(); k < n; k++) {
+        if (b.state(k) != INTACT) continue;
+        double *s = b.values(k);
+        int j = find_atom(b.partner(k));
+        if (j < 0)
+          error->one(FLERR,
+                     "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
+                     "comm_modify cutoff above the longest bond, {:.4g} m now)",
+                     b.partner(k), tag[i], s[slot::LPREV]);
+        if (periodic) j = domain->closest_image(i, j);
+        list_i.push_back(i);
+        list_j.push_back(j);
+        list_s.push_back(s);
+        list_state.push_back(b.state_ptr(k));
+      }
     }
+    bonds_built_at = neighbor->lastcall;
+    bonds_nlocal = nlocal;
+    bonds_db0 = nlocal ? db[0] : nullptr;
+    bonds_ib0 = nlocal ? ib[0] : nullptr;
   }
+  int broke = 0;
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
@@ -945,6 +779,7 @@ void PairTBBM::compute_bonds(bool increment)
         if (mode != INTACT) {
           *list_state[m] = mode;
           record_break(i, j, s, mode);
+          broke++;
           continue;
         }
       } else {
@@ -978,6 +813,21 @@ void PairTBBM::compute_bonds(bool increment)
         ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
                      -d[1], -d[2]);
     }
+  }
+  if (broke) {    // keep the list in its order, without the bonds that broke
+    int w = 0;
+    for (int m = 0; m < nb; m++)
+      if (*list_state[m] == INTACT) {
+        list_i[w] = list_i[m];
+        list_j[w] = list_j[m];
+        list_s[w] = list_s[m];
+        list_state[w] = list_state[m];
+        w++;
+      }
+    list_i.resize(w);
+    list_j.resize(w);
+    list_s.resize(w);
+    list_state.resize(w);
   }
   if (!increment) report_moved_bonds(moved);
 }
@@ -1013,10 +863,47 @@ void PairTBBM::report_moved_bonds(const double *moved)
 
 bool PairTBBM::intact_bond(int a, tagint tb) const
 {
-  const int *ib = atom->iarray[idx_ibond][a];
-  for (int k = 0; k < maxbond && ib[2 * k]; k++)
-    if (ib[2 * k] == tb) return ib[2 * k + 1] == INTACT;
-  return false;
+  const BondSlots b = bonds_of(a);
+  const int k = b.find(tb);
+  return k >= 0 && b.state(k) == INTACT;
+}
+
+/* ----------------------------------------------------------------------
+   the break log's readers: a reader has read every break before its cursor;
+   what all readers have read is dropped
+------------------------------------------------------------------------- */
+
+void PairTBBM::set_break_reader(const std::string &id, bigint cursor)
+{
+  break_readers[id] = cursor;
+  bigint least = breaks_end();
+  for (const auto &r : break_readers) least = MIN(least, r.second);
+  if (least > breaks_first) {
+    breaks.erase(breaks.begin(), breaks.begin() + (least - breaks_first));
+    breaks_first = least;
+  }
+  break_log_size = (double) breaks.size();
+}
+
+void PairTBBM::prune_break_readers()
+{
+  bool gone = false;
+  for (auto it = break_readers.begin(); it != break_readers.end();) {
+    Compute *c = modify->get_compute_by_id(it->first);
+    if (c && strcmp(c->style, "tbbm/breaks") == 0) {
+      ++it;
+    } else {
+      it = break_readers.erase(it);
+      gone = true;
+    }
+  }
+  if (!gone) return;
+  if (break_readers.empty()) {
+    breaks_first = breaks_end();
+    breaks.clear();
+  } else
+    set_break_reader(break_readers.begin()->first, break_readers.begin()->second);
+  break_log_size = (double) breaks.size();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1036,7 +923,16 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.tension = st.tension;
   b.compression = st.compression;
   b.shear = st.shear;
-  breaks.push_back(b);
+  prune_break_readers();
+  if (break_readers.empty())
+    breaks_first++;    // nobody reads it: count it only
+  else
+    breaks.push_back(b);
+  break_log_size = (double) breaks.size();
+  if (contacts) {    // the pair is a contact candidate from now on (compute_contacts)
+    cand_a.push_back(i);
+    cand_b.push_back(j);
+  }
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
@@ -1090,9 +986,8 @@ void PairTBBM::compute_contacts(bool increment)
   const int nlocal = atom->nlocal;
   const int ntp = atom->ntypes + 1;
   const double dt = update->dt;
-  int **ib, **ic = atom->iarray[idx_icontact];
-  double **db, **dc = atom->darray[idx_dcontact];
-  bond_arrays(ib, db);
+  int **ic = atom->iarray[idx_icontact];
+  double **dc = atom->darray[idx_dcontact];
   const double *xf = atom->x[0];
 
   // take the old contact lists aside; the new ones are rebuilt from this step's contacts
@@ -1113,66 +1008,83 @@ void PairTBBM::compute_contacts(bool increment)
     old_count[i] = n;
   }
 
-  const int inum = list->inum;
-  const int *ilist = list->ilist, *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    const double *xi = xf + 3 * i;
-    const double radi = radius[i];
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      // distance first: most neighbours are apart, so this branch predicts well
-      const double *xj = xf + 3 * j;
-      const double rsq = (xj[0] - xi[0]) * (xj[0] - xi[0]) + (xj[1] - xi[1]) * (xj[1] - xi[1]) +
-          (xj[2] - xi[2]) * (xj[2] - xi[2]);
-      const double radsum = radi + radius[j];
-      if (rsq >= radsum * radsum) continue;
-      // a = keeper (lower tag), b = partner; a ghost keeper's owner takes the pair
-      const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-      if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
-      const double r = std::sqrt(rsq);
-      if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
-      double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
-      double n[3];
-      scale3(1.0 / r, d, n);
-
-      const int slot_new = new_count[a];
-      if (slot_new == maxcontact)
-        error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
-                   tag[a], maxcontact);
-      double *hist = dc[a] + 3 * slot_new;
-      hist[0] = hist[1] = hist[2] = 0.0;
-      const size_t base = (size_t) a * maxcontact;
-      for (int m = 0; m < old_count[a]; m++)
-        if (old_tag[base + m] == tag[b]) {
-          for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + m) * 3 + c];
-          break;
-        }
-      ic[a][slot_new] = tag[b];
-      new_count[a] = slot_new + 1;
-
-      const double Ra = radius[a], Rb = radius[b];
-      const double ma = rmass[a], mb = rmass[b];
-      ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
-      ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
-      ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
-      hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
-                    increment, hist, res);
-      for (int c = 0; c < 3; c++) {
-        f[a][c] += res.fa[c];
-        f[b][c] -= res.fa[c];
-        torque[a][c] += res.ta[c];
-        torque[b][c] += res.tb[c];
+  // the candidate pairs: the neighbor list's pairs whose keeper (the lower-tag atom, the
+  // one that takes the pair) is local and that are not bonded; kept until the next
+  // neighbor build, with the pairs of bonds that broke since appended (record_break)
+  if (update->setupflag || neighbor->lastcall != contacts_built_at || nlocal != contacts_nlocal) {
+    cand_a.clear();
+    cand_b.clear();
+    const int inum = list->inum;
+    const int *ilist = list->ilist, *numneigh = list->numneigh;
+    int **firstneigh = list->firstneigh;
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      const int *jlist = firstneigh[i];
+      for (int jj = 0; jj < numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
+        if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
+        cand_a.push_back(a);
+        cand_b.push_back(b);
       }
-      roll_sum[a] += res.roll;
-      roll_sum[b] += res.roll;
-      if (evflag)
-        ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
     }
+    contacts_built_at = neighbor->lastcall;
+    contacts_nlocal = nlocal;
+  }
+
+  const int ncand = (int) cand_a.size();
+  for (int m = 0; m < ncand; m++) {
+    const int a = cand_a[m], b = cand_b[m];
+    const double *xa = xf + 3 * a, *xb = xf + 3 * b;
+    const double rsq = (xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
+        (xb[2] - xa[2]) * (xb[2] - xa[2]);
+    const double radsum = radius[a] + radius[b];
+    if (rsq >= radsum * radsum) continue;
+    const double r = std::sqrt(rsq);
+    if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
+    if (radsum - r > OVERLAP_LIMIT * MIN(radius[a], radius[b]))
+      error->one(FLERR,
+                 "pair_style tbbm: atoms {} and {} overlap by {:.3g} of the smaller radius at step {}: the run is "
+                 "blowing up (the time step {:.4g} s is too large for the stiffness the contact reached; the "
+                 "stability limit at setup was {:.4g} s, and contacts stiffen as they compress) or the particles "
+                 "were placed inside each other. Reduce the time step",
+                 tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt, dtlim.stable);
+    double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
+    double n[3];
+    scale3(1.0 / r, d, n);
+
+    const int slot_new = new_count[a];
+    if (slot_new == maxcontact)
+      error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
+                 tag[a], maxcontact);
+    double *hist = dc[a] + 3 * slot_new;
+    hist[0] = hist[1] = hist[2] = 0.0;
+    const size_t base = (size_t) a * maxcontact;
+    for (int h = 0; h < old_count[a]; h++)
+      if (old_tag[base + h] == tag[b]) {
+        for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + h) * 3 + c];
+        break;
+      }
+    ic[a][slot_new] = tag[b];
+    new_count[a] = slot_new + 1;
+
+    const double Ra = radius[a], Rb = radius[b];
+    const double ma = rmass[a], mb = rmass[b];
+    ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
+    ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
+    ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
+                  increment, hist, res);
+    for (int c = 0; c < 3; c++) {
+      f[a][c] += res.fa[c];
+      f[b][c] -= res.fa[c];
+      torque[a][c] += res.ta[c];
+      torque[b][c] += res.tb[c];
+    }
+    roll_sum[a] += res.roll;
+    roll_sum[b] += res.roll;
+    if (evflag)
+      ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
   }
   if (rolling) apply_rolling();
 }
@@ -1214,16 +1126,18 @@ void PairTBBM::write_restart(FILE *fp)
   fwrite(&shear_fac, sizeof(double), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
-    fwrite(&matset[i], sizeof(int), 1, fp);
-    fwrite(&young[i], sizeof(double), 1, fp);
-    fwrite(&poisson[i], sizeof(double), 1, fp);
+    const int set = material[i].set;
+    fwrite(&set, sizeof(int), 1, fp);
+    fwrite(&material[i].E, sizeof(double), 1, fp);
+    fwrite(&material[i].nu, sizeof(double), 1, fp);
   }
+  // per type pair: the given bits and the NCOEFF values in tbbm::Coeff order
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      fwrite(&coeffset[i][j], sizeof(int), 1, fp);
-      double vals[12] = {restitution[i][j], mu_s[i][j],  mu_r[i][j],  bond_E[i][j], bond_nu[i][j], bond_lambda[i][j],
-                         str_c[i][j],       str_t[i][j], str_s[i][j], cov_c[i][j],  cov_t[i][j],   cov_s[i][j]};
-      fwrite(vals, sizeof(double), 12, fp);
+      const PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      const int given = (int) pc.given;
+      fwrite(&given, sizeof(int), 1, fp);
+      fwrite(pc.v, sizeof(double), NCOEFF, fp);
     }
 }
 
@@ -1257,27 +1171,27 @@ void PairTBBM::read_restart(FILE *fp)
   maxcontact = restart_slots[1] = iset[7];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
+    int set = 0;
+    double mat[2] = {0.0, 0.0};
     if (me == 0) {
-      utils::sfread(FLERR, &matset[i], sizeof(int), 1, fp, nullptr, error);
-      utils::sfread(FLERR, &young[i], sizeof(double), 1, fp, nullptr, error);
-      utils::sfread(FLERR, &poisson[i], sizeof(double), 1, fp, nullptr, error);
+      utils::sfread(FLERR, &set, sizeof(int), 1, fp, nullptr, error);
+      utils::sfread(FLERR, mat, sizeof(double), 2, fp, nullptr, error);
     }
-    MPI_Bcast(&matset[i], 1, MPI_INT, 0, world);
-    MPI_Bcast(&young[i], 1, MPI_DOUBLE, 0, world);
-    MPI_Bcast(&poisson[i], 1, MPI_DOUBLE, 0, world);
+    MPI_Bcast(&set, 1, MPI_INT, 0, world);
+    MPI_Bcast(mat, 2, MPI_DOUBLE, 0, world);
+    material[i] = Material{mat[0], mat[1], set != 0};
   }
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      double vals[12];
+      PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      int given = 0;
       if (me == 0) {
-        utils::sfread(FLERR, &coeffset[i][j], sizeof(int), 1, fp, nullptr, error);
-        utils::sfread(FLERR, vals, sizeof(double), 12, fp, nullptr, error);
+        utils::sfread(FLERR, &given, sizeof(int), 1, fp, nullptr, error);
+        utils::sfread(FLERR, pc.v, sizeof(double), NCOEFF, fp, nullptr, error);
       }
-      MPI_Bcast(&coeffset[i][j], 1, MPI_INT, 0, world);
-      MPI_Bcast(vals, 12, MPI_DOUBLE, 0, world);
-      double *dst[12] = {&restitution[i][j], &mu_s[i][j],  &mu_r[i][j],  &bond_E[i][j], &bond_nu[i][j], &bond_lambda[i][j],
-                         &str_c[i][j],       &str_t[i][j], &str_s[i][j], &cov_c[i][j],  &cov_t[i][j],   &cov_s[i][j]};
-      for (int m = 0; m < 12; m++) *dst[m] = vals[m];
+      MPI_Bcast(&given, 1, MPI_INT, 0, world);
+      MPI_Bcast(pc.v, NCOEFF, MPI_DOUBLE, 0, world);
+      pc.given = (unsigned) given;
     }
 }
 

@@ -12,12 +12,54 @@
 #include "pair.h"
 
 #include "tbbm_beam.h"
+#include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
 namespace LAMMPS_NS {
+
+// One atom's bond slots in the store fix (i2_tbbm_bondtag, d2_tbbm_bond): slot k holds the
+// partner's ID (0: empty; slots fill from 0 without gaps), the bond's state (tbbm::BondState)
+// and its tbbm::slot::NVALUES doubles.  Every style reads and writes bonds through this view.
+class BondSlots {
+ public:
+  // fix property/atom has integer arrays only: the IDs are stored as int, so tagint must be
+  // int (LAMMPS built with -DLAMMPS_SMALLBIG or SMALLSMALL, as the PyPI wheel is)
+  static_assert(sizeof(tagint) == sizeof(int), "tbbm stores atom IDs in int arrays: needs 32-bit tagint");
+  BondSlots(int *ib, double *db, int capacity) : ib_(ib), db_(db), cap_(capacity) {}
+  int capacity() const { return cap_; }
+  int count() const
+  {
+    int k = 0;
+    while (k < cap_ && ib_[2 * k]) k++;
+    return k;
+  }
+  tagint partner(int k) const { return ib_[2 * k]; }
+  int state(int k) const { return ib_[2 * k + 1]; }
+  int *state_ptr(int k) { return &ib_[2 * k + 1]; }
+  double *values(int k) const { return db_ + k * tbbm::slot::NVALUES; }
+  void set(int k, tagint partner, int state)
+  {
+    ib_[2 * k] = partner;
+    ib_[2 * k + 1] = state;
+  }
+  void clear(int k) { ib_[2 * k] = ib_[2 * k + 1] = 0; }
+  // slot of the bond with `partner`, or -1
+  int find(tagint partner) const
+  {
+    for (int k = 0; k < cap_ && ib_[2 * k]; k++)
+      if (ib_[2 * k] == partner) return k;
+    return -1;
+  }
+
+ private:
+  int *ib_;
+  double *db_;
+  int cap_;
+};
 
 // One bond failure, kept on the rank of the bond's lower-tag atom.
 struct TBBMBreak {
@@ -58,8 +100,12 @@ class PairTBBM : public Pair {
   int max_contacts() const { return maxcontact; }
   double shear_factor() const { return shear_fac; }
   const tbbm::BeamOptions &beam_options() const { return beam_opt; }
-  // per-atom bond slots: ibond[i][2k] partner tag (0 = empty), ibond[i][2k+1] state;
-  // dbond[i] + k * tbbm::slot::NVALUES the bond's doubles; valid until atoms grow
+  // the bond slots of local atom i (valid until atoms grow)
+  BondSlots bonds_of(int i) const
+  {
+    return BondSlots(atom->iarray[idx_ibond][i], atom->darray[idx_dbond][i], maxbond);
+  }
+  // the whole store (the batched kernel addresses all bonds from one base)
   void bond_arrays(int **&ibond, double **&dbond);
   int contact_tag_index() const { return idx_icontact; }
   int contact_xi_index() const { return idx_dcontact; }
@@ -69,14 +115,14 @@ class PairTBBM : public Pair {
   const int *initial_bonds() const { return atom->ivector[idx_nbond0]; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
-  // bond coefficients of a type pair; false if none were given
-  bool bond_coeffs(int itype, int jtype, double &E, double &nu, double &lambda) const;
-  void draw_bond_strengths(tagint ta, tagint tb, int itype, int jtype, int seed, bool shared, double &sc,
-                           double &st, double &ss) const;
   bool timoshenko() const { return beam_timoshenko; }
   // per-type material for walls and checks
-  double type_young(int itype) const { return young[itype]; }
-  double type_poisson(int itype) const { return poisson[itype]; }
+  const tbbm::Material &type_material(int itype) const { return material[itype]; }
+  // the coefficients of a type pair (either order)
+  const tbbm::PairCoeffs &pair_coeffs(int itype, int jtype) const
+  {
+    return coeffs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
+  }
   bool rolling_enabled() const { return rolling; }
   bool clamp_enabled() const { return clamp; }
   // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
@@ -88,7 +134,12 @@ class PairTBBM : public Pair {
     if (roll_applied.size() < (size_t) atom->nlocal) roll_applied.resize(atom->nlocal, 0.0);
     roll_applied[i] += mag;
   }
-  std::vector<TBBMBreak> breaks;    // all failures on this rank since the pair style was defined
+  // the break log: this rank's failures that some compute tbbm/breaks has not read yet.
+  // Breaks are numbered from 0 since the pair style was defined; each reader (by compute ID)
+  // has a cursor, and what every reader has passed is dropped (nothing is kept without one).
+  bigint breaks_end() const { return breaks_first + (bigint) breaks.size(); }
+  const TBBMBreak &break_number(bigint n) const { return breaks[n - breaks_first]; }
+  void set_break_reader(const std::string &id, bigint cursor);
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
   struct TimestepLimits {
@@ -113,14 +164,11 @@ class PairTBBM : public Pair {
   int dt_check;    // 0 off, 1 warn, 2 error
   int restart_slots[2];    // max_bonds, max_contacts of a restart file read (-1: none)
 
-  // per type (material), per type pair (contact and bond coefficients)
-  double *young, *poisson;
-  int *matset;
-  int **coeffset;
-  double **restitution, **mu_s, **mu_r;
-  int **bondset;
-  double **bond_E, **bond_nu, **bond_lambda, **str_c, **str_t, **str_s, **cov_c, **cov_t, **cov_s;
-  std::vector<tbbm::ContactLaw> law;    // per type pair, derived in init_one
+  // per type (material), per type pair i * (ntypes + 1) + j (contact and bond coefficients,
+  // tbbm_coeffs.h), and the contact law derived from them in init_one
+  std::vector<tbbm::Material> material;
+  std::vector<tbbm::PairCoeffs> coeffs;
+  std::vector<tbbm::ContactLaw> law;
 
   double *maxrad_type;    // largest radius per type, for the cutoff
   int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid, idx_nbond0;
@@ -131,10 +179,19 @@ class PairTBBM : public Pair {
   std::vector<tagint> old_tag;
   std::vector<double> old_xi;
 
-  // compute-time list of the intact bonds kept by local atoms
+  // the intact bonds kept by local atoms, rebuilt at neighbor builds and setups
   std::vector<int> list_i, list_j;
   std::vector<double *> list_s;
   std::vector<int *> list_state;
+  bigint bonds_built_at = -1;
+  int bonds_nlocal = -1;
+  const double *bonds_db0 = nullptr;
+  const int *bonds_ib0 = nullptr;
+  // contact candidates: local keeper a, partner b (unbonded neighbor pairs, and bonds broken
+  // since the last neighbor build), rebuilt with the neighbor list
+  std::vector<int> cand_a, cand_b;
+  bigint contacts_built_at = -1;
+  int contacts_nlocal = -1;
 
   void allocate();
   void compute_bonds(bool increment);
@@ -156,6 +213,11 @@ class PairTBBM : public Pair {
   double handover[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
+  std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...
+  bigint breaks_first = 0;
+  std::map<std::string, bigint> break_readers;
+  void prune_break_readers();    // forget readers whose compute was deleted (uncompute)
+  double break_log_size = 0.0;    // breaks.size(), for extract("break_log")
   std::string store_command() const;
 };
 
