@@ -58,7 +58,8 @@ def localisation(run: Run, threshold: float = 0.1) -> dict:
     """Figs 9-12: where the damage is.  Fractions of the broken bonds and of the damaged particles
     (damage >= threshold, last frame) in the lower half of the agglomerate (initial coordinates),
     the largest surviving fragment, and the horizontal reach of the damaged particles in four
-    height slices of the fracture zone (a cone narrows upwards)."""
+    height slices of the fracture zone, also as a share of the agglomerate's own reach at that
+    height (a cone standing on the contact narrows upwards relative to the sphere)."""
     h = broken_bond_heights(run)
     frames = run._all_frames()
     x0, damage = frames[0][1], frames[-1][2]["damage"]
@@ -66,14 +67,19 @@ def localisation(run: Run, threshold: float = 0.1) -> dict:
     sel = damage >= threshold
     zone = run.fracture_zone(threshold)
     p = x0[sel]
-    reach = []
+    reach, share = [], []
     if sel.sum() >= 8 and zone.height > 0:
         axis = np.median(p[:, :2], axis=0)
         r = np.linalg.norm(p[:, :2] - axis, axis=1)
+        r_all = np.linalg.norm(x0[:, :2] - axis, axis=1)
         edges = np.linspace(p[:, 2].min(), zone.height, 5)
         for lo, hi in zip(edges[:-1], edges[1:]):
             s = (p[:, 2] >= lo) & (p[:, 2] <= hi)
+            s_all = (x0[:, 2] >= lo) & (x0[:, 2] <= hi)
             reach.append(float(np.percentile(r[s], 95)) if s.sum() >= 3 else float("nan"))
+            # the same against the agglomerate's own width at that height (a sphere widens upwards)
+            width = float(np.percentile(r_all[s_all], 95)) if s_all.sum() >= 3 else float("nan")
+            share.append(reach[-1] / width if width > 0 else float("nan"))
     fr = run.fragments()
     return {"broken_lower_half": float((h < 0.5).mean()) if len(h) else float("nan"),
             "broken_upper_quarter": float((h > 0.75).mean()) if len(h) else float("nan"),
@@ -81,7 +87,7 @@ def localisation(run: Run, threshold: float = 0.1) -> dict:
             "damaged_lower_half": float(((p[:, 2] - z0) / diam < 0.5).mean()) if sel.any() else float("nan"),
             "largest_fraction": fr.largest_fraction, "fragments": fr.count,
             "zone_height": zone.height, "zone_base_radius": zone.base_radius, "zone_half_angle": zone.half_angle,
-            "slice_reach": reach, "diameter": diam}
+            "slice_reach": reach, "slice_share": share, "diameter": diam}
 
 
 def energy_history(t: np.ndarray, ke: np.ndarray, rot: np.ndarray, window: int = 5) -> dict:

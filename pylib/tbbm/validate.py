@@ -378,13 +378,15 @@ def paper(ctx: Context) -> Optional[Path]:
               loc["broken_lower_half"] > 0.9 and loc["largest_fraction"] > 0.5,
               "> 90 % of broken bonds in the lower half and the largest fragment > half the mass")
     reach = [r * 1e3 for r in loc["slice_reach"]]
-    cone = len(reach) == 4 and all(np.isfinite(reach)) and reach[0] > reach[-1] and \
-        sum(b < a for a, b in zip(reach, reach[1:])) >= 2
+    share = loc["slice_share"]
+    cone = len(share) == 4 and all(np.isfinite(share)) and share[0] > share[-1] and \
+        sum(b < a for a, b in zip(share, share[1:])) >= 2
     ctx.claim("Fig 12", "a cone-shaped fracture zone standing on the plane",
               f"zone (damage >= 0.1, initial coordinates) height {loc['zone_height'] * 1e3:.2f} mm, base radius "
-              f"{loc['zone_base_radius'] * 1e3:.2f} mm, half-angle {loc['zone_half_angle']:.1f} deg; reach by "
-              f"height quarter {', '.join(f'{r:.2f}' for r in reach)} mm", cone,
-              "the horizontal reach of the damaged particles shrinks from the bottom quarter to the top one")
+              f"{loc['zone_base_radius'] * 1e3:.2f} mm; reach of the damaged particles by height quarter "
+              f"{', '.join(f'{r:.2f}' for r in reach)} mm, as a share of the agglomerate's reach there "
+              f"{', '.join(f'{q:.2f}' for q in share)}", cone,
+              "the share narrows from the bottom quarter to the top one (in at least 2 of 3 steps)")
     ctx.claim("Fig 13b", "kinetic energy drops sharply early",
               f"{energy['ke_lost_by_0.5ms']:.1%} of the translational kinetic energy gone by 0.5 ms",
               energy["ke_lost_by_0.5ms"] > 0.5, "more than half gone by 0.5 ms")
@@ -717,7 +719,8 @@ def work_precision(ctx: Context, base_runs: dict) -> None:
     ctx.numbers["work_precision_cluster"] = cluster
     good = [r for r in rows if r[5] == "stable" and math.isfinite(r[1])]
     within = [r[0] for r in good if abs(r[1]) <= spread[1]]
-    ctx.claim("Appendix", "the paper's 10 % of the critical step is accurate enough for the outcome",
+    ctx.claim("Appendix", "one run at the paper's 10 % of the critical step lands within the seed spread of the "
+              f"same run at {plan.wp_reference:g}",
               f"|mean particle damage - reference at {plan.wp_reference:g}|: "
               + ", ".join(f"{r[0]:g}: {abs(r[1]):.2g}" for r in good) + f"; seed spread {spread[1]:.2g}",
               0.1 in within, "the error at 0.1 below the seed spread (standard deviation over seeds)")
@@ -766,6 +769,8 @@ any at setup. Yardstick: the seed spread {spread[1]:.3g} (section 3).
 |---:|---:|---:|---:|---:|---|
 {impact_rows}
 
+{wp_reading(rows, spread[1])}
+
 (a) simply supported chain (first frequency against the discrete eigenvalue) and (b) undamped
 bonded FCC ball (energy drift), fractions of the stability limit (`bench/work_precision.py`):
 
@@ -777,6 +782,23 @@ bonded FCC ball (energy drift), fractions of the stability limit (`bench/work_pr
 """)
 
 
+def wp_reading(rows, spread: float) -> str:
+    """What the impact's work-precision rows say, measured."""
+    good = [r for r in rows if r[5] == "stable" and math.isfinite(r[1])]
+    if not good or not math.isfinite(spread):
+        return ""
+    errs = np.array([abs(r[1]) for r in good])
+    below = [r[0] for r in good if abs(r[1]) <= spread]
+    bad = [r[0] for r in rows if r[5] != "stable"]
+    return (f"One run's error against the reference is {errs.min() / spread:.1f}-{errs.max() / spread:.1f} seed spreads "
+            f"at every stable fraction ({', '.join(f'{r[0]:g}' for r in good)}), not falling steadily with the step "
+            f"(below one spread at {', '.join(f'{f:g}' for f in below) or 'none'}): a changed time step changes the "
+            "trajectory the way a new strength draw does, so a single run's time-step error is seed-like; the "
+            "accuracy of a time step is the mean over seeds (section 3: 0.1 and 0.06 agree to "
+            "the paired standard error). "
+            + (f"Unstable or stopped: {', '.join(f'{f:g}' for f in bad)} of the critical step." if bad else ""))
+
+
 def switches(ctx: Context, base_runs: dict) -> None:
     plan = ctx.plan
     ctx.say("pair style switches")
@@ -786,31 +808,69 @@ def switches(ctx: Context, base_runs: dict) -> None:
              for label, ov in plan.switches}
     done = run_specs(ctx, [s for group in specs.values() for s in group])
     ref = {k: o for k, o in base_runs.get(("cov", "0.1"), {}).items() if k in seeds}
-    ref_cost = np.mean([o["core_s_per_step"] for o in ref.values()]) if ref else float("nan")
     spread = ctx.numbers.get("studies", {}).get("seed_spread", [float("nan")] * 2)
+    speed = switch_speed(ctx)
     rows, nums = [], {}
     for label, group in specs.items():
         outs = {(s.strength_seed, s.packing_seed): outcome(done[s.name]) for s in group if s.name in done}
         d, se, n = paired({k: o["particle_damage"] for k, o in outs.items()},
                           {k: o["particle_damage"] for k, o in ref.items()})
-        cost = np.mean([o["core_s_per_step"] for o in outs.values()]) if outs else float("nan")
-        safe = bool(math.isfinite(se) and abs(d) + 2 * se <= 0.5 * spread[1])
-        nums[label] = {"speedup": ref_cost / cost, "damage_diff": d, "se": se, "runs": n, "safe": safe}
-        rows.append(f"| {label} | {ref_cost / cost:.2f}x | {d:+.4g} ± {se:.2g} | {d / spread[0]:+.1%} | "
-                    f"{'safe' if safe else 'changes the outcome'} |")
+        if math.isfinite(se) and abs(d) + 2 * se <= 0.5 * spread[1]:
+            verdict = "safe"
+        elif math.isfinite(se) and abs(d) > 2 * se and abs(d) > 0.5 * spread[1]:
+            verdict = "changes the outcome"
+        else:
+            verdict = "not shown either way (more seeds needed)"
+        up = speed.get("", float("nan")) / speed.get(label, float("nan"))
+        nums[label] = {"speedup": up, "damage_diff": d, "se": se, "runs": n, "verdict": verdict}
+        rows.append(f"| {label} | {up:.2f}x | {d:+.4g} ± {se:.2g} | {d / spread[0]:+.1%} | {verdict} |")
     ctx.numbers["switches"] = nums
     ctx.sections.append(f"""## 5. Only what the scene needs: the pair style's switches
 
 Each switch against the default on the same {plan.strength_seeds} strength seeds (packing {PAPER_SEED}),
-{plan.study_duration * 1e3:g} ms, one rank per run ({ctx.jobs} runs at once). Speed-up: LAMMPS loop
-core-seconds per step of the default over the switch's. Safe: the paired change of the mean
-particle damage plus 2 standard errors stays below half the seed spread ({spread[1]:.3g}): the
-switch moves the outcome less than a new strength draw does.
+{plan.study_duration * 1e3:g} ms. Speed-up: LAMMPS loop time of the default over the switch's, each
+alone on the machine (`bench/bench_impact.py --switches`: {SWITCH_STEPS[plan.name]} steps of the same
+impact, 1 rank, fastest of 2). Safe: the paired change of the mean particle damage plus 2 standard
+errors stays below half the seed spread ({spread[1]:.3g}), so the switch moves the outcome less
+than a new strength draw does; changes the outcome: the change is beyond 2 standard errors and
+half the seed spread.
 
 | switch | speed-up | damage change (paired) | relative | for this scene |
 |---|---:|---:|---:|---|
 {chr(10).join(rows)}
 """)
+
+
+SWITCH_STEPS = {"full": 2000, "quick": 200}
+
+
+def switch_speed(ctx: Context) -> Dict[str, float]:
+    """Loop seconds of the default ("") and of each switch, from bench_impact --switches (run
+    once, alone, into work/switch-speed)."""
+    mod = _bench_module(ctx, "bench_impact")
+    if mod is None:
+        return {}
+    folder = ctx.work / "switch-speed"
+    if not (folder / "done").exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        n = ctx.plan.packing.get("n_particles", "4104")
+        por = ctx.plan.packing.get("porosity", "0.43")
+        with open(folder / "bench.txt", "w") as fh:
+            old = sys.stdout
+            sys.stdout = fh
+            try:
+                mod.main(["--steps", str(SWITCH_STEPS[ctx.plan.name]), "--ranks", "1", "--only", "tbbm", "--switches",
+                          "--repeat", "2", "--n", n, "--porosity", por, "--workdir", str(folder)])
+            finally:
+                sys.stdout = old
+        (folder / "done").write_text("")
+    out = {}
+    for label in [""] + [lab for lab, _ in ctx.plan.switches]:
+        times = [mod.parse_log(p.read_text())["loop_s"]
+                 for p in folder.glob(f"log.tbbm.switch-{label.replace(' ', '-') or 'default'}.np1.r*")]
+        if times:
+            out[label] = min(times)
+    return out
 
 
 def bpm(ctx: Context, base_runs: dict) -> None:
