@@ -768,9 +768,9 @@ pair_coeff 2 2 G 81e9 nu 0.3 e 0.9 mu_s 0.5 mu_r 0.045
 
 
 # fix tbbm/wall placed inside the particles
-@pytest.mark.parametrize("z_wall,warned", [(0.2e-3, True), (-1.0e-3, False), (-0.995e-3, False)])
+@pytest.mark.parametrize("z_wall,warned", [(-0.7e-3, True), (-1.0e-3, False), (-0.995e-3, False)])
 def test_wall_inside_particles_warns(tmp_path, z_wall, warned):
-    """A wall 0.2 mm above the centres of two spheres of R = 1 mm (overlap 1.2 mm) warns once, at
+    """A wall 0.7 mm below the centres of two spheres of R = 1 mm (overlap 0.3 mm) warns once, at
     the first run, with the count and the largest overlap; a wall 0.5 % into them (below the 1 %
     threshold) or below them does not."""
     log = tmp_path / "log.lammps"
@@ -783,12 +783,22 @@ def test_wall_inside_particles_warns(tmp_path, z_wall, warned):
     finally:
         L.close()
     text = log.read_text()
-    expected = "fix tbbm/wall: 2 particles start inside the wall by more than 1% of their radius (largest overlap 0.0012 m, up to 120% of a radius)"
+    expected = "fix tbbm/wall: 2 particles start inside the wall by more than 1% of their radius (largest overlap 0.0003 m, up to 30% of a radius)"
     if warned:
         assert text.count("fix tbbm/wall: 2 particles start inside the wall") == 1, "warned once, at the first run"
         assert expected in text
     else:
         assert "start inside the wall" not in text
+
+
+def test_wall_far_inside_particles_stops(lmp):
+    """Centres past the wall (overlap 120 % of the radius): Hertz means nothing there; the
+    first force call stops with the message that names the placement."""
+    two_spheres(lmp)
+    lmp.command(f"fix w all tbbm/wall plane 0 0 0.2e-3 0 0 1 {STEEL_WALL}")
+    with pytest.raises(Exception, match=r"fix tbbm/wall: atom \d+ is 1\.2 of its radius inside the wall .*placed "
+                                        r"inside the wall"):
+        lmp.command("run 0")
 
 
 # max_bonds / max_contacts after read_restart
