@@ -185,7 +185,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", action="append", choices=list(PARTS), default=[])
     ap.add_argument("--steps", type=int, default=2000, help="steps of the 'step' part (2000)")
     ap.add_argument("--large-steps", type=int, default=200, help="steps of the 100k run (200)")
-    ap.add_argument("--shatter-time", type=float, default=1e-3, help="simulated seconds of the spun runs (1e-3)")
+    ap.add_argument("--shatter-time", type=float, default=2.5e-3,
+                    help="simulated seconds of the spun runs (2.5e-3: the debris has spread by then)")
     ap.add_argument("--workdir", type=Path, default=HERE / "cache" / "targets")
     ap.add_argument("--results", type=Path, help="also write the table (markdown) here")
     args = ap.parse_args(argv)
