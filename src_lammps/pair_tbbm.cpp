@@ -526,7 +526,7 @@ void PairTBBM::warn_translation_only_integrators()
 double PairTBBM::init_one(int i, int j)
 {
   const int ntp = atom->ntypes + 1;
-  PairCoeffs &pc = coeffs[i * ntp + j];
+  const PairCoeffs &pc = coeffs[i * ntp + j];
   if (contacts && !pc.complete(CONTACT))
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j,
                pc.missing(CONTACT));
@@ -543,7 +543,6 @@ double PairTBBM::init_one(int i, int j)
                                    pc.v[C_MU_S], pc.v[C_MU_R], rolling, clamp);
   law[i * ntp + j] = l;
   law[j * ntp + i] = l;
-  coeffs[j * ntp + i] = pc;
 
   return maxrad_type[i] + maxrad_type[j];
 }
@@ -876,34 +875,31 @@ bool PairTBBM::intact_bond(int a, tagint tb) const
 void PairTBBM::set_break_reader(const std::string &id, bigint cursor)
 {
   break_readers[id] = cursor;
+  trim_break_log();
+}
+
+// forget readers whose compute was deleted (uncompute), then trim
+void PairTBBM::prune_break_readers()
+{
+  for (auto it = break_readers.begin(); it != break_readers.end();) {
+    Compute *c = modify->get_compute_by_id(it->first);
+    if (c && strcmp(c->style, "tbbm/breaks") == 0)
+      ++it;
+    else
+      it = break_readers.erase(it);
+  }
+  trim_break_log();
+}
+
+// drop the breaks every reader has passed (all of them when there is no reader)
+void PairTBBM::trim_break_log()
+{
   bigint least = breaks_end();
   for (const auto &r : break_readers) least = MIN(least, r.second);
   if (least > breaks_first) {
     breaks.erase(breaks.begin(), breaks.begin() + (least - breaks_first));
     breaks_first = least;
   }
-  break_log_size = (double) breaks.size();
-}
-
-void PairTBBM::prune_break_readers()
-{
-  bool gone = false;
-  for (auto it = break_readers.begin(); it != break_readers.end();) {
-    Compute *c = modify->get_compute_by_id(it->first);
-    if (c && strcmp(c->style, "tbbm/breaks") == 0) {
-      ++it;
-    } else {
-      it = break_readers.erase(it);
-      gone = true;
-    }
-  }
-  if (!gone) return;
-  if (break_readers.empty()) {
-    breaks_first = breaks_end();
-    breaks.clear();
-  } else
-    set_break_reader(break_readers.begin()->first, break_readers.begin()->second);
-  break_log_size = (double) breaks.size();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -928,7 +924,6 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
     breaks_first++;    // nobody reads it: count it only
   else
     breaks.push_back(b);
-  break_log_size = (double) breaks.size();
   if (contacts) {    // the pair is a contact candidate from now on (compute_contacts)
     cand_a.push_back(i);
     cand_b.push_back(j);

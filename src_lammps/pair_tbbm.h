@@ -164,8 +164,9 @@ class PairTBBM : public Pair {
   int dt_check;    // 0 off, 1 warn, 2 error
   int restart_slots[2];    // max_bonds, max_contacts of a restart file read (-1: none)
 
-  // per type (material), per type pair i * (ntypes + 1) + j (contact and bond coefficients,
-  // tbbm_coeffs.h), and the contact law derived from them in init_one
+  // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
+  // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law
+  // derived from them in init_one (both orders)
   std::vector<tbbm::Material> material;
   std::vector<tbbm::PairCoeffs> coeffs;
   std::vector<tbbm::ContactLaw> law;
@@ -216,8 +217,9 @@ class PairTBBM : public Pair {
   std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...
   bigint breaks_first = 0;
   std::map<std::string, bigint> break_readers;
-  void prune_break_readers();    // forget readers whose compute was deleted (uncompute)
-  double break_log_size = 0.0;    // breaks.size(), for extract("break_log")
+  void prune_break_readers();
+  void trim_break_log();
+  double break_log_size = 0.0;    // breaks.size() at the last extract("break_log")
   std::string store_command() const;
 };
 

@@ -242,6 +242,9 @@ void *PairTBBM::extract(const char *str, int &dim)
   if (strcmp(str, "dt_critical") == 0) return (void *) &dtlim.critical;
   if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
   if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
-  if (strcmp(str, "break_log") == 0) return (void *) &break_log_size;    // breaks kept for readers
+  if (strcmp(str, "break_log") == 0) {    // breaks kept for readers
+    break_log_size = (double) breaks.size();
+    return (void *) &break_log_size;
+  }
   return nullptr;
 }

@@ -669,15 +669,36 @@ over these {len(peaks)} runs of the paper's settings (thermo sampling).
 # 4. speed against error
 # --------------------------------------------------------------------------------------
 def _bench_module(ctx: Context, name: str):
+    """The checkout's bench/NAME.py as a module (loaded once), or None outside a checkout."""
     if ctx.repo is None or not (ctx.repo / "bench" / f"{name}.py").exists():
         return None
+    key = f"tbbm_bench_{name}"
+    if key in sys.modules:
+        return sys.modules[key]
     import importlib.util  # noqa: PLC0415
 
-    spec = importlib.util.spec_from_file_location(f"tbbm_bench_{name}", ctx.repo / "bench" / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(key, ctx.repo / "bench" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod       # dataclasses look their module up there
+    sys.modules[key] = mod       # dataclasses look their module up there
     spec.loader.exec_module(mod)
     return mod
+
+
+def _bench_impact_once(ctx: Context, mod, folder: Path, argv: List[str]) -> None:
+    """bench_impact.main(argv + the plan's packing) into `folder` (its output in bench.txt),
+    unless an earlier validation did it already."""
+    if (folder / "done").exists():
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    packing = ["--n", ctx.plan.packing.get("n_particles", "4104"), "--porosity", ctx.plan.packing.get("porosity", "0.43")]
+    with open(folder / "bench.txt", "w") as fh:
+        old = sys.stdout
+        sys.stdout = fh
+        try:
+            mod.main(argv + packing + ["--workdir", str(folder)])
+        finally:
+            sys.stdout = old
+    (folder / "done").write_text("")
 
 
 def work_precision(ctx: Context, base_runs: dict) -> None:
@@ -851,19 +872,8 @@ def switch_speed(ctx: Context) -> Dict[str, float]:
     if mod is None:
         return {}
     folder = ctx.work / "switch-speed"
-    if not (folder / "done").exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        n = ctx.plan.packing.get("n_particles", "4104")
-        por = ctx.plan.packing.get("porosity", "0.43")
-        with open(folder / "bench.txt", "w") as fh:
-            old = sys.stdout
-            sys.stdout = fh
-            try:
-                mod.main(["--steps", str(SWITCH_STEPS[ctx.plan.name]), "--ranks", "1", "--only", "tbbm", "--switches",
-                          "--repeat", "2", "--n", n, "--porosity", por, "--workdir", str(folder)])
-            finally:
-                sys.stdout = old
-        (folder / "done").write_text("")
+    _bench_impact_once(ctx, mod, folder, ["--steps", str(SWITCH_STEPS[ctx.plan.name]), "--ranks", "1", "--only",
+                                          "tbbm", "--switches", "--repeat", "2"])
     out = {}
     for label in [""] + [lab for lab, _ in ctx.plan.switches]:
         times = [mod.parse_log(p.read_text())["loop_s"]
@@ -874,7 +884,6 @@ def switch_speed(ctx: Context) -> Dict[str, float]:
 
 
 def bpm(ctx: Context, base_runs: dict) -> None:
-    plan = ctx.plan
     mod = _bench_module(ctx, "bench_impact")
     if mod is None:
         ctx.sections.append("## 6. LAMMPS' BPM peer\n\nNot run: needs the repository's bench/ (run from a checkout).\n")
@@ -885,19 +894,7 @@ def bpm(ctx: Context, base_runs: dict) -> None:
         return
     steps = int(o["steps"])
     folder = ctx.work / "bpm"
-    n = plan.packing.get("n_particles", "4104")
-    por = plan.packing.get("porosity", "0.43")
-    if not (folder / "done").exists():
-        folder.mkdir(parents=True, exist_ok=True)
-        with open(folder / "bench.txt", "w") as fh:
-            old = sys.stdout
-            sys.stdout = fh
-            try:
-                mod.main(["--steps", str(steps), "--ranks", "1", "--n", n, "--porosity", por, "--workdir", str(folder),
-                          "--timeout", "3600"])
-            finally:
-                sys.stdout = old
-        (folder / "done").write_text("")
+    _bench_impact_once(ctx, mod, folder, ["--steps", str(steps), "--ranks", "1", "--timeout", "3600"])
     res = {}
     for engine, intact_col in (("bpm", "v_intact"), ("tbbm", "c_bonds[1]")):
         log = folder / f"log.{engine}.np1"
