@@ -277,3 +277,11 @@ def test_a_lammps_error_is_one_message_not_a_traceback(tmp_path):
     assert proc.returncode == 1, proc.stdout + proc.stderr
     assert "Traceback" not in proc.stderr
     assert "LAMMPS stopped the run" in proc.stderr and "blowing up" in proc.stderr and "log.lammps" in proc.stderr
+
+
+def test_impact_refuses_a_run_without_dumps(tmp_path):
+    """dumps=no is for the bench's timing runs: tbbm impact needs the dumps for its status,
+    analysis and report, and says so in one line before packing."""
+    err = one_line_error(run_cli("impact", "--quick", "--out", str(tmp_path / "r"), "--set", "dumps=no",
+                                 cwd=tmp_path))
+    assert "dumps=no is for timing runs" in err and not (tmp_path / "r" / "in.impact").exists()
