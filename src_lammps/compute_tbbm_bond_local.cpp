@@ -73,7 +73,8 @@ void ComputeTBBMBondLocal::compute_local()
     if (!(mask[i] & groupbit)) continue;
     const BondSlots b = pair->bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
-      const double *s = b.values(k);
+      double s[slot::NVALUES];
+      b.get(k, s);
       double ma[3], mb[3];
       beam_moments(s, opt, ma, mb);
       const BeamStress st = beam_stress(s, ma, mb, cs);

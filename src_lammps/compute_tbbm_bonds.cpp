@@ -67,7 +67,8 @@ void ComputeTBBMBonds::compute_vector()
       local[6] += 1.0;
       const int state = b.state(k);
       if (state == INTACT) {
-        const double *s = b.values(k);
+        double s[slot::NVALUES];
+        b.get(k, s);
         double ma[3], mb[3];
         beam_moments(s, pair->beam_options(), ma, mb);
         const BeamStress st = beam_stress(s, ma, mb, cs);

@@ -232,13 +232,7 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
 {
   tagint *tag = atom->tag;
   int *type = atom->type;
-  BondSlots bonds = pair->bonds_of(i);
-  const int maxbond = bonds.capacity();
-  if (bonds.find(tag[j]) >= 0) return false;
-  const int k = bonds.count();
-  if (k == maxbond)
-    error->one(FLERR, "create_tbbm_bonds: atom {} would keep more than max_bonds = {} bonds; raise pair_style tbbm "
-               "max_bonds", tag[i], maxbond);
+  if (pair->bonds_of(i).find(tag[j]) >= 0) return false;
 
   // the bond's material and strengths: the type pair's coefficients (pair_coeff), the
   // strengths drawn from the pair's own stream (seed and the two IDs: independent of the
@@ -263,7 +257,8 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
   const Strengths str = draw_strengths(rng, v[C_SIGMA_C], v[C_SIGMA_T], v[C_SIGMA_S], v[C_COV_C], v[C_COV_T],
                                        v[C_COV_S], shared);
   const BeamStiffness kb = beam_stiffness(v[C_BOND_E], v[C_BOND_NU], rb, L0, pair->timoshenko());
-  beam_init(bonds.values(k), d, rb, kb, str.c, str.t, str.s);
-  bonds.set(k, tag[j], INTACT);
+  double s[slot::NVALUES];
+  beam_init(s, d, rb, kb, str.c, str.t, str.s);
+  pair->bond_store()->add_bond(i, tag[j], INTACT, s);
   return true;
 }

@@ -4,8 +4,8 @@
    pair_style tbbm: bonded pairs follow the Timoshenko beam law with
    failure; unbonded pairs follow Hertz-Mindlin with rolling friction.
 
-   Every pair's state lives once, on its lower-tag atom ("keeper"), in a
-   fix property/atom (migration, restart and data files come from LAMMPS),
+   Every pair's state lives once, on its lower-tag atom ("keeper"), in
+   fix tbbm/store (which moves it with the atom and into restart files),
    and is computed on the keeper's rank only, so results do not depend on
    the number of ranks.  Forces on ghost partners return by reverse comm.
 ------------------------------------------------------------------------- */
@@ -41,8 +41,10 @@ namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
-// (end rotations, section 2b); files of the incremental law start with 0 or 1
-constexpr int RESTART_MAGIC = 0x7bb20002;
+// (end rotations, section 2b, in fix tbbm/store); files of the incremental law
+// start with 0 or 1, those of the fixed slots in fix property/atom with ..02
+constexpr int RESTART_MAGIC = 0x7bb20003;
+constexpr int RESTART_MAGIC_SLOTS = 0x7bb20002;
 
 // the IDs of all ranks together, sorted
 std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tagint> &mine)
@@ -65,11 +67,8 @@ std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tag
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp), maxrad_type(nullptr), idx_ibond(-1), idx_dbond(-1), idx_icontact(-1), idx_dcontact(-1), idx_selfid(-1), idx_nbond0(-1),
-    natoms_seen(0),
-    last_step(-1)
+    Pair(lmp), maxrad_type(nullptr), natoms_seen(0), last_step(-1)
 {
-  restart_slots[0] = restart_slots[1] = -1;
   single_enable = 0;
   restartinfo = 1;
   no_virial_fdotr_compute = 1;
@@ -80,8 +79,6 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   contacts = true;
   clamp = false;
   shear_fac = 4.0 / 3.0;
-  maxbond = 16;
-  maxcontact = 16;
   dt_check = 2;
   comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
   comm_vec = nullptr;
@@ -137,21 +134,24 @@ void PairTBBM::settings(int narg, char **arg)
   rolling = contacts = true;
   clamp = false;
   shear_fac = 4.0 / 3.0;
-  maxbond = maxcontact = 16;
   dt_check = 2;
 
   static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
-                                      "shear_factor", "max_bonds", "max_contacts", "dt_check"};
-  bool given_slots[2] = {false, false};
+                                      "shear_factor", "dt_check"};
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
+    if (key == "max_bonds" || key == "max_contacts")
+      error->all(FLERR,
+                 "pair_style tbbm: keyword {} is gone: each atom now stores as many bonds and contacts as it "
+                 "has (remove the keyword)",
+                 key);
     bool is_known = false;
     for (const char *k : known) is_known = is_known || key == k;
     if (!is_known)
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, max_bonds, max_contacts, dt_check)",
+                 "clamp, shear_factor, dt_check)",
                  key);
     if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
@@ -175,16 +175,6 @@ void PairTBBM::settings(int narg, char **arg)
     } else if (key == "shear_factor") {
       shear_fac = utils::numeric(FLERR, val, false, lmp);
       if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
-    } else if (key == "max_bonds") {
-      given_slots[0] = true;
-      maxbond = utils::inumeric(FLERR, val, false, lmp);
-      if (maxbond < 1 || maxbond > 64)
-        error->all(FLERR, "pair_style tbbm: keyword max_bonds must be in [1, 64], got {}", val);
-    } else if (key == "max_contacts") {
-      given_slots[1] = true;
-      maxcontact = utils::inumeric(FLERR, val, false, lmp);
-      if (maxcontact < 1 || maxcontact > 64)
-        error->all(FLERR, "pair_style tbbm: keyword max_contacts must be in [1, 64], got {}", val);
     } else if (key == "dt_check") {
       if (strcmp(val, "error") == 0)
         dt_check = 2;
@@ -197,22 +187,10 @@ void PairTBBM::settings(int narg, char **arg)
     } else {
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, max_bonds, max_contacts, dt_check)",
+                 "clamp, shear_factor, dt_check)",
                  key);
     }
     iarg += 2;
-  }
-  // the per-atom state of a restart file is laid out for the slots it was written with:
-  // keep them unless given, and refuse others
-  if (restart_slots[0] >= 0) {
-    if (!given_slots[0]) maxbond = restart_slots[0];
-    if (!given_slots[1]) maxcontact = restart_slots[1];
-    if (maxbond != restart_slots[0] || maxcontact != restart_slots[1])
-      error->all(FLERR,
-                 "pair_style tbbm: max_bonds {} and max_contacts {} differ from the restart file's bond state, "
-                 "which has max_bonds {} and max_contacts {}; keep those values (or give no max_bonds / "
-                 "max_contacts after read_restart)",
-                 maxbond, maxcontact, restart_slots[0], restart_slots[1]);
   }
   // per-type arrays need the number of atom types, known once the box exists
   if (!allocated && domain->box_exist) allocate();
@@ -286,51 +264,19 @@ void PairTBBM::coeff(int narg, char **arg)
 
 /* ---------------------------------------------------------------------- */
 
-std::string PairTBBM::store_command() const
+FixTBBMStore *PairTBBM::ensure_storage()
 {
-  return fmt::format("{} all property/atom i2_tbbm_bondtag {} d2_tbbm_bond {} i2_tbbm_conttag {} "
-                     "d2_tbbm_cont {} i_tbbm_id i_tbbm_nbond0 ghost no",
-                     STORE_ID, 2 * maxbond, slot::NVALUES * maxbond, maxcontact, 3 * maxcontact);
+  Fix *fix = modify->get_fix_by_id(STORE_ID);
+  if (fix && strcmp(fix->style, "tbbm/store") != 0)
+    error->all(FLERR, "pair_style tbbm: fix {} is a fix {}, not the bond store fix tbbm/store; use another ID for "
+               "that fix", STORE_ID, fix->style);
+  if (!fix) fix = modify->add_fix(fmt::format("{} all tbbm/store", STORE_ID));
+  store = static_cast<FixTBBMStore *>(fix);
+  return store;
 }
 
 /* ----------------------------------------------------------------------
-   find (or create) the per-atom storage of bond and contact state
-------------------------------------------------------------------------- */
-
-void PairTBBM::ensure_storage()
-{
-  int flag, cols;
-  if (atom->find_custom("tbbm_bondtag", flag, cols) < 0) {
-    // write_data must stay readable: its per-atom lines would exceed read_data's
-    // line limit, so the state goes to write_tbbm_bonds files instead
-    Fix *store = modify->add_fix(store_command());
-    store->wd_section = 0;
-  }
-
-  struct Want {
-    const char *name;
-    int flag, cols;
-    int *idx;
-  } want[] = {{"tbbm_bondtag", 0, 2 * maxbond, &idx_ibond},
-              {"tbbm_bond", 1, slot::NVALUES * maxbond, &idx_dbond},
-              {"tbbm_conttag", 0, maxcontact, &idx_icontact},
-              {"tbbm_cont", 1, 3 * maxcontact, &idx_dcontact},
-              {"tbbm_id", 0, 0, &idx_selfid},
-              {"tbbm_nbond0", 0, 0, &idx_nbond0}};
-  for (auto &w : want) {
-    const int idx = atom->find_custom(w.name, flag, cols);
-    if (idx < 0 || flag != w.flag || cols != w.cols)
-      error->all(FLERR,
-                 "pair_style tbbm: per-atom storage {}{}_{} is missing or has {} columns where max_bonds {} and "
-                 "max_contacts {} need {}; keep max_bonds and max_contacts of the existing state (storage: fix {})",
-                 w.flag ? 'd' : 'i', w.cols ? "2" : "", w.name, idx < 0 ? 0 : cols, maxbond, maxcontact, w.cols,
-                 store_command());
-    *w.idx = idx;
-  }
-}
-
-/* ----------------------------------------------------------------------
-   i_tbbm_nbond0: the bonds each atom was given (either end, any state), counted
+   the bonds each atom was given (either end, any state), counted
    from every rank's records, so that it does not depend on which partners are
    within ghost reach later (damage ratio of compute tbbm/atom).  Called when
    bonds are created, read or removed.
@@ -339,7 +285,7 @@ void PairTBBM::ensure_storage()
 void PairTBBM::recount_initial_bonds()
 {
   tagint *tag = atom->tag;
-  int *n0 = atom->ivector[idx_nbond0];
+  int *n0 = store->nbond0;
   const int nlocal = atom->nlocal, nprocs = comm->nprocs;
   std::vector<tagint> mine;    // both ends of every bond kept here
   for (int i = 0; i < nlocal; i++) {
@@ -361,19 +307,17 @@ void PairTBBM::recount_initial_bonds()
    (delete_atoms compress yes, reset_atoms id) would silently join other
    atoms: stop.  Deleted partners (delete_atoms compress no): remove their
    bonds and contacts, as LAMMPS does with its own bonds, and say how many.
-   Each atom remembers its ID in i_tbbm_id.
+   Each atom remembers its ID in the store.
 ------------------------------------------------------------------------- */
 
 void PairTBBM::check_atom_ids()
 {
   tagint *tag = atom->tag;
-  int *selfid = atom->ivector[idx_selfid];
-  int **ic = atom->iarray[idx_icontact];
-  double **dc = atom->darray[idx_dcontact];
+  tagint *selfid = store->selfid;
   const int nlocal = atom->nlocal;
   tagint local[3] = {0, 0, 0}, all[3];    // has state, an old ID, its new ID
   for (int i = 0; i < nlocal; i++) {
-    if (bonds_of(i).count() || ic[i][0]) local[0] = 1;
+    if (bonds_of(i).count() || store->contact_count(i)) local[0] = 1;
     if (selfid[i] && selfid[i] != tag[i] && !local[1]) {
       local[1] = selfid[i];
       local[2] = tag[i];
@@ -394,33 +338,28 @@ void PairTBBM::check_atom_ids()
     auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
     bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
     for (int i = 0; i < nlocal; i++) {
-      BondSlots b = bonds_of(i);
-      int kept = 0;
-      for (int k = 0, n = b.count(); k < n; k++) {
-        if (!exists(b.partner(k))) {
-          removed[b.state(k) == INTACT ? 0 : 1]++;
-          continue;
-        }
-        if (kept != k) {
-          b.set(kept, b.partner(k), b.state(k));
-          std::copy(b.values(k), b.values(k) + slot::NVALUES, b.values(kept));
-        }
-        kept++;
+      const BondSlots b = bonds_of(i);
+      const int n = b.count();
+      std::vector<char> keep(n);
+      bool all_kept = true;
+      for (int k = 0; k < n; k++) {
+        keep[k] = exists(b.partner(k));
+        if (!keep[k]) removed[b.state(k) == INTACT ? 0 : 1]++;
+        all_kept = all_kept && keep[k];
       }
-      for (int k = kept; k < maxbond; k++) b.clear(k);
-      kept = 0;
-      for (int k = 0; k < maxcontact && ic[i][k]; k++) {
-        if (!exists(ic[i][k])) {
+      if (!all_kept) store->keep_bonds(i, keep);
+      std::vector<tagint> tags;
+      std::vector<double> xi;
+      for (int k = 0; k < store->contact_count(i); k++) {
+        const int r = store->contact_record(i, k);
+        if (!exists(store->contact_partner(r))) {
           removed[2]++;
           continue;
         }
-        if (kept != k) {
-          ic[i][kept] = ic[i][k];
-          for (int c = 0; c < 3; c++) dc[i][3 * kept + c] = dc[i][3 * k + c];
-        }
-        kept++;
+        tags.push_back(store->contact_partner(r));
+        xi.insert(xi.end(), store->contact_xi(r), store->contact_xi(r) + 3);
       }
-      for (int k = kept; k < maxcontact; k++) ic[i][k] = 0;
+      if ((int) tags.size() != store->contact_count(i)) store->set_contacts(i, tags, xi);
     }
     MPI_Allreduce(removed, removed_all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
     recount_initial_bonds();
@@ -443,16 +382,6 @@ PairTBBM *PairTBBM::require(LAMMPS *lmp, const char *who)
   if (!pair) lmp->error->all(FLERR, "{} requires pair_style tbbm", who);
   return pair;
 }
-
-/* ---------------------------------------------------------------------- */
-
-void PairTBBM::bond_arrays(int **&ib, double **&db)
-{
-  ib = atom->iarray[idx_ibond];
-  db = atom->darray[idx_dbond];
-}
-
-/* ---------------------------------------------------------------------- */
 
 /* ---------------------------------------------------------------------- */
 
@@ -491,7 +420,7 @@ void PairTBBM::init_style()
   for (int i = 0; i < atom->nlocal; i++) {
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++)
-      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.values(k)[slot::LPREV]);
+      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.value(k, slot::LPREV));
   }
   double allmax;
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -581,11 +510,10 @@ void PairTBBM::check_timestep()
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
       if (b.state(k) != INTACT) continue;
-      const double *s = b.values(k);
       const int j = find_atom(b.partner(k));
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
-      local_kmax = MAX(local_kmax, s[slot::KA]);
+      local_kmax = MAX(local_kmax, b.value(k, slot::KA));
     }
   }
   double all_min[2], kmax;
@@ -687,75 +615,70 @@ void PairTBBM::compute_bonds(bool increment)
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
-  int **ib;
-  double **db;
-  bond_arrays(ib, db);
 
-  // the list of intact bonds holds local and ghost indices: it stays valid until the
-  // next neighbor build (atoms migrate, sort, ghosts renumber), a setup, or the
-  // storage moving; in between only breaks change it (taken out below, in order)
+  // the store keeps the intact bonds first, in keeper order (compact); the partners'
+  // local or ghost indices stay valid until the next neighbor build (atoms migrate,
+  // sort, ghosts renumber), a setup, or records added; in between only breaks change
+  // the intact set, and those records are skipped by their state
   const bool stale = update->setupflag || neighbor->lastcall != bonds_built_at || nlocal != bonds_nlocal ||
-      (nlocal && (db[0] != bonds_db0 || ib[0] != bonds_ib0));
+      store->layout() != bonds_layout;
   if (stale) {
-    list_i.clear();
-    list_j.clear();
-    list_s.clear();
-    list_state.clear();
+    const int nint = store->compact(nlocal);
+    list_i.assign(nint + BATCH, 0);
+    list_j.assign(nint + BATCH, 0);
     for (int i = 0; i < nlocal; i++) {
-      BondSlots b = bonds_of(i);
+      const BondSlots b = bonds_of(i);
       for (int k = 0, n = b.count(); k < n; k++) {
         if (b.state(k) != INTACT) continue;
-        double *s = b.values(k);
         int j = find_atom(b.partner(k));
         if (j < 0)
           error->one(FLERR,
                      "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
                      "comm_modify cutoff above the longest bond, {:.4g} m now)",
-                     b.partner(k), tag[i], s[slot::LPREV]);
+                     b.partner(k), tag[i], b.value(k, slot::LPREV));
         if (periodic) j = domain->closest_image(i, j);
-        list_i.push_back(i);
-        list_j.push_back(j);
-        list_s.push_back(s);
-        list_state.push_back(b.state_ptr(k));
+        list_i[b.record(k)] = i;
+        list_j[b.record(k)] = j;
       }
     }
     bonds_built_at = neighbor->lastcall;
     bonds_nlocal = nlocal;
-    bonds_db0 = nlocal ? db[0] : nullptr;
-    bonds_ib0 = nlocal ? ib[0] : nullptr;
+    bonds_layout = store->layout();
   }
-  int broke = 0;
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
-  const int nb = (int) list_i.size();
+  const int nb = store->intact_end();
+  double *col[slot::NVALUES];
+  for (int v = 0; v < slot::NVALUES; v++) col[v] = store->column(v);
   BeamBatch batch;
-  batch.base = nlocal ? db[0] : nullptr;    // the bond storage is one block (memory->create)
   batch.x = xf;
   batch.omega = wf;
-  double fa[3], ta[3], tb[3], d[3];
+  double fa[3], ta[3], tb[3], d[3], s[slot::NVALUES];
   double moved[4] = {0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
+      // lanes past the last bond read the padding (list entries 0, pool padding); unused
       for (int l = 0; l < BATCH; l++) {
-        const int m = start + (l < n ? l : 0);    // pad with a valid bond
-        batch.ia[l] = 3L * list_i[m];
-        batch.ja[l] = 3L * list_j[m];
-        batch.off[l] = (long) (list_s[m] - db[0]);
+        batch.ia[l] = 3L * list_i[start + l];
+        batch.ja[l] = 3L * list_j[start + l];
       }
+      for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
       beam_step_batch(batch, dt, beam_opt, shear_fac);
       // write back the state that changed (LPREV .. TB); lanes to redo keep their old state
       for (int l = 0; l < n; l++)
-        if (!batch.redo[l])
-          for (int v = slot::LPREV; v < slot::RB; v++) list_s[start + l][v] = batch.s[v][l];
+        if (!batch.redo[l] && store->state(start + l) == INTACT)
+          for (int v = slot::LPREV; v < slot::RB; v++) col[v][start + l] = batch.s[v][l];
     }
 
     for (int l = 0; l < n; l++) {
-      const int m = start + l;
-      const int i = list_i[m], j = list_j[m];
-      double *s = list_s[m];
+      const int r = start + l;
+      if (store->state(r) != INTACT) continue;    // broke since the last compact
+      const int i = list_i[r], j = list_j[r];
       for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
+      const bool scalar = !increment || batch.redo[l];
+      if (scalar || evflag) store->get(r, s);
       if (increment) {
         int mode;
         if (batch.redo[l]) {
@@ -767,6 +690,7 @@ void PairTBBM::compute_bonds(bool increment)
             mode = beam_failure(s, beam_stress(s, ma, mb, shear_fac));
             if (mode == INTACT) beam_particle_loads(s, ma, mb, fa, ta, tb);
           }
+          store->put(r, s);
         } else {
           mode = batch.mode[l];
           for (int c = 0; c < 3; c++) {
@@ -776,9 +700,9 @@ void PairTBBM::compute_bonds(bool increment)
           }
         }
         if (mode != INTACT) {
-          *list_state[m] = mode;
+          if (!scalar) store->get(r, s);
+          store->set_state(r, mode);
           record_break(i, j, s, mode);
-          broke++;
           continue;
         }
       } else {
@@ -794,6 +718,7 @@ void PairTBBM::compute_bonds(bool increment)
           moved[1] = MAX(moved[1], std::fabs(L - s[slot::LPREV]) / s[slot::L0]);
           moved[2] = MAX(moved[2], std::atan2(sine, cosine));
           breaks_at_once = !beam_follow_chord(s, d);
+          store->put(r, s);
         }
         double ma[3], mb[3];
         beam_moments(s, beam_opt, ma, mb);
@@ -812,21 +737,6 @@ void PairTBBM::compute_bonds(bool increment)
         ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
                      -d[1], -d[2]);
     }
-  }
-  if (broke) {    // keep the list in its order, without the bonds that broke
-    int w = 0;
-    for (int m = 0; m < nb; m++)
-      if (*list_state[m] == INTACT) {
-        list_i[w] = list_i[m];
-        list_j[w] = list_j[m];
-        list_s[w] = list_s[m];
-        list_state[w] = list_state[m];
-        w++;
-      }
-    list_i.resize(w);
-    list_j.resize(w);
-    list_s.resize(w);
-    list_state.resize(w);
   }
   if (!increment) report_moved_bonds(moved);
 }
@@ -981,27 +891,10 @@ void PairTBBM::compute_contacts(bool increment)
   const int nlocal = atom->nlocal;
   const int ntp = atom->ntypes + 1;
   const double dt = update->dt;
-  int **ic = atom->iarray[idx_icontact];
-  double **dc = atom->darray[idx_dcontact];
   const double *xf = atom->x[0];
 
-  // take the old contact lists aside; the new ones are rebuilt from this step's contacts
   roll_sum.assign(nlocal + atom->nghost, 0.0);
   roll_applied.assign(nlocal, 0.0);
-  old_count.assign(nlocal, 0);
-  new_count.assign(nlocal, 0);
-  old_tag.resize((size_t) nlocal * maxcontact);
-  old_xi.resize((size_t) nlocal * 3 * maxcontact);
-  for (int i = 0; i < nlocal; i++) {
-    int n = 0;
-    while (n < maxcontact && ic[i][n]) {
-      old_tag[(size_t) i * maxcontact + n] = ic[i][n];
-      for (int c = 0; c < 3; c++) old_xi[((size_t) i * maxcontact + n) * 3 + c] = dc[i][3 * n + c];
-      ic[i][n] = 0;
-      n++;
-    }
-    old_count[i] = n;
-  }
 
   // the candidate pairs: the neighbor list's pairs whose keeper (the lower-tag atom, the
   // one that takes the pair) is local and that are not bonded; kept until the next
@@ -1027,7 +920,11 @@ void PairTBBM::compute_contacts(bool increment)
     contacts_nlocal = nlocal;
   }
 
+  // the candidates that touch, and how many per keeper: the store gives each keeper's
+  // new contacts one range, and keeps the old ones readable for their history
   const int ncand = (int) cand_a.size();
+  touching.clear();
+  touch_count.assign(nlocal, 0);
   for (int m = 0; m < ncand; m++) {
     const int a = cand_a[m], b = cand_b[m];
     const double *xa = xf + 3 * a, *xb = xf + 3 * b;
@@ -1035,7 +932,16 @@ void PairTBBM::compute_contacts(bool increment)
         (xb[2] - xa[2]) * (xb[2] - xa[2]);
     const double radsum = radius[a] + radius[b];
     if (rsq >= radsum * radsum) continue;
-    const double r = std::sqrt(rsq);
+    touching.push_back(m);
+    touch_count[a]++;
+  }
+  store->begin_contacts(nlocal, touch_count);
+
+  for (const int m : touching) {
+    const int a = cand_a[m], b = cand_b[m];
+    const double radsum = radius[a] + radius[b];
+    double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
+    const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (r <= 0.0) error->one(FLERR, "pair_style tbbm: atoms {} and {} are at the same position", tag[a], tag[b]);
     if (radsum - r > OVERLAP_LIMIT * MIN(radius[a], radius[b]))
       error->one(FLERR,
@@ -1044,24 +950,16 @@ void PairTBBM::compute_contacts(bool increment)
                  "stability limit at setup was {:.4g} s, and contacts stiffen as they compress) or the particles "
                  "were placed inside each other. Reduce the time step",
                  tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt, dtlim.stable);
-    double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
     double n[3];
     scale3(1.0 / r, d, n);
 
-    const int slot_new = new_count[a];
-    if (slot_new == maxcontact)
-      error->one(FLERR, "pair_style tbbm: atom {} has more than max_contacts = {} contacts; raise max_contacts",
-                 tag[a], maxcontact);
-    double *hist = dc[a] + 3 * slot_new;
-    hist[0] = hist[1] = hist[2] = 0.0;
-    const size_t base = (size_t) a * maxcontact;
-    for (int h = 0; h < old_count[a]; h++)
-      if (old_tag[base + h] == tag[b]) {
-        for (int c = 0; c < 3; c++) hist[c] = old_xi[(base + h) * 3 + c];
+    double *hist = store->add_contact(a, tag[b]);
+    for (int h = 0, nold = store->old_contact_count(a); h < nold; h++)
+      if (store->old_contact_partner(a, h) == tag[b]) {
+        const double *old = store->old_contact_xi(a, h);
+        for (int c = 0; c < 3; c++) hist[c] = old[c];
         break;
       }
-    ic[a][slot_new] = tag[b];
-    new_count[a] = slot_new + 1;
 
     const double Ra = radius[a], Rb = radius[b];
     const double ma = rmass[a], mb = rmass[b];
@@ -1109,14 +1007,14 @@ void PairTBBM::apply_rolling()
 }
 
 /* ----------------------------------------------------------------------
-   restart: settings and coefficients (per-atom state is in the store fix)
+   restart: settings and coefficients (per-atom state is in fix tbbm/store)
 ------------------------------------------------------------------------- */
 
 void PairTBBM::write_restart(FILE *fp)
 {
   fwrite(&RESTART_MAGIC, sizeof(int), 1, fp);
-  int iset[8] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp, maxbond, maxcontact};
-  fwrite(iset, sizeof(int), 8, fp);
+  int iset[6] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp};
+  fwrite(iset, sizeof(int), 6, fp);
   fwrite(&dt_check, sizeof(int), 1, fp);
   fwrite(&shear_fac, sizeof(double), 1, fp);
   const int n = atom->ntypes;
@@ -1140,20 +1038,25 @@ void PairTBBM::read_restart(FILE *fp)
 {
   if (!allocated) allocate();
   const int me = comm->me;
-  int iset[8], magic = 0;
+  int iset[6], magic = 0;
   if (me == 0) utils::sfread(FLERR, &magic, sizeof(int), 1, fp, nullptr, error);
   MPI_Bcast(&magic, 1, MPI_INT, 0, world);
+  if (magic == RESTART_MAGIC_SLOTS)
+    error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.2, whose bond state sat in fixed "
+                      "per-atom slots (fix property/atom); this version stores it in fix tbbm/store and cannot read "
+                      "it. Carry the state over with write_tbbm_bonds (in the old version) and read_tbbm_bonds "
+                      "(in this one), whose file format is unchanged, or rerun the input that wrote the restart");
   if (magic != RESTART_MAGIC)
     error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.1, before the energy-consistent "
                       "bond law; its per-bond state (end moments) cannot be read as end rotations. Regenerate "
                       "it by rerunning the input that wrote it with this version (or start from the data file "
                       "and create_tbbm_bonds)");
   if (me == 0) {
-    utils::sfread(FLERR, iset, sizeof(int), 8, fp, nullptr, error);
+    utils::sfread(FLERR, iset, sizeof(int), 6, fp, nullptr, error);
     utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
     utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
   }
-  MPI_Bcast(iset, 8, MPI_INT, 0, world);
+  MPI_Bcast(iset, 6, MPI_INT, 0, world);
   MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
   MPI_Bcast(&shear_fac, 1, MPI_DOUBLE, 0, world);
   beam_timoshenko = iset[0];
@@ -1162,8 +1065,6 @@ void PairTBBM::read_restart(FILE *fp)
   rolling = iset[3];
   contacts = iset[4];
   clamp = iset[5];
-  maxbond = restart_slots[0] = iset[6];
-  maxcontact = restart_slots[1] = iset[7];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     int set = 0;
@@ -1194,5 +1095,9 @@ void PairTBBM::read_restart(FILE *fp)
 
 double PairTBBM::memory_usage()
 {
-  return Pair::memory_usage() + breaks.capacity() * sizeof(TBBMBreak);
+  double bytes = Pair::memory_usage() + breaks.capacity() * sizeof(TBBMBreak);
+  bytes += (double) (list_i.capacity() + list_j.capacity() + cand_a.capacity() + cand_b.capacity() +
+                     touching.capacity() + touch_count.capacity()) * sizeof(int);
+  bytes += (double) (roll_sum.capacity() + roll_applied.capacity()) * sizeof(double);
+  return bytes;
 }

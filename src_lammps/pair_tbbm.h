@@ -11,6 +11,7 @@
 #include "atom.h"
 #include "pair.h"
 
+#include "fix_tbbm_store.h"
 #include "tbbm_beam.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
@@ -20,46 +21,6 @@
 #include <vector>
 
 namespace LAMMPS_NS {
-
-// One atom's bond slots in the store fix (i2_tbbm_bondtag, d2_tbbm_bond): slot k holds the
-// partner's ID (0: empty; slots fill from 0 without gaps), the bond's state (tbbm::BondState)
-// and its tbbm::slot::NVALUES doubles.  Every style reads and writes bonds through this view.
-class BondSlots {
- public:
-  // fix property/atom has integer arrays only: the IDs are stored as int, so tagint must be
-  // int (LAMMPS built with -DLAMMPS_SMALLBIG or SMALLSMALL, as the PyPI wheel is)
-  static_assert(sizeof(tagint) == sizeof(int), "tbbm stores atom IDs in int arrays: needs 32-bit tagint");
-  BondSlots(int *ib, double *db, int capacity) : ib_(ib), db_(db), cap_(capacity) {}
-  int capacity() const { return cap_; }
-  int count() const
-  {
-    int k = 0;
-    while (k < cap_ && ib_[2 * k]) k++;
-    return k;
-  }
-  tagint partner(int k) const { return ib_[2 * k]; }
-  int state(int k) const { return ib_[2 * k + 1]; }
-  int *state_ptr(int k) { return &ib_[2 * k + 1]; }
-  double *values(int k) const { return db_ + k * tbbm::slot::NVALUES; }
-  void set(int k, tagint partner, int state)
-  {
-    ib_[2 * k] = partner;
-    ib_[2 * k + 1] = state;
-  }
-  void clear(int k) { ib_[2 * k] = ib_[2 * k + 1] = 0; }
-  // slot of the bond with `partner`, or -1
-  int find(tagint partner) const
-  {
-    for (int k = 0; k < cap_ && ib_[2 * k]; k++)
-      if (ib_[2 * k] == partner) return k;
-    return -1;
-  }
-
- private:
-  int *ib_;
-  double *db_;
-  int cap_;
-};
 
 // One bond failure, kept on the rank of the bond's lower-tag atom.
 struct TBBMBreak {
@@ -96,23 +57,16 @@ class PairTBBM : public Pair {
   // the active pair style tbbm; an error naming `who` if there is none
   static PairTBBM *require(class LAMMPS *lmp, const char *who);
   static constexpr const char *STORE_ID = "tbbm_store";
-  int max_bonds() const { return maxbond; }
-  int max_contacts() const { return maxcontact; }
   double shear_factor() const { return shear_fac; }
   const tbbm::BeamOptions &beam_options() const { return beam_opt; }
-  // the bond slots of local atom i (valid until atoms grow)
-  BondSlots bonds_of(int i) const
-  {
-    return BondSlots(atom->iarray[idx_ibond][i], atom->darray[idx_dbond][i], maxbond);
-  }
-  // the whole store (the batched kernel addresses all bonds from one base)
-  void bond_arrays(int **&ibond, double **&dbond);
-  int contact_tag_index() const { return idx_icontact; }
-  int contact_xi_index() const { return idx_dcontact; }
-  void ensure_storage();
-  // per-atom count of the bonds each atom was given (i_tbbm_nbond0), from all ranks
+  // the bonds of local atom i (valid until the store changes: bonds added, atoms moved)
+  BondSlots bonds_of(int i) const { return BondSlots(store, i); }
+  // the bond and contact state (fix tbbm/store, ID tbbm_store), created if missing
+  FixTBBMStore *ensure_storage();
+  FixTBBMStore *bond_store() const { return store; }    // set by init (ensure_storage)
+  // per-atom count of the bonds each atom was given, from all ranks
   void recount_initial_bonds();
-  const int *initial_bonds() const { return atom->ivector[idx_nbond0]; }
+  const int *initial_bonds() const { return store->nbond0; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
   bool timoshenko() const { return beam_timoshenko; }
@@ -160,9 +114,7 @@ class PairTBBM : public Pair {
   bool beam_timoshenko, rolling, contacts, clamp;
   tbbm::BeamOptions beam_opt;
   double shear_fac;
-  int maxbond, maxcontact;
   int dt_check;    // 0 off, 1 warn, 2 error
-  int restart_slots[2];    // max_bonds, max_contacts of a restart file read (-1: none)
 
   // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
   // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law
@@ -172,22 +124,17 @@ class PairTBBM : public Pair {
   std::vector<tbbm::ContactLaw> law;
 
   double *maxrad_type;    // largest radius per type, for the cutoff
-  int idx_ibond, idx_dbond, idx_icontact, idx_dcontact, idx_selfid, idx_nbond0;
+  FixTBBMStore *store = nullptr;
   bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
   bigint last_step;    // step of the last state increment
-  // compute_contacts' copy of the previous contact lists, per local atom
-  std::vector<int> old_count, new_count;
-  std::vector<tagint> old_tag;
-  std::vector<double> old_xi;
-
-  // the intact bonds kept by local atoms, rebuilt at neighbor builds and setups
+  // per intact bond record r (store->compact at neighbor builds and setups): its keeper
+  // and its partner's local or ghost index, padded by BATCH entries for the kernel
   std::vector<int> list_i, list_j;
-  std::vector<double *> list_s;
-  std::vector<int *> list_state;
   bigint bonds_built_at = -1;
   int bonds_nlocal = -1;
-  const double *bonds_db0 = nullptr;
-  const int *bonds_ib0 = nullptr;
+  long bonds_layout = -1;
+  // compute_contacts: the candidates touching this step, and the contacts per keeper
+  std::vector<int> touching, touch_count;
   // contact candidates: local keeper a, partner b (unbonded neighbor pairs, and bonds broken
   // since the last neighbor build), rebuilt with the neighbor list
   std::vector<int> cand_a, cand_b;
@@ -220,7 +167,6 @@ class PairTBBM : public Pair {
   void prune_break_readers();
   void trim_break_log();
   double break_log_size = 0.0;    // breaks.size() at the last extract("break_log")
-  std::string store_command() const;
 };
 
 }    // namespace LAMMPS_NS

@@ -69,7 +69,8 @@ double PairTBBM::stability_omega2(int &iterations)
       int j = find_atom(b.partner(k));
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
-      const double *s = b.values(k);
+      double s[slot::NVALUES];
+      b.get(k, s);
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
       if (!(L > 0.0) || !(s[slot::L0] > 0.0)) continue;    // degenerate: compute_bonds breaks it

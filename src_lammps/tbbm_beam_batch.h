@@ -17,17 +17,19 @@
 namespace tbbm {
 
 constexpr int BATCH = 8;
+// BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
+#define TBBM_BATCH_COLUMNS 1
 
 struct BeamBatch {
   // inputs: positions and half-step angular velocities (3 per atom, contiguous)
   // and, per lane, the offsets 3 i and 3 j of the bond's two atoms
   const double *x, *omega;
   long ia[BATCH], ja[BATCH];
-  // bond state in: lane l's tbbm::slot values start at base + off[l] (read with
-  // gathers, so no transposition pass); out: the updated state, one array per
-  // slot (only LPREV .. MB change)
-  const double *base;
-  long off[BATCH];
+  // bond state in: structure of arrays, col[v][l] is tbbm::slot v of lane l (the
+  // caller points each column at the batch's first bond; lanes are contiguous, so
+  // the loads are plain vector loads); out: the updated state, one array per slot
+  // (only LPREV .. TB change)
+  const double *col[slot::NVALUES];
   double s[slot::NVALUES][BATCH];
   // outputs: loads on particle a (force, torque) and b (torque), failure mode,
   // flag for lanes the scalar code must redo
@@ -41,6 +43,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 {
   const double twist_on = opt.twisting ? 1.0 : 0.0;
   const double bend_on = opt.bending ? 1.0 : 0.0;
+  const double *const *col = b.col;
 #if defined(__clang__)
 #pragma clang loop vectorize(enable)
 #elif defined(__GNUC__)
@@ -63,8 +66,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
     const double s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
 
-    const double ox0 = b.base[b.off[l] + slot::X], ox1 = b.base[b.off[l] + slot::X + 1], ox2 = b.base[b.off[l] + slot::X + 2];
-    const double oy0 = b.base[b.off[l] + slot::Y], oy1 = b.base[b.off[l] + slot::Y + 1], oy2 = b.base[b.off[l] + slot::Y + 2];
+    const double ox0 = col[slot::X][l], ox1 = col[slot::X + 1][l], ox2 = col[slot::X + 2][l];
+    const double oy0 = col[slot::Y][l], oy1 = col[slot::Y + 1][l], oy2 = col[slot::Y + 2][l];
     // x1 = R(spin) xprev
     double tv0 = p1 * ox2 - p2 * ox1, tv1 = p2 * ox0 - p0 * ox2, tv2 = p0 * ox1 - p1 * ox0;
     double tt0 = p1 * tv2 - p2 * tv1, tt1 = p2 * tv0 - p0 * tv2, tt2 = p0 * tv1 - p1 * tv0;
@@ -125,8 +128,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
       v[0] = (w0 * x0 + w1 * x1c + w2 * x2) * dt;
       v[1] = (w0 * y0 + w1 * y1 + w2 * y2) * dt;
       v[2] = (w0 * z0 + w1 * z1 + w2 * z2) * dt;
-      const long o = b.off[l] + (e ? slot::TB : slot::TA);
-      const double t_old[3] = {b.base[o], b.base[o + 1], b.base[o + 2]};
+      const int o = e ? slot::TB : slot::TA;
+      const double t_old[3] = {col[o][l], col[o + 1][l], col[o + 2][l]};
       double qw[4], qd[4], q1[4], q2[4];
       quat_exp_tiny(v, qw);
       quat_exp_series(t_old, qd);
@@ -141,12 +144,12 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     b.redo[l] |= outside;
 
     // 2b.3-5: the moments from the rotations
-    end_moments(th[0], th[1], twist_on * b.base[b.off[l] + slot::KT], bend_on * b.base[b.off[l] + slot::K4],
-                bend_on * b.base[b.off[l] + slot::K2], jacobian_f_series(dot3(th[0], th[0])),
+    end_moments(th[0], th[1], twist_on * col[slot::KT][l], bend_on * col[slot::K4][l],
+                bend_on * col[slot::K2][l], jacobian_f_series(dot3(th[0], th[0])),
                 jacobian_f_series(dot3(th[1], th[1])), m[0], m[1]);
     const double max_ = m[0][0], may = m[0][1], maz = m[0][2];
     const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
-    const double n = b.base[b.off[l] + slot::KA] * (L - b.base[b.off[l] + slot::L0]);
+    const double n = col[slot::KA][l] * (L - col[slot::L0][l]);
 
     b.s[slot::LPREV][l] = L;
     b.s[slot::X][l] = x0;
@@ -164,16 +167,16 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 
     // stresses (section 5) and the failure decision (mode of the largest ratio)
     const double ma2 = may * may + maz * maz, mb2 = mby * mby + mbz * mbz;
-    const double bend = b.base[b.off[l] + slot::RB_I] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
-    const double axial = n * b.base[b.off[l] + slot::INV_A];
+    const double bend = col[slot::RB_I][l] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
+    const double axial = n * col[slot::INV_A][l];
     const double sy = may + mby, sz = maz + mbz;
     const double q = std::sqrt(sy * sy + sz * sz) * invL;
     const double tension = axial + bend > 0.0 ? axial + bend : 0.0;
     const double compression = bend - axial > 0.0 ? bend - axial : 0.0;
-    const double shear = 0.5 * std::fabs(max_) * b.base[b.off[l] + slot::RB_I] + shear_factor * q * b.base[b.off[l] + slot::INV_A];
-    const double bt = tension / b.base[b.off[l] + slot::STR_T];
-    const double bs = shear / b.base[b.off[l] + slot::STR_S];
-    const double bc = compression / b.base[b.off[l] + slot::STR_C];
+    const double shear = 0.5 * std::fabs(max_) * col[slot::RB_I][l] + shear_factor * q * col[slot::INV_A][l];
+    const double bt = tension / col[slot::STR_T][l];
+    const double bs = shear / col[slot::STR_S][l];
+    const double bc = compression / col[slot::STR_C][l];
     const int broken = (bt >= 1.0) | (bs >= 1.0) | (bc >= 1.0);
     const int which = (bt >= bs && bt >= bc) ? BROKEN_TENSION : (bs >= bc ? BROKEN_SHEAR : BROKEN_COMPRESSION);
     b.mode[l] = broken ? which : INTACT;

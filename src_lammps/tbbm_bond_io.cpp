@@ -252,85 +252,108 @@ void WriteTBBMBonds::command(int narg, char **arg)
   if (narg != 1) error->all(FLERR, "write_tbbm_bonds: expected one file name");
   PairTBBM *pair = PairTBBM::require(lmp, "write_tbbm_bonds");
   lmp->init();
-  int **ic = atom->iarray[pair->contact_tag_index()];
-  double **dc = atom->darray[pair->contact_xi_index()];
-  const int maxcontact = pair->max_contacts();
+  FixTBBMStore *store = pair->bond_store();
   const int wb = 3 + slot::NVALUES, wc = 5;
   tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
 
-  std::vector<double> bonds, contacts;
-  for (int i = 0; i < atom->nlocal; i++) {
-    const BondSlots b = pair->bonds_of(i);
-    for (int k = 0, n = b.count(); k < n; k++) {
-      bonds.push_back(tag[i]);
-      bonds.push_back(b.partner(k));
-      bonds.push_back(b.state(k));
-      for (int m = 0; m < slot::NVALUES; m++) bonds.push_back(b.values(k)[m]);
-    }
-    for (int k = 0; k < maxcontact && ic[i][k]; k++) {
-      contacts.push_back(tag[i]);
-      contacts.push_back(ic[i][k]);
-      for (int c = 0; c < 3; c++) contacts.push_back(dc[i][3 * k + c]);
+  // the records go to rank 0 in chunks of keeper IDs, so that no rank holds the whole state
+  // a second time: local atoms by ID, and the section sizes first (the headers need them)
+  std::vector<std::pair<tagint, int>> by_id(nlocal);
+  bigint counts[2] = {0, 0}, totals[2];
+  tagint maxtag_local = 0, maxtag;
+  for (int i = 0; i < nlocal; i++) {
+    by_id[i] = {tag[i], i};
+    counts[0] += store->bond_count(i);
+    counts[1] += store->contact_count(i);
+    maxtag_local = MAX(maxtag_local, tag[i]);
+  }
+  std::sort(by_id.begin(), by_id.end());
+  MPI_Allreduce(counts, totals, 2, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(&maxtag_local, &maxtag, 1, MPI_LMP_TAGINT, MPI_MAX, world);
+
+  int ok = 1;
+  FILE *fp = nullptr;
+  if (comm->me == 0) {
+    fp = fopen(arg[0], "w");
+    if (!fp) ok = 0;
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, world);
+  if (!ok) error->all(FLERR, "write_tbbm_bonds: cannot open file {} for writing", arg[0]);
+  if (fp) {
+    fmt::print(fp, "# tbbm bond state written by write_tbbm_bonds at timestep {}\n", update->ntimestep);
+    fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip) L0 Lprev "
+                   "x[3] y[3] N theta_a[3] theta_b[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
+    fmt::print(fp, "# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
+    fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
+  }
+  constexpr tagint CHUNK = 16384;    // keeper IDs per round
+  for (int section = 0; section < 2; section++) {
+    if (fp) fmt::print(fp, "{} {}\n", section ? "contacts" : "bonds", totals[section]);
+    size_t next = 0;
+    for (tagint lo = 1; lo <= maxtag; lo += CHUNK) {
+      std::vector<double> mine;
+      for (; next < by_id.size() && by_id[next].first < lo + CHUNK; next++) {
+        const int i = by_id[next].second;
+        if (section == 0) {
+          const BondSlots b = pair->bonds_of(i);
+          for (int k = 0, n = b.count(); k < n; k++) {
+            mine.push_back(tag[i]);
+            mine.push_back(b.partner(k));
+            mine.push_back(b.state(k));
+            for (int m = 0; m < slot::NVALUES; m++) mine.push_back(b.value(k, m));
+          }
+        } else {
+          for (int k = 0; k < store->contact_count(i); k++) {
+            const int r = store->contact_record(i, k);
+            mine.push_back(tag[i]);
+            mine.push_back(store->contact_partner(r));
+            for (int c = 0; c < 3; c++) mine.push_back(store->contact_xi(r)[c]);
+          }
+        }
+      }
+      std::vector<double> all = gather(lmp, mine);
+      if (!fp) continue;
+      const int w = section ? wc : wb;
+      sort_records(all, w);
+      for (size_t r = 0; r < all.size() / w; r++) {
+        const double *v = &all[r * w];
+        if (section == 0) {
+          fmt::print(fp, "{} {} {}", (tagint) v[0], (tagint) v[1], (int) v[2]);
+          for (int m = 3; m < wb; m++) fmt::print(fp, " {:.17g}", v[m]);
+          fmt::print(fp, "\n");
+        } else
+          fmt::print(fp, "{} {} {:.17g} {:.17g} {:.17g}\n", (tagint) v[0], (tagint) v[1], v[2], v[3], v[4]);
+      }
     }
   }
-  std::vector<double> ball = gather(lmp, bonds), call = gather(lmp, contacts);
+
   // every fix tbbm/wall: the tangential spring of the atoms touching it
-  std::vector<std::string> wall_ids;
-  std::vector<std::vector<double>> wall_all;
+  size_t nwall = 0, nwalls = 0;
   for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) {
     double **h = static_cast<FixTBBMWall *>(fix)->tangential_history();
     std::vector<double> mine;
-    for (int i = 0; i < atom->nlocal; i++)
+    for (int i = 0; i < nlocal; i++)
       if (h[i][0] != 0.0 || h[i][1] != 0.0 || h[i][2] != 0.0) {
         mine.push_back(tag[i]);
         mine.push_back(0.0);    // second sort key
         for (int c = 0; c < 3; c++) mine.push_back(h[i][c]);
       }
-    wall_ids.push_back(fix->id);
-    wall_all.push_back(gather(lmp, mine));
+    std::vector<double> rec = gather(lmp, mine);
+    nwalls++;
+    if (!fp) continue;
+    sort_records(rec, 5);
+    fmt::print(fp, "wall {} {}\n", fix->id, rec.size() / 5);
+    for (size_t r = 0; r < rec.size() / 5; r++)
+      fmt::print(fp, "{} {:.17g} {:.17g} {:.17g}\n", (tagint) rec[5 * r], rec[5 * r + 2], rec[5 * r + 3],
+                 rec[5 * r + 4]);
+    nwall += rec.size() / 5;
   }
-
-  int ok = 1;
-  if (comm->me == 0) {
-    FILE *fp = fopen(arg[0], "w");
-    if (!fp) ok = 0;
-    else {
-      sort_records(ball, wb);
-      sort_records(call, wc);
-      fmt::print(fp, "# tbbm bond state written by write_tbbm_bonds at timestep {}\n", update->ntimestep);
-      fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip) L0 Lprev "
-                     "x[3] y[3] N theta_a[3] theta_b[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
-      fmt::print(fp, "# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
-      fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
-      fmt::print(fp, "bonds {}\n", ball.size() / wb);
-      for (size_t r = 0; r < ball.size() / wb; r++) {
-        const double *v = &ball[r * wb];
-        fmt::print(fp, "{} {} {}", (tagint) v[0], (tagint) v[1], (int) v[2]);
-        for (int m = 3; m < wb; m++) fmt::print(fp, " {:.17g}", v[m]);
-        fmt::print(fp, "\n");
-      }
-      fmt::print(fp, "contacts {}\n", call.size() / wc);
-      for (size_t r = 0; r < call.size() / wc; r++) {
-        const double *v = &call[r * wc];
-        fmt::print(fp, "{} {} {:.17g} {:.17g} {:.17g}\n", (tagint) v[0], (tagint) v[1], v[2], v[3], v[4]);
-      }
-      size_t nwall = 0;
-      for (size_t w = 0; w < wall_ids.size(); w++) {
-        std::vector<double> &rec = wall_all[w];
-        sort_records(rec, 5);
-        fmt::print(fp, "wall {} {}\n", wall_ids[w], rec.size() / 5);
-        for (size_t r = 0; r < rec.size() / 5; r++)
-          fmt::print(fp, "{} {:.17g} {:.17g} {:.17g}\n", (tagint) rec[5 * r], rec[5 * r + 2], rec[5 * r + 3],
-                     rec[5 * r + 4]);
-        nwall += rec.size() / 5;
-      }
-      fclose(fp);
-      utils::logmesg(lmp, "write_tbbm_bonds: wrote {} bonds, {} contacts and {} wall contacts ({} walls) to {}\n",
-                     ball.size() / wb, call.size() / wc, nwall, wall_ids.size(), arg[0]);
-    }
+  if (fp) {
+    fclose(fp);
+    utils::logmesg(lmp, "write_tbbm_bonds: wrote {} bonds, {} contacts and {} wall contacts ({} walls) to {}\n",
+                   totals[0], totals[1], nwall, nwalls, arg[0]);
   }
-  MPI_Bcast(&ok, 1, MPI_INT, 0, world);
-  if (!ok) error->all(FLERR, "write_tbbm_bonds: cannot open file {} for writing", arg[0]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -380,17 +403,14 @@ void ReadTBBMBonds::command(int narg, char **arg)
   walls = utils::split_words(wall_names);
   const size_t nb = bonds.size() / wb, nc = contacts.size() / wc;
 
-  int **ic = atom->iarray[pair->contact_tag_index()];
-  double **dc = atom->darray[pair->contact_xi_index()];
-  const int maxbond = pair->max_bonds(), maxcontact = pair->max_contacts();
+  FixTBBMStore *store = pair->bond_store();
   const int nlocal = atom->nlocal;
   auto owned = [&](double id) {
     const int i = pair->find_atom((tagint) id);
     return (i >= 0 && i < nlocal) ? i : -1;
   };
 
-  // every id of every record must exist (summed over the owners), and each keeper
-  // must have room for its records
+  // every id of every record must exist (summed over the owners)
   std::vector<int> found(2 * (nb + nc), 0), all_found(2 * (nb + nc), 0);
   for (size_t r = 0; r < nb; r++)
     for (int e = 0; e < 2; e++) found[2 * r + e] = owned(bonds[r * wb + e]) >= 0;
@@ -411,47 +431,31 @@ void ReadTBBMBonds::command(int narg, char **arg)
         error->all(FLERR, "read_tbbm_bonds: {}: {} {} {}: atom {} does not exist", arg[0],
                    r < nb ? "bond" : "contact", (tagint) v[0], (tagint) v[1], (tagint) v[e]);
       }
-  std::vector<int> fill(nlocal, 0), cfill(nlocal, 0);
-  tagint over[2] = {0, 0}, all_over[2];
-  for (size_t r = 0; r < nb; r++) {
-    const int i = owned(bonds[r * wb]);
-    if (i >= 0 && ++fill[i] > maxbond) over[0] = (tagint) bonds[r * wb];
-  }
-  for (size_t r = 0; r < nc; r++) {
-    const int i = owned(contacts[r * wc]);
-    if (i >= 0 && ++cfill[i] > maxcontact) over[1] = (tagint) contacts[r * wc];
-  }
-  MPI_Allreduce(over, all_over, 2, MPI_LMP_TAGINT, MPI_MAX, world);
-  if (all_over[0])
-    error->all(FLERR, "read_tbbm_bonds: atom {} keeps more than max_bonds = {} bonds in {}; raise pair_style "
-               "tbbm max_bonds", all_over[0], maxbond, arg[0]);
-  if (all_over[1])
-    error->all(FLERR, "read_tbbm_bonds: atom {} has more than max_contacts = {} contacts in {}; raise pair_style "
-               "tbbm max_contacts", all_over[1], maxcontact, arg[0]);
 
-  // replace the whole state
-  for (int i = 0; i < nlocal; i++) {
-    BondSlots b = pair->bonds_of(i);
-    for (int k = 0; k < maxbond; k++) b.clear(k);
-    for (int k = 0; k < maxcontact; k++) ic[i][k] = 0;
-    fill[i] = cfill[i] = 0;
-  }
+  // replace the whole state: the bonds in file order, the contacts grouped by keeper
+  store->clear_all();
   for (size_t r = 0; r < nb; r++) {
     const double *v = &bonds[r * wb];
     const int i = owned(v[0]);
-    if (i < 0) continue;
-    const int k = fill[i]++;
-    BondSlots b = pair->bonds_of(i);
-    b.set(k, (tagint) v[1], (int) v[2]);
-    for (int m = 0; m < slot::NVALUES; m++) b.values(k)[m] = v[3 + m];
+    if (i >= 0) store->add_bond(i, (tagint) v[1], (int) v[2], v + 3);
   }
+  std::vector<std::pair<int, size_t>> mine;    // (keeper, record)
   for (size_t r = 0; r < nc; r++) {
-    const double *v = &contacts[r * wc];
-    const int i = owned(v[0]);
-    if (i < 0) continue;
-    const int k = cfill[i]++;
-    ic[i][k] = (tagint) v[1];
-    for (int c = 0; c < 3; c++) dc[i][3 * k + c] = v[2 + c];
+    const int i = owned(contacts[r * wc]);
+    if (i >= 0) mine.emplace_back(i, r);
+  }
+  std::stable_sort(mine.begin(), mine.end(),
+                   [](const std::pair<int, size_t> &p, const std::pair<int, size_t> &q) { return p.first < q.first; });
+  for (size_t m = 0; m < mine.size();) {
+    const int i = mine[m].first;
+    std::vector<tagint> tags;
+    std::vector<double> xi;
+    for (; m < mine.size() && mine[m].first == i; m++) {
+      const double *v = &contacts[mine[m].second * wc];
+      tags.push_back((tagint) v[1]);
+      xi.insert(xi.end(), v + 2, v + 5);
+    }
+    store->set_contacts(i, tags, xi);
   }
   // the walls named in the file get their tangential springs back (others keep theirs)
   for (size_t w = 0; w < walls.size(); w++) {

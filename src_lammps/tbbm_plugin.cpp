@@ -11,6 +11,7 @@
 #include "compute_tbbm_timestep.h"
 #include "create_tbbm_bonds.h"
 #include "fix_tbbm_addtorque.h"
+#include "fix_tbbm_store.h"
 #include "fix_tbbm_wall.h"
 #include "pair_tbbm.h"
 #include "tbbm_bond_io.h"
@@ -78,6 +79,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory1 *) &read_bonds_creator, nullptr);
   add(reg, lmp, handle, "fix", "tbbm/wall", "plane wall with the tbbm contact law", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMWall>);
+  add(reg, lmp, handle, "fix", "tbbm/store", "bond and contact state of pair_style tbbm (internal)", nullptr,
+      (lammpsplugin_factory2 *) &make<FixTBBMStore>);
   add(reg, lmp, handle, "fix", "tbbm/addtorque", "add a torque to each atom of a group", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMAddTorque>);
   add(reg, lmp, handle, "compute", "tbbm/atom", "per-atom damage ratio and bond counts", nullptr,

@@ -205,7 +205,8 @@ def measure(L) -> dict:
     n = L.extract_setting("nlocal")
     ids = np.sort(np.array(L.numpy.extract_atom("id")[:n]))
     assert np.array_equal(ids, np.arange(1, L.get_natoms() + 1)), "atom ids must be 1..N"
-    tags = np.array(L.numpy.extract_atom("i2_tbbm_conttag")[:n])
+    from scenes import stored_state  # noqa: PLC0415
+    n_contacts = len(stored_state(L)[1])
     bonds = L.numpy.extract_compute("bonds", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR)
     return {
         "forces": _by_id(L, "f"),
@@ -218,7 +219,7 @@ def measure(L) -> dict:
         "wall": np.array([L.extract_fix("wall", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, c) for c in range(4)]),
         "counts": {
             "bonds_intact": int(bonds[0]), "bonds_broken": int(bonds[1] + bonds[2] + bonds[3] + bonds[7]),
-            "bonds_created": int(bonds[6]), "contacts": int((tags > 0).sum()),
+            "bonds_created": int(bonds[6]), "contacts": n_contacts,
             "wall_contacts": int(L.extract_fix("wall", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, 4)),
         },
     }

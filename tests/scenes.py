@@ -8,6 +8,8 @@ by hand from the same lines.
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -70,22 +72,38 @@ def by_id(L, name: str) -> np.ndarray:
     return vals[order]
 
 
+def stored_state(L) -> tuple[dict[tuple[int, int], np.ndarray], dict[tuple[int, int], np.ndarray]]:
+    """The stored state as write_tbbm_bonds writes it (full precision, any rank count):
+    bonds {(id_a, id_b): the slot values and the state flag}, contacts {(id_a, id_b): xi}."""
+    if not L.has_id("fix", "tbbm_store"):    # the pair style has not made its store yet
+        return {}, {}
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "state.bonds")
+        L.command(f"write_tbbm_bonds {path}")
+        with open(path) as fh:
+            lines = fh.read().splitlines()
+    bonds, contacts, section = {}, {}, None
+    for line in lines:
+        w = line.split()
+        if not w or w[0].startswith("#") or w[0] == "version":
+            continue
+        if w[0] in ("bonds", "contacts", "wall"):
+            section = w[0]
+            continue
+        if section == "wall":
+            continue
+        key = (int(w[0]), int(w[1]))
+        if section == "bonds":
+            assert len(w) == 3 + NVALUES
+            bonds[key] = np.array([float(v) for v in w[3:]] + [float(w[2])])
+        elif section == "contacts":
+            contacts[key] = np.array([float(v) for v in w[2:5]])
+    return bonds, contacts
+
+
 def bond_state(L) -> dict[tuple[int, int], np.ndarray]:
-    """Raw stored state of every bond, keyed by (id_a, id_b): the slot array and the state flag."""
-    n = L.extract_setting("nlocal")
-    ids = np.array(L.numpy.extract_atom("id")[:n])
-    tags = L.numpy.extract_atom("i2_tbbm_bondtag")
-    vals = L.numpy.extract_atom("d2_tbbm_bond")
-    out = {}
-    for row in range(n):
-        t = np.array(tags[row])
-        d = np.array(vals[row])
-        for k in range(len(t) // 2):
-            if t[2 * k] == 0:
-                break
-            out[(int(ids[row]), int(t[2 * k]))] = np.concatenate(
-                [d[k * NVALUES:(k + 1) * NVALUES], [t[2 * k + 1]]])
-    return out
+    """Stored state of every bond, keyed by (id_a, id_b): the slot array and the state flag."""
+    return stored_state(L)[0]
 
 
 def beam_constants(E: float, nu: float, rb: float, l0: float, timoshenko: bool = True) -> dict:

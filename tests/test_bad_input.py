@@ -20,6 +20,7 @@ tests with the reason; see the final report of the issue.
 
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 import sys
@@ -58,8 +59,6 @@ def two_spheres(L, options: str = "", pair_coeffs: str = PAPER_COEFFS, centres=T
 
 def n_bonds(L) -> int:
     """Bonds stored so far (0 before the pair style has created its storage)."""
-    if L.numpy.extract_atom("i2_tbbm_bondtag") is None:
-        return 0
     return len(scenes.bond_state(L))
 
 
@@ -335,27 +334,65 @@ def test_unbonded_atoms_at_same_position(lmp):
         lmp.command("run 0")
 
 
-def test_max_contacts_overflow(lmp):
-    # sphere 1 overlaps three unbonded neighbours of higher id
-    two_spheres(lmp, "max_contacts 2", centres=[(0, 0, 0), (1.9e-3, 0, 0), (-1.9e-3, 0, 0), (0, 1.9e-3, 0)])
-    with pytest.raises(Exception, match=msg("pair_style tbbm: atom 1 has more than max_contacts = 2 contacts; "
-                                            "raise max_contacts")):
-        lmp.command("run 0")
+def shell(n: int, big: float = 3e-3, small: float = 0.5e-3, gap: float = -0.02e-3):
+    """A sphere of diameter `big` at the origin and n spheres of diameter `small` on a
+    Fibonacci shell around it, each `gap` from touching it (negative: overlapping)."""
+    dist = 0.5 * (big + small) + gap
+    pts = []
+    for k in range(n):
+        z = 1 - 2 * (k + 0.5) / n
+        phi = k * math.pi * (3 - math.sqrt(5))
+        rho = math.sqrt(1 - z * z)
+        pts.append((dist * rho * math.cos(phi), dist * rho * math.sin(phi), dist * z))
+    return pts
 
 
-def test_max_contacts_control(lmp):
-    two_spheres(lmp, "max_contacts 3", centres=[(0, 0, 0), (1.9e-3, 0, 0), (-1.9e-3, 0, 0), (0, 1.9e-3, 0)])
-    lmp.command("run 0")
+def test_many_contacts_and_bonds_on_one_atom(lmp):
+    """Storage grows with the atom: a large sphere (ID 1, the keeper) touches 40 small ones
+    (the old fixed slots held 16 contacts and 16 bonds and stopped beyond): 40 contacts with
+    their tangential springs, then 40 bonds."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0.0, 0.0, 0.0)], 3e-3)
+    scenes.spheres(lmp, shell(40), 0.5e-3)
+    scenes.pair(lmp)
+    lmp.command("group big id 1")
+    lmp.command("velocity big set 0 0 0.01")    # sliding past the equator's contacts: springs not zero
+    lmp.command("fix integ all nve/sphere")
+    lmp.command("timestep 1e-9")
+    lmp.command("run 5")
+    bonds, contacts = scenes.stored_state(lmp)
+    assert bonds == {}
+    assert sorted(contacts) == [(1, j) for j in range(2, 42)]
+    assert max(np.linalg.norm(xi) for xi in contacts.values()) > 1e-12
+    lmp.command("create_tbbm_bonds all multiplier 1.05")
+    bonds, contacts = scenes.stored_state(lmp)
+    assert sorted(bonds) == [(1, j) for j in range(2, 42)]
+    lmp.command("run 5")
+    bonds, contacts = scenes.stored_state(lmp)
+    assert len(bonds) == 40 and contacts == {}
 
 
-def test_storage_mismatch(lmp):
-    """A new pair_style with another max_bonds cannot reuse the bond storage of the old one."""
+@pytest.mark.parametrize("key", ["max_bonds", "max_contacts"])
+def test_slot_keywords_are_gone(lmp, key):
+    scenes.box(lmp)
+    with pytest.raises(Exception, match=msg(f"pair_style tbbm: keyword {key} is gone: each atom now stores as "
+                                            "many bonds and contacts as it has (remove the keyword)")):
+        lmp.command(f"pair_style tbbm {key} 16")
+
+
+def test_store_id_taken(lmp):
+    """A user fix with the store's ID is refused by name, not silently used."""
     two_spheres(lmp)
-    lmp.command("create_tbbm_bonds all")
-    scenes.pair(lmp, "max_bonds 8")
-    with pytest.raises(Exception, match=msg("pair_style tbbm: per-atom storage i2_tbbm_bondtag", "max_bonds 8",
-                                            "fix tbbm_store all property/atom i2_tbbm_bondtag 16 d2_tbbm_bond 200")):
+    lmp.command("fix tbbm_store all property/atom i_foo")
+    with pytest.raises(Exception, match=msg("pair_style tbbm: fix tbbm_store is a fix property/atom, not the bond "
+                                            "store fix tbbm/store; use another ID for that fix")):
         lmp.command("run 0")
+
+
+def test_store_id_control(lmp):
+    two_spheres(lmp)
+    lmp.command("fix foo all property/atom i_foo")
+    lmp.command("run 0")
 
 
 # ---------------------------------------------------------------------------
@@ -412,20 +449,6 @@ def test_bond_coefficients_missing_for_mixed_pair(lmp):
     lmp.command(f"pair_coeff 1 2 {CONTACT_12}")
     with pytest.raises(Exception, match=msg("create_tbbm_bonds: no bond coefficients for atom types 1 2")):
         lmp.command("create_tbbm_bonds all")
-
-
-def test_max_bonds_overflow(lmp):
-    # sphere 1 in the middle keeps the bonds to 2 and 3
-    two_spheres(lmp, "max_bonds 1", centres=[(0, 0, 0), (2e-3, 0, 0), (-2e-3, 0, 0)])
-    with pytest.raises(Exception, match=msg("create_tbbm_bonds: atom 1 would keep more than max_bonds = 1 bonds; "
-                                            "raise pair_style tbbm max_bonds")):
-        lmp.command("create_tbbm_bonds all")
-
-
-def test_max_bonds_control(lmp):
-    two_spheres(lmp, "max_bonds 2", centres=[(0, 0, 0), (2e-3, 0, 0), (-2e-3, 0, 0)])
-    lmp.command("create_tbbm_bonds all")
-    assert sorted(scenes.bond_state(lmp)) == [(1, 2), (1, 3)]
 
 
 BAD_CREATE = [
@@ -589,13 +612,9 @@ def test_timestep_check_no(tmp_path):
 
 BAD_PAIR_STYLE = [
     ("foo 1", "pair_style tbbm: unknown keyword foo (allowed: beam, bending, twisting, rolling, contacts, clamp, "
-              "shear_factor, max_bonds, max_contacts, dt_check)"),
+              "shear_factor, dt_check)"),
     ("shear_factor 0", "pair_style tbbm: keyword shear_factor must be > 0, got 0"),
     ("shear_factor -1.3", "pair_style tbbm: keyword shear_factor must be > 0, got -1.3"),
-    ("max_bonds 0", "pair_style tbbm: keyword max_bonds must be in [1, 64], got 0"),
-    ("max_bonds 65", "pair_style tbbm: keyword max_bonds must be in [1, 64], got 65"),
-    ("max_contacts 0", "pair_style tbbm: keyword max_contacts must be in [1, 64], got 0"),
-    ("max_contacts 65", "pair_style tbbm: keyword max_contacts must be in [1, 64], got 65"),
     ("beam foo", "pair_style tbbm: keyword beam must be timoshenko or euler, got foo"),
     ("dt_check foo", "pair_style tbbm: keyword dt_check must be error, warn or no, got foo"),
     ("beam", "pair_style tbbm: keyword beam needs a value"),
@@ -612,7 +631,7 @@ def test_pair_style_bad_keywords(lmp, args, text):
 def test_pair_style_good_keywords(lmp):
     """Control: every keyword at a valid value."""
     two_spheres(lmp, "beam euler bending yes twisting yes rolling no contacts yes clamp no shear_factor 1 "
-                     "max_bonds 64 max_contacts 1 dt_check warn")
+                     "dt_check warn")
     lmp.command("run 0")
 
 
@@ -801,16 +820,32 @@ def test_wall_far_inside_particles_stops(lmp):
         lmp.command("run 0")
 
 
-# max_bonds / max_contacts after read_restart
-@pytest.mark.parametrize("options,error", [
-    ("max_bonds 8", "max_bonds 8 and max_contacts 16 differ from the restart file's bond state, which has "
-                    "max_bonds 16 and max_contacts 16"),
-    ("max_bonds 32", "max_bonds 32 and max_contacts 16 differ"),
-    ("max_contacts 8", "max_bonds 16 and max_contacts 8 differ"),
-    ("", None), ("max_bonds 16", None), ("rolling no", None)])
-def test_slots_after_read_restart(tmp_path, options, error):
-    """Other slot counts would reinterpret the restored per-atom state (pe 8.5e18 J before this
-    check): refused; the restart's own values (given or not) run and keep the bond."""
+def test_restart_of_the_slot_layout_is_refused(tmp_path):
+    """A restart file of tbbm 0.2 (fixed slots in fix property/atom, magic 0x7bb20002) cannot
+    be read as the variable store: refused, saying how to carry the state over.  The file is
+    made by this version and its magic patched (the layouts differ only after it)."""
+    A = tbbm.new_lammps()
+    two_spheres(A)
+    A.command("create_tbbm_bonds all")
+    path = tmp_path / "r.restart"
+    A.command(f"write_restart {path}")
+    A.close()
+    raw = bytearray(path.read_bytes())
+    new, old = (0x7bb20003).to_bytes(4, "little"), (0x7bb20002).to_bytes(4, "little")
+    assert raw.count(new) == 1
+    path.write_bytes(bytes(raw.replace(new, old)))
+    B = tbbm.new_lammps()
+    try:
+        with pytest.raises(Exception, match=msg("pair_style tbbm: this restart file was written by tbbm 0.2",
+                                                "Carry the state over with write_tbbm_bonds")):
+            B.command(f"read_restart {path}")
+    finally:
+        B.close()
+
+
+@pytest.mark.parametrize("options", ["", "rolling no"])
+def test_bond_survives_restart(tmp_path, options):
+    """Control of the above: this version's restart file brings the bond back, stress free."""
     A = tbbm.new_lammps()
     two_spheres(A)
     A.command("create_tbbm_bonds all")
@@ -819,14 +854,10 @@ def test_slots_after_read_restart(tmp_path, options, error):
     B = tbbm.new_lammps()
     try:
         B.command(f"read_restart {tmp_path / 'r.restart'}")
-        if error:
-            with pytest.raises(Exception, match=msg("pair_style tbbm: " + error)):
-                B.command(f"pair_style tbbm {options}")
-        else:
-            B.command(f"pair_style tbbm {options}")
-            B.command("run 0")
-            assert list(scenes.bond_state(B)) == [(1, 2)]
-            assert abs(B.get_thermo("pe")) < 1e-12
+        B.command(f"pair_style tbbm {options}")
+        B.command("run 0")
+        assert list(scenes.bond_state(B)) == [(1, 2)]
+        assert abs(B.get_thermo("pe")) < 1e-12
     finally:
         B.close()
 

@@ -39,7 +39,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state, fcc_ball, max_rel
+from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state, fcc_ball, max_rel, stored_state
 
 COEFFS = PAPER_COEFFS.replace("cov 0", "cov 0.1")
 DT = 7.7e-8           # 9.97 % of the Rayleigh step of the 0.70 mm spheres
@@ -109,19 +109,7 @@ def launch(L) -> None:
 
 def contact_state(L) -> dict:
     """Tangential history of every Hertz contact, keyed by (keeper id, partner id)."""
-    n = L.extract_setting("nlocal")
-    ids = np.array(L.numpy.extract_atom("id")[:n])
-    tags = L.numpy.extract_atom("i2_tbbm_conttag")
-    hist = L.numpy.extract_atom("d2_tbbm_cont")
-    out = {}
-    for row in range(n):
-        t = np.array(tags[row])
-        h = np.array(hist[row])
-        for k, partner in enumerate(t):
-            if partner == 0:
-                break
-            out[(int(ids[row]), int(partner))] = h[3 * k:3 * k + 3].copy()
-    return out
+    return stored_state(L)[1]
 
 
 def snapshot(L) -> dict:

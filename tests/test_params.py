@@ -58,7 +58,7 @@ def test_separate_seeds():
     ({"thermo_every": "0"}, "thermo_every must be an integer >= 1"),
     ({"rolling": "maybe"}, "rolling must be yes or no"),
     ({"beam": "bernoulli"}, "beam must be timoshenko or euler"),
-    ({"max_bonds": 100}, "max_bonds must be an integer in [1, 64]"),
+    ({"max_bonds": 16}, "unknown"),
     ({"wall.e": 1.5}, "ContactMaterial: e must be in (0, 1]"),
     ({"strength_seed": 0}, "seed must be an integer in [1, 2147483647]"),
 ])
@@ -145,10 +145,10 @@ def test_pair_switches_reach_lammps(tmp_path):
     """The pair switches set by name are in the input LAMMPS runs (it accepts them and runs)."""
     from tbbm.run import run_impact
 
-    s = ImpactScenario().with_overrides({"beam": "euler", "rolling": "no", "max_bonds": 12, "shear_factor": 1,
+    s = ImpactScenario().with_overrides({"beam": "euler", "rolling": "no", "shear_factor": 1,
                                          "duration": 2e-5, "dump_every": 2e-5, "n_particles": 60,
                                          "porosity": 0.5, "packing_seed": 4})
     run_impact(s, pk.pack(s.packing), tmp_path / "r", progress=False)
     log = (tmp_path / "r" / "log.lammps").read_text()
-    assert "pair_style  tbbm beam euler rolling no shear_factor 1 max_bonds 12" in log and "Loop time" in log
+    assert "pair_style  tbbm beam euler rolling no shear_factor 1" in log and "Loop time" in log
     assert json.loads((tmp_path / "r" / "status.json").read_text())["finished"] is True

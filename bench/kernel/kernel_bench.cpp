@@ -36,7 +36,14 @@ int main(int argc, char **argv)
     beam_init(s, d, rb, beam_stiffness(3e9, 0.4, rb, L0, true), 1e12, 1e12, 1e12);
   }
   BeamBatch b;
+#ifdef TBBM_BATCH_COLUMNS
+  // the pair style keeps its bonds in columns: slot v of bond k at cols[v * nbond + k]
+  std::vector<double> cols((size_t) nbond * slot::NVALUES);
+  for (int k = 0; k < nbond; k++)
+    for (int v = 0; v < slot::NVALUES; v++) cols[(size_t) v * nbond + k] = state[(size_t) k * slot::NVALUES + v];
+#else
   b.base = state.data();
+#endif
   b.x = x.data();
   b.omega = w.data();
   double sink = 0.0;
@@ -48,12 +55,21 @@ int main(int argc, char **argv)
         const int k = start + l;
         b.ia[l] = 6L * k;
         b.ja[l] = 6L * k + 3;
+#ifndef TBBM_BATCH_COLUMNS
         b.off[l] = (long) k * slot::NVALUES;
+#endif
       }
+#ifdef TBBM_BATCH_COLUMNS
+      for (int v = 0; v < slot::NVALUES; v++) b.col[v] = cols.data() + (size_t) v * nbond + start;
+#endif
       beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
       for (int l = 0; l < BATCH; l++) {
+#ifdef TBBM_BATCH_COLUMNS
+        for (int v = slot::LPREV; v < slot::RB; v++) cols[(size_t) v * nbond + start + l] = b.s[v][l];
+#else
         double *s = state.data() + (size_t) (start + l) * slot::NVALUES;
         for (int v = slot::LPREV; v < slot::RB; v++) s[v] = b.s[v][l];
+#endif
         sink += b.fa[0][l] + b.ta[1][l] + b.tb[2][l];
         redone += b.redo[l];
       }

@@ -101,8 +101,6 @@ class PairOptions:
     contacts: bool = True
     clamp: bool = False
     shear_factor: float = 4.0 / 3.0
-    max_bonds: int = 16
-    max_contacts: int = 16
     dt_check: str = "error"
 
     def __post_init__(self) -> None:
@@ -115,10 +113,6 @@ class PairOptions:
                 raise ValueError(f"PairOptions: {name} must be yes or no (a bool), got {getattr(self, name)!r}")
         if not 0 < self.shear_factor < math.inf:
             raise ValueError(f"PairOptions: shear_factor must be finite and > 0, got {self.shear_factor}")
-        for name in ("max_bonds", "max_contacts"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 64:
-                raise ValueError(f"PairOptions: {name} must be an integer in [1, 64], got {v}")
 
     def keywords(self) -> str:
         """The ``pair_style tbbm`` keywords that differ from the defaults ("" for the defaults)."""

@@ -947,9 +947,8 @@ def hard_cases(ctx: Context) -> None:
         for share in (0.5, 0.9):
             f = share * ratio
             more.append(Spec(f"hard_dt={share:g}limit", {**base, "dt_fraction": f"{f:.6g}", "dt_check": "warn"}))
-    # a 2.5 mm sphere among 0.5 mm ones keeps more than the default 16 bonds
-    more.append(Spec("hard_sizes=1to5", {**base, "d_min": "0.5e-3", "d_max": "2.5e-3", "d_sd": "0.5e-3",
-                                         "max_bonds": "64", "max_contacts": "64"}))
+    # a 2.5 mm sphere among 0.5 mm ones keeps dozens of bonds (the store grows per atom)
+    more.append(Spec("hard_sizes=1to5", {**base, "d_min": "0.5e-3", "d_max": "2.5e-3", "d_sd": "0.5e-3"}))
     done.update(run_specs(ctx, more))
     ranks = [Spec(f"hard_ranks={r}", dict(base), ranks=r) for r in plan.ranks]
     done.update(run_specs(ctx, ranks, jobs=1))

@@ -356,13 +356,12 @@ int main()
       }
       b.ia[l] = 6L * l;
       b.ja[l] = 6L * l + 3;
-      b.off[l] = (long) l * slot::NVALUES;
     }
     ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
-    std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads one contiguous block
+    std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads columns: slot v of lane l at v * BATCH + l
     for (int l = 0; l < BATCH; l++)
-      for (int v = 0; v < slot::NVALUES; v++) packed[l * slot::NVALUES + v] = ref[l][v];
-    b.base = packed.data();
+      for (int v = 0; v < slot::NVALUES; v++) packed[v * BATCH + l] = ref[l][v];
+    for (int v = 0; v < slot::NVALUES; v++) b.col[v] = packed.data() + v * BATCH;
     b.x = xs.data();
     b.omega = ws.data();
     const std::vector<double> before = packed;    // the batch must leave its input untouched
