@@ -36,9 +36,8 @@ namespace {
 constexpr int MAXIT = 300;       // Lanczos iterations at most
 constexpr double TOL = 1e-6;     // relative residual of omega_max^2 at which it stops
 
-struct BondElem {
-  int i, j;
-  double x[3], ka, kt, k4, k2, L0;
+struct BondElem {    // the constants are read from the store, the axis from the positions
+  int i, j, r;         // keeper, partner (local or ghost), store record
 };
 struct ContactElem {
   int i, j;
@@ -69,20 +68,10 @@ double PairTBBM::stability_omega2(int &iterations)
       int j = find_atom(b.partner(k));
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
-      double s[slot::NVALUES];
-      b.get(k, s);
       double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (!(L > 0.0) || !(s[slot::L0] > 0.0)) continue;    // degenerate: compute_bonds breaks it
-      BondElem e;
-      e.i = i;
-      e.j = j;
-      for (int c = 0; c < 3; c++) e.x[c] = d[c] / L;
-      e.ka = s[slot::KA];
-      e.kt = beam_opt.twisting ? s[slot::KT] : 0.0;
-      e.k4 = beam_opt.bending ? s[slot::K4] : 0.0;
-      e.k2 = beam_opt.bending ? s[slot::K2] : 0.0;
-      e.L0 = s[slot::L0];
+      if (!(L > 0.0) || !(b.value(k, slot::L0) > 0.0)) continue;    // degenerate: compute_bonds breaks it
+      BondElem e{i, j, b.record(k)};
       bonds.push_back(e);
     }
   }
@@ -125,14 +114,12 @@ double PairTBBM::stability_omega2(int &iterations)
   MPI_Allreduce(&nelem_local, &nelem, 1, MPI_DOUBLE, MPI_SUM, world);
   if (nelem == 0.0) return 0.0;
 
-  // M^-1/2 of the local atoms
-  std::vector<double> hinv(6 * (size_t) nlocal);
+  // M^-1/2 of the local atoms: translation and rotation
+  std::vector<double> hinv(2 * (size_t) nlocal);
   for (int i = 0; i < nlocal; i++) {
     const double m = rmass[i], I = 0.4 * m * radius[i] * radius[i];
-    for (int c = 0; c < 3; c++) {
-      hinv[6 * i + c] = 1.0 / std::sqrt(m);
-      hinv[6 * i + 3 + c] = 1.0 / std::sqrt(I);
-    }
+    hinv[2 * i] = 1.0 / std::sqrt(m);
+    hinv[2 * i + 1] = 1.0 / std::sqrt(I);
   }
 
   const size_t nl6 = 6 * (size_t) nlocal;
@@ -145,14 +132,20 @@ double PairTBBM::stability_omega2(int &iterations)
   };
   // w = A v
   auto apply = [&]() {
-    for (size_t k = 0; k < nl6; k++) z[k] = hinv[k] * v[k];
+    for (size_t k = 0; k < nl6; k++) z[k] = hinv[k / 3] * v[k];
     comm_vec = z.data();
     comm->forward_comm(this);
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
-      bond_stiffness_apply(e.x, e.ka, e.kt, e.k4, e.k2, e.L0, za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i],
-                           &y[6 * (size_t) e.j]);
+      double ex[3] = {x[e.j][0] - x[e.i][0], x[e.j][1] - x[e.i][1], x[e.j][2] - x[e.i][2]};
+      const double L = std::sqrt(ex[0] * ex[0] + ex[1] * ex[1] + ex[2] * ex[2]);
+      for (double &c : ex) c /= L;
+      const double kt = beam_opt.twisting ? store->value(e.r, slot::KT) : 0.0;
+      const double k4 = beam_opt.bending ? store->value(e.r, slot::K4) : 0.0;
+      const double k2 = beam_opt.bending ? store->value(e.r, slot::K2) : 0.0;
+      bond_stiffness_apply(ex, store->value(e.r, slot::KA), kt, k4, k2, store->value(e.r, slot::L0), za, za + 3, zb,
+                           zb + 3, &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
     }
     for (const ContactElem &e : conts) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
@@ -162,7 +155,7 @@ double PairTBBM::stability_omega2(int &iterations)
     comm_vec = y.data();
     comm->reverse_comm(this);
     comm_vec = nullptr;
-    for (size_t k = 0; k < nl6; k++) w[k] = hinv[k] * y[k];
+    for (size_t k = 0; k < nl6; k++) w[k] = hinv[k / 3] * y[k];
   };
 
   for (int i = 0; i < nlocal; i++)

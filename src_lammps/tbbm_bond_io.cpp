@@ -68,8 +68,8 @@ std::vector<double> gather(LAMMPS *lmp, const std::vector<double> &mine)
   return all;
 }
 
-// sort records of width w by their first two entries
-void sort_records(std::vector<double> &v, int w)
+// the order of records of width w sorted by their first two entries
+std::vector<size_t> sorted_order(const std::vector<double> &v, int w)
 {
   const size_t n = v.size() / w;
   std::vector<size_t> idx(n);
@@ -78,9 +78,7 @@ void sort_records(std::vector<double> &v, int w)
     if (v[a * w] != v[b * w]) return v[a * w] < v[b * w];
     return v[a * w + 1] < v[b * w + 1];
   });
-  std::vector<double> out(v.size());
-  for (size_t i = 0; i < n; i++) std::copy(v.begin() + idx[i] * w, v.begin() + (idx[i] + 1) * w, out.begin() + i * w);
-  v.swap(out);
+  return idx;
 }
 
 
@@ -287,7 +285,7 @@ void WriteTBBMBonds::command(int narg, char **arg)
     fmt::print(fp, "# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
     fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
   }
-  constexpr tagint CHUNK = 16384;    // keeper IDs per round
+  constexpr tagint CHUNK = 2048;    // keeper IDs per round (some 2 MB of records)
   for (int section = 0; section < 2; section++) {
     if (fp) fmt::print(fp, "{} {}\n", section ? "contacts" : "bonds", totals[section]);
     size_t next = 0;
@@ -315,8 +313,7 @@ void WriteTBBMBonds::command(int narg, char **arg)
       std::vector<double> all = gather(lmp, mine);
       if (!fp) continue;
       const int w = section ? wc : wb;
-      sort_records(all, w);
-      for (size_t r = 0; r < all.size() / w; r++) {
+      for (const size_t r : sorted_order(all, w)) {
         const double *v = &all[r * w];
         if (section == 0) {
           fmt::print(fp, "{} {} {}", (tagint) v[0], (tagint) v[1], (int) v[2]);
@@ -342,9 +339,8 @@ void WriteTBBMBonds::command(int narg, char **arg)
     std::vector<double> rec = gather(lmp, mine);
     nwalls++;
     if (!fp) continue;
-    sort_records(rec, 5);
     fmt::print(fp, "wall {} {}\n", fix->id, rec.size() / 5);
-    for (size_t r = 0; r < rec.size() / 5; r++)
+    for (const size_t r : sorted_order(rec, 5))
       fmt::print(fp, "{} {:.17g} {:.17g} {:.17g}\n", (tagint) rec[5 * r], rec[5 * r + 2], rec[5 * r + 3],
                  rec[5 * r + 4]);
     nwall += rec.size() / 5;
