@@ -648,6 +648,7 @@ void PairTBBM::compute_bonds(bool increment)
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
+  double *ff = f[0], *tf = torque[0];
   const int nb = store->intact_end();
   double *col[slot::NVALUES];
   for (int v = 0; v < slot::NVALUES; v++) col[v] = store->column(v);
@@ -666,18 +667,23 @@ void PairTBBM::compute_bonds(bool increment)
       }
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
       beam_step_batch(batch, dt, beam_opt, shear_fac);
-      // write back the state that changed (LPREV .. TB); lanes to redo keep their old state
-      for (int l = 0; l < n; l++)
-        if (!batch.redo[l] && store->state(start + l) == INTACT)
-          for (int v = slot::LPREV; v < slot::RB; v++) col[v][start + l] = batch.s[v][l];
+      // write back the state that changed (LPREV .. TB) as blends, one column at a time;
+      // lanes to redo, bonds broken since the last compact and lanes past the end keep theirs
+      int keep[BATCH];
+      for (int l = 0; l < BATCH; l++) keep[l] = l >= n || batch.redo[l] || store->state(start + l) != INTACT;
+      for (int v = slot::LPREV; v < slot::RB; v++) {
+        double *c = col[v] + start;
+        for (int l = 0; l < BATCH; l++) c[l] = keep[l] ? c[l] : batch.s[v][l];
+      }
     }
 
     for (int l = 0; l < n; l++) {
       const int r = start + l;
       if (store->state(r) != INTACT) continue;    // broke since the last compact
       const int i = list_i[r], j = list_j[r];
-      for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
       const bool scalar = !increment || batch.redo[l];
+      if (scalar || evflag)
+        for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
       if (scalar || evflag) store->get(r, s);
       if (increment) {
         int mode;
@@ -728,10 +734,10 @@ void PairTBBM::compute_bonds(bool increment)
       }
 
       for (int c = 0; c < 3; c++) {
-        f[i][c] += fa[c];
-        f[j][c] -= fa[c];
-        torque[i][c] += ta[c];
-        torque[j][c] += tb[c];
+        ff[3 * i + c] += fa[c];
+        ff[3 * j + c] -= fa[c];
+        tf[3 * i + c] += ta[c];
+        tf[3 * j + c] += tb[c];
       }
       if (evflag)
         ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
