@@ -7,8 +7,6 @@
 #ifndef TBBM_CELLS_H
 #define TBBM_CELLS_H
 
-#include "tbbm_hash.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -24,10 +22,10 @@ namespace tbbm {
 // the cutoff), dx = x[3i] - x[3j] and so on, in double.
 //
 // Order: deterministic for a given input.  Cells are numbered in the order their first
-// point (lowest index) appears; the cells are visited in that order, and in each cell
-// A: the pairs inside A (a < b by index), then for each of the 13 neighbours B = A + o
-// present, o in (1,-1,-1) (1,-1,0) ... (1,1,1) (0,1,-1) (0,1,0) (0,1,1) (0,0,1) (HALF below),
-// all pairs a in A, b in B, a and b each by increasing index.
+// point (lowest index) appears and visited in that order; in each cell A, for each point
+// a of A by increasing index: its pairs with the later points of A, then with the points
+// of the 13 neighbour cells B = A + o present, o in (1,-1,-1) (1,-1,0) ... (1,1,1)
+// (0,1,-1) (0,1,0) (0,1,1) (0,0,1) (HALF below), each cell's points by increasing index.
 //
 // Cells: edge h = (2 max r + skin)(1 + m), the margin m = 2^-20 + 2^-48 max|x| / (2 max r
 // + skin) absorbing the rounding of x / h, so two points that pass the test above are
@@ -63,17 +61,18 @@ class CellPairs {
   std::vector<int> table;                   // open addressing: cell number or -1
   std::vector<double> xr;                   // sorted points: x, y, z, r
   std::vector<int> id;                      // sorted points: input index
+  std::vector<double> gx, gy, gz, gr;       // the points of one cell's 13 neighbours
+  std::vector<int> gid, hit;                // their input indices; the pairs of one point
 
-  static std::uint64_t hash(std::int64_t a, std::int64_t b, std::int64_t c)
-  {
-    return mix64((std::uint64_t) a * 0x9E3779B97F4A7C15ULL ^ (std::uint64_t) b * 0xC2B2AE3D27D4EB4FULL ^
-                 (std::uint64_t) c * 0x165667B19E3779F9ULL);
-  }
-  // cell number of (a, b, c), or -1 (insert: a new number for a new cell)
+  // cell number of (a, b, c), or -1 (insert: a new number for a new cell).  The slot is the
+  // top bits of a multiplicative hash (each depends on every bit of a, b, c).
   int find(std::int64_t a, std::int64_t b, std::int64_t c, bool insert)
   {
+    const std::uint64_t key =
+        (((std::uint64_t) a * 0x9E3779B97F4A7C15ULL + (std::uint64_t) b) * 0xC2B2AE3D27D4EB4FULL + (std::uint64_t) c) *
+        0x165667B19E3779F9ULL;
     const std::size_t mask = tsize - 1;
-    for (std::size_t s = hash(a, b, c) & mask;; s = (s + 1) & mask) {
+    for (std::size_t s = key >> tshift;; s = (s + 1) & mask) {
       const int k = table[s];
       if (k < 0) {
         if (!insert) return -1;
@@ -91,7 +90,8 @@ class CellPairs {
   {
     if (v.size() < size) v.resize(size);
   }
-  std::size_t tsize = 0;                    // table slots in use (a power of two)
+  std::size_t tsize = 0;                    // table slots in use, 2^(64 - tshift)
+  int tshift = 64;
 
   // the half stencil: the neighbour offsets after (0, 0, 0) in lexicographic order
   static constexpr int HALF[13][3] = {{1, -1, -1}, {1, -1, 0}, {1, -1, 1}, {1, 0, -1}, {1, 0, 0},
@@ -122,7 +122,8 @@ template <class Emit> long CellPairs::build(int n, const double *x, const double
 
   // the cells, numbered as they first appear
   tsize = 16;
-  while (tsize < 2 * (std::size_t) nin) tsize *= 2;
+  tshift = 60;
+  while (tsize < 2 * (std::size_t) nin) tsize *= 2, tshift--;
   grow(table, tsize);
   std::fill(table.begin(), table.begin() + tsize, -1);
   grow(coord, 3 * (std::size_t) nin);
@@ -161,31 +162,56 @@ template <class Emit> long CellPairs::build(int n, const double *x, const double
   for (int k = ncell; k > 0; k--) first[k] = first[k - 1];
   first[0] = 0;
 
+  grow(gx, (std::size_t) nin);
+  grow(gy, (std::size_t) nin);
+  grow(gz, (std::size_t) nin);
+  grow(gr, (std::size_t) nin);
+  grow(gid, (std::size_t) nin);
+  grow(hit, (std::size_t) nin);
+
+  // per cell: its neighbours' points gathered once, then for each of its points the
+  // pairs, tested without branches into hit[], emitted after
   long npair = 0;
-  auto test = [&](int a, int b) {
-    const double *p = &xr[4 * (std::size_t) a], *q = &xr[4 * (std::size_t) b];
-    const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
-    const double c = (p[3] + q[3]) + skin;
-    if (c > 0.0 && dx * dx + dy * dy + dz * dz < c * c) {
-      const int i = id[a], j = id[b];
-      if (i < j)
-        emit(i, j);
-      else
-        emit(j, i);
-      npair++;
-    }
-  };
   for (int k = 0; k < ncell; k++) {
-    const int a0 = first[k], a1 = first[k + 1];
-    for (int a = a0; a < a1; a++)
-      for (int b = a + 1; b < a1; b++) test(a, b);
     const std::int64_t *q = &coord[3 * (std::size_t) k];
+    int ng = 0;
     for (int o = 0; o < 13; o++) {
       const int m = find(q[0] + HALF[o][0], q[1] + HALF[o][1], q[2] + HALF[o][2], false);
       if (m < 0) continue;
-      const int b0 = first[m], b1 = first[m + 1];
-      for (int a = a0; a < a1; a++)
-        for (int b = b0; b < b1; b++) test(a, b);
+      for (int b = first[m]; b < first[m + 1]; b++, ng++) {
+        const double *p = &xr[4 * (std::size_t) b];
+        gx[ng] = p[0];
+        gy[ng] = p[1];
+        gz[ng] = p[2];
+        gr[ng] = p[3];
+        gid[ng] = id[b];
+      }
+    }
+    const int a1 = first[k + 1];
+    for (int a = first[k]; a < a1; a++) {
+      const double *p = &xr[4 * (std::size_t) a];
+      const double xa = p[0], ya = p[1], za = p[2], ra = p[3];
+      int nh = 0;
+      for (int b = a + 1; b < a1; b++) {
+        const double *t = &xr[4 * (std::size_t) b];
+        const double dx = xa - t[0], dy = ya - t[1], dz = za - t[2], c = (ra + t[3]) + skin;
+        hit[nh] = id[b];
+        nh += (c > 0.0) & (dx * dx + dy * dy + dz * dz < c * c);
+      }
+      for (int g = 0; g < ng; g++) {
+        const double dx = xa - gx[g], dy = ya - gy[g], dz = za - gz[g], c = (ra + gr[g]) + skin;
+        hit[nh] = gid[g];
+        nh += (c > 0.0) & (dx * dx + dy * dy + dz * dz < c * c);
+      }
+      const int i = id[a];
+      for (int e = 0; e < nh; e++) {
+        const int j = hit[e];
+        if (i < j)
+          emit(i, j);
+        else
+          emit(j, i);
+      }
+      npair += nh;
     }
   }
   return npair;
