@@ -311,6 +311,15 @@ int main()
     }
     check(compare("pairs at the cutoff 2^36 .. 2^52 cells out", x, r, skin) >= 4000,
           "2^36 .. 2^52 cells out: every pair found", 0, 4000);
+    // radii so small that 1 / edge overflows: c * c underflows to 0, no pair
+    x.clear();
+    r.clear();
+    for (int k = 0; k < 60; k++) {
+      const double p[3] = {(k % 7) * 1e-310, (k % 3) * 1e-310, -(k % 5) * 1e-310};
+      x.insert(x.end(), p, p + 3);
+      r.push_back(0.6e-310);
+    }
+    check(compare("edge below 1 / DBL_MAX", x, r, 0.0) == 0, "edge below 1 / DBL_MAX: no pair", 0, 0);
     random_points(1000, -1e15, 1e15, 0.5, 1.0, 14, x, r);
     add_partners(2, skin, 15, x, r);
     check(compare("points up to 1e15", x, r, skin) >= 450, "points up to 1e15: the partner pairs", 0, 450);
