@@ -21,7 +21,6 @@
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
-#include "neigh_list.h"
 #include "neighbor.h"
 #include "update.h"
 #include "utils.h"
@@ -404,9 +403,8 @@ void PairTBBM::init_style()
   ensure_storage();
   check_atom_ids();
   warn_translation_only_integrators();
-  // half list as with newton off: pairs with a ghost appear on both ranks, and
-  // the rank of the lower-tag atom takes them (see compute_contacts)
-  neighbor->add_request(this, NeighConst::REQ_SIZE | NeighConst::REQ_NEWTON_OFF);
+  // no neighbor list: the contact candidates come from our own cell list (build_candidates),
+  // so LAMMPS does not bin the box at its builds
 
   // largest radius per type sets the contact cutoff
   const int ntypes = atom->ntypes;
@@ -882,10 +880,32 @@ void PairTBBM::finish()
 }
 
 /* ----------------------------------------------------------------------
-   contacts: half neighbor list built as with newton off, so a pair with a
-   ghost is listed on both ranks; the rank owning the lower-tag atom
-   ("keeper") takes it and keeps the tangential history keyed by the
-   partner's tag
+   contact candidates: the pairs of local and ghost atoms closer than
+   R_a + R_b + skin (our own cell list, tbbm_cells.h: LAMMPS' bins span the
+   whole box, which grows with flying debris), whose keeper (the lower-tag
+   atom, which takes the pair) is local and which are not bonded.  A pair
+   with a ghost is seen on both ranks; only the keeper's rank keeps it.
+------------------------------------------------------------------------- */
+
+void PairTBBM::build_candidates()
+{
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  tagint *tag = atom->tag;
+  cand_a.clear();
+  cand_b.clear();
+  cells.build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
+    const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
+    if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) return;
+    cand_a.push_back(a);
+    cand_b.push_back(b);
+  });
+  contacts_built_at = neighbor->lastcall;
+  contacts_nlocal = nlocal;
+}
+
+/* ----------------------------------------------------------------------
+   contacts: the candidates that touch; the keeper keeps the tangential
+   history keyed by the partner's tag
 ------------------------------------------------------------------------- */
 
 void PairTBBM::compute_contacts(bool increment)
@@ -902,29 +922,9 @@ void PairTBBM::compute_contacts(bool increment)
   roll_sum.assign(nlocal + atom->nghost, 0.0);
   roll_applied.assign(nlocal, 0.0);
 
-  // the candidate pairs: the neighbor list's pairs whose keeper (the lower-tag atom, the
-  // one that takes the pair) is local and that are not bonded; kept until the next
-  // neighbor build, with the pairs of bonds that broke since appended (record_break)
-  if (update->setupflag || neighbor->lastcall != contacts_built_at || nlocal != contacts_nlocal) {
-    cand_a.clear();
-    cand_b.clear();
-    const int inum = list->inum;
-    const int *ilist = list->ilist, *numneigh = list->numneigh;
-    int **firstneigh = list->firstneigh;
-    for (int ii = 0; ii < inum; ii++) {
-      const int i = ilist[ii];
-      const int *jlist = firstneigh[i];
-      for (int jj = 0; jj < numneigh[i]; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-        if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
-        cand_a.push_back(a);
-        cand_b.push_back(b);
-      }
-    }
-    contacts_built_at = neighbor->lastcall;
-    contacts_nlocal = nlocal;
-  }
+  // the candidate pairs, kept until the next neighbor build, with the pairs of bonds that
+  // broke since appended (record_break)
+  if (update->setupflag || neighbor->lastcall != contacts_built_at || nlocal != contacts_nlocal) build_candidates();
 
   // the candidates that touch, and how many per keeper: the store gives each keeper's
   // new contacts one range, and keeps the old ones readable for their history

@@ -13,6 +13,7 @@
 
 #include "fix_tbbm_store.h"
 #include "tbbm_beam.h"
+#include "tbbm_cells.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 
@@ -140,6 +141,8 @@ class PairTBBM : public Pair {
   std::vector<int> cand_a, cand_b;
   bigint contacts_built_at = -1;
   int contacts_nlocal = -1;
+  tbbm::CellPairs cells;    // finds them at a cost independent of the box volume
+  void build_candidates();
 
   void allocate();
   void compute_bonds(bool increment);

@@ -22,7 +22,6 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
-#include "neigh_list.h"
 
 #include "tbbm_timestep.h"
 
@@ -76,37 +75,31 @@ double PairTBBM::stability_omega2(int &iterations)
     }
   }
 
-  // unbonded overlapping pairs, as compute_contacts takes them (keeper = lower tag)
+  // unbonded overlapping pairs, as compute_contacts takes them (keeper = lower tag, local)
   std::vector<ContactElem> conts;
-  if (contacts && list) {
+  if (contacts) {
     const int ntp = atom->ntypes + 1;
-    for (int ii = 0; ii < list->inum; ii++) {
-      const int i = list->ilist[ii];
-      const int *jlist = list->firstneigh[i];
-      for (int jj = 0; jj < list->numneigh[i]; jj++) {
-        const int j = jlist[jj] & NEIGHMASK;
-        double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-        const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-        const double radsum = radius[i] + radius[j];
-        if (rsq >= radsum * radsum) continue;
-        const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-        if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) continue;
-        const double r = std::sqrt(rsq);
-        if (!(r > 0.0)) continue;
-        const ContactLaw &l = law[type[a] * ntp + type[b]];
-        const double Ra = radius[a], Rb = radius[b];
-        const double root = std::sqrt(Ra * Rb / radsum * (radsum - r));
-        ContactElem e;
-        e.i = a;
-        e.j = b;
-        const double sgn = a == i ? 1.0 : -1.0;
-        for (int c = 0; c < 3; c++) e.n[c] = sgn * d[c] / r;
-        e.Ra = Ra;
-        e.Rb = Rb;
-        e.Sn = 2.0 * l.Estar * root;
-        e.St = 8.0 * l.Gstar * root;
-        conts.push_back(e);
-      }
+    build_candidates();
+    for (size_t m = 0; m < cand_a.size(); m++) {
+      const int a = cand_a[m], b = cand_b[m];
+      double d[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      const double radsum = radius[a] + radius[b];
+      if (rsq >= radsum * radsum) continue;
+      const double r = std::sqrt(rsq);
+      if (!(r > 0.0)) continue;
+      const ContactLaw &l = law[type[a] * ntp + type[b]];
+      const double Ra = radius[a], Rb = radius[b];
+      const double root = std::sqrt(Ra * Rb / radsum * (radsum - r));
+      ContactElem e;
+      e.i = a;
+      e.j = b;
+      for (int c = 0; c < 3; c++) e.n[c] = d[c] / r;
+      e.Ra = Ra;
+      e.Rb = Rb;
+      e.Sn = 2.0 * l.Estar * root;
+      e.St = 8.0 * l.Gstar * root;
+      conts.push_back(e);
     }
   }
 
