@@ -80,8 +80,13 @@ def stored_state(L) -> tuple[dict[tuple[int, int], np.ndarray], dict[tuple[int, 
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "state.bonds")
         L.command(f"write_tbbm_bonds {path}")
-        with open(path) as fh:
-            lines = fh.read().splitlines()
+        return read_state_file(path)
+
+
+def read_state_file(path) -> tuple[dict[tuple[int, int], np.ndarray], dict[tuple[int, int], np.ndarray]]:
+    """Bonds and contacts of a write_tbbm_bonds file, keyed as in stored_state."""
+    with open(path) as fh:
+        lines = fh.read().splitlines()
     bonds, contacts, section = {}, {}, None
     for line in lines:
         w = line.split()
@@ -156,6 +161,17 @@ def fcc_ball(spacing: float, radius: float, jitter: float, seed: int, radii: tup
     rng = np.random.default_rng(seed)
     centres = pts + rng.uniform(-jitter, jitter, pts.shape)
     return centres if radii is None else (centres, rng.uniform(radii[0], radii[1], len(pts)))
+
+
+def write_spheres_data(path, centres, radii, half_box: float) -> None:
+    """Spheres of type 1, density 2650, at rest, ids 1..N in order, in a cube of +-half_box."""
+    with open(path, "w") as f:
+        f.write(f"tbbm cluster\n\n{len(centres)} atoms\n1 atom types\n")
+        for ax in "xyz":
+            f.write(f"{-half_box} {half_box} {ax}lo {ax}hi\n")
+        f.write("\nAtoms # sphere\n\n")
+        for i, (p, r) in enumerate(zip(centres, radii)):
+            f.write(f"{i + 1} 1 {2 * r:.17g} 2650 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}\n")
 
 
 def two_spheres(L, centres, diameter: float, options: str = "", coeffs: str = PAPER_COEFFS,

@@ -39,7 +39,7 @@ import pytest
 
 import tbbm
 from mpi_runner import mpi_run, needs_mpi
-from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state, fcc_ball, max_rel, stored_state
+from scenes import by_id as local_by_id, PAPER_COEFFS, STEEL_WALL, bond_state, fcc_ball, max_rel, stored_state, write_spheres_data
 
 COEFFS = PAPER_COEFFS.replace("cov 0", "cov 0.1")
 DT = 7.7e-8           # 9.97 % of the Rayleigh step of the 0.70 mm spheres
@@ -74,13 +74,7 @@ WALL = f"fix w all tbbm/wall plane 0 0 {Z_WALL:.17g} 0 0 1 {STEEL_WALL}"
 
 def write_atoms_data(path: Path) -> None:
     """The unbonded cluster as a data file (ids in order, at rest)."""
-    with open(path, "w") as f:
-        f.write(f"tbbm cluster\n\n{len(CENTRES)} atoms\n1 atom types\n")
-        for ax in "xyz":
-            f.write(f"{-BOX} {BOX} {ax}lo {ax}hi\n")
-        f.write("\nAtoms # sphere\n\n")
-        for i, (p, r) in enumerate(zip(CENTRES, RADII)):
-            f.write(f"{i + 1} 1 {2 * r:.17g} 2650 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}\n")
+    write_spheres_data(path, CENTRES, RADII, BOX)
 
 
 def build(L, data: Path, coeffs: str = COEFFS, options: str = "") -> None:

@@ -17,22 +17,12 @@ import numpy as np
 import pytest
 
 from mpi_runner import mpi_run, needs_mpi
-from scenes import PAPER_COEFFS, STEEL_WALL, fcc_ball
+from scenes import PAPER_COEFFS, STEEL_WALL, fcc_ball, read_state_file, write_spheres_data
 
 CENTRES, RADII = fcc_ball(1.7e-3, 3.2 * 1.7e-3, 0.03e-3, 3, radii=(0.70e-3, 0.85e-3))
 Z_WALL = float(CENTRES[:, 2].min() - 0.851e-3)
 N_STEPS = 400
 RTOL = 1e-9
-
-
-def write_data(path: Path) -> None:
-    with open(path, "w") as f:
-        f.write(f"tbbm cluster\n\n{len(CENTRES)} atoms\n1 atom types\n")
-        for ax in "xyz":
-            f.write(f"-0.02 0.02 {ax}lo {ax}hi\n")
-        f.write("\nAtoms # sphere\n\n")
-        for i, (p, r) in enumerate(zip(CENTRES, RADII)):
-            f.write(f"{i + 1} 1 {2 * r:.17g} 2650 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}\n")
 
 
 def script(every_step: bool) -> str:
@@ -60,37 +50,20 @@ write_tbbm_bonds final.bonds
 """
 
 
-def read_state(path: Path) -> tuple[dict, dict]:
-    bonds, contacts, section = {}, {}, None
-    for line in path.read_text().splitlines():
-        w = line.split()
-        if not w or w[0].startswith("#") or w[0] == "version":
-            continue
-        if w[0] in ("bonds", "contacts", "wall"):
-            section = w[0]
-            continue
-        if section == "bonds":
-            bonds[(int(w[0]), int(w[1]))] = (int(w[2]), np.array(w[3:], float))
-        elif section == "contacts":
-            contacts[(int(w[0]), int(w[1]))] = np.array(w[2:], float)
-    return bonds, contacts
-
-
 def run(tmp: Path, ranks: int, every_step: bool) -> tuple[dict, dict]:
     tmp.mkdir(parents=True, exist_ok=True)
-    write_data(tmp / "atoms.data")
+    write_spheres_data(tmp / "atoms.data", CENTRES, RADII, 0.02)
     mpi_run(ranks, tmp, script(every_step))
-    return read_state(tmp / "final.bonds")
+    return read_state_file(tmp / "final.bonds")
 
 
 def assert_same(ref: tuple[dict, dict], got: tuple[dict, dict]) -> None:
-    (rb, rc), (gb, gc) = ref, got
+    (rb, rc), (gb, gc) = ref, got    # bond values: the slots, then the state
     assert sorted(gb) == sorted(rb), "the set of bonds changed"
-    assert {k: s for k, (s, _) in gb.items()} == {k: s for k, (s, _) in rb.items()}, "bond states differ"
-    broken = [k for k, (s, _) in rb.items() if s != 0]
+    assert {k: v[-1] for k, v in gb.items()} == {k: v[-1] for k, v in rb.items()}, "bond states differ"
+    broken = [k for k, v in rb.items() if v[-1] != 0]
     assert len(broken) >= 10, f"the scene must break bonds to test their records ({len(broken)} broke)"
-    worst = max(np.max(np.abs(gb[k][1] - v) / np.maximum(np.abs(v), 1e-300 + np.abs(v).max()))
-                for k, (_, v) in rb.items())
+    worst = max(np.max(np.abs(gb[k][:-1] - v[:-1]) / np.abs(v[:-1]).max()) for k, v in rb.items())
     assert worst < RTOL, f"bond values differ by {worst:.3g} (relative)"
     assert sorted(gc) == sorted(rc), "the set of contacts changed"
 
