@@ -80,6 +80,13 @@ void FixTBBMStore::grow_arrays(int nmax)
   memory->grow(nc, nmax, "tbbm/store:nc");
   memory->grow(selfid, nmax, "tbbm/store:selfid");
   memory->grow(nbond0, nmax, "tbbm/store:nbond0");
+  // new slots hold no records until an atom is put there (whatever path creates it)
+  for (int i = nmax_grown; i < nmax; i++) {
+    fb0[i] = nb0[i] = fb1[i] = nb1[i] = fc[i] = nc[i] = 0;
+    selfid[i] = 0;
+    nbond0[i] = 0;
+  }
+  nmax_grown = MAX(nmax_grown, nmax);
 }
 
 // atom j takes atom i's place (sort, deletion): it takes i's records; j's become garbage

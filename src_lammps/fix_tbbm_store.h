@@ -107,6 +107,7 @@ class FixTBBMStore : public Fix {
   std::vector<int> old_fc, old_nc, fill;
   int ncrec = 0;
   long layout_version = 0;
+  int nmax_grown = 0;    // per-atom entries initialised so far
 
   int new_records(int n);    // n uninitialised records at the pool's end; their first index
   void resize_pool(int n);
