@@ -24,6 +24,8 @@ namespace {
 constexpr int HEAD = 4;    // nbonds ncontacts selfid nbond0
 constexpr int BOND_WIDTH = 2 + slot::NVALUES;
 constexpr int CONTACT_WIDTH = 4;
+// doubles of one atom's exchange record
+int record_doubles(int nbonds, int ncontacts) { return HEAD + nbonds * BOND_WIDTH + ncontacts * CONTACT_WIDTH; }
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -81,11 +83,7 @@ void FixTBBMStore::grow_arrays(int nmax)
   memory->grow(selfid, nmax, "tbbm/store:selfid");
   memory->grow(nbond0, nmax, "tbbm/store:nbond0");
   // new slots hold no records until an atom is put there (whatever path creates it)
-  for (int i = nmax_grown; i < nmax; i++) {
-    fb0[i] = nb0[i] = fb1[i] = nb1[i] = fc[i] = nc[i] = 0;
-    selfid[i] = 0;
-    nbond0[i] = 0;
-  }
+  for (int i = nmax_grown; i < nmax; i++) clear_atom(i);
   nmax_grown = MAX(nmax_grown, nmax);
 }
 
@@ -105,17 +103,22 @@ void FixTBBMStore::copy_arrays(int i, int j, int /*delflag*/)
 
 void FixTBBMStore::set_arrays(int i)
 {
+  clear_atom(i);
+  layout_version++;
+}
+
+void FixTBBMStore::clear_atom(int i)
+{
   fb0[i] = nb0[i] = fb1[i] = nb1[i] = fc[i] = nc[i] = 0;
   selfid[i] = 0;
   nbond0[i] = 0;
-  layout_version++;
 }
 
 /* ---------------------------------------------------------------------- */
 
 int FixTBBMStore::record_size(int i) const
 {
-  return HEAD + bond_count(i) * BOND_WIDTH + nc[i] * CONTACT_WIDTH;
+  return record_doubles(bond_count(i), nc[i]);
 }
 
 int FixTBBMStore::pack_exchange(int i, double *buf)
@@ -157,14 +160,9 @@ int FixTBBMStore::unpack_exchange(int nlocal, double *buf)
   fb0[nlocal] = first;
   nb0[nlocal] = n;
   fb1[nlocal] = nb1[nlocal] = 0;
-  // contacts go to the end of the current contact pool
-  fc[nlocal] = ncrec;
-  nc[nlocal] = ncon;
-  ncrec += ncon;
-  ctag.resize(ncrec);
-  cxi.resize(3 * (size_t) ncrec);
+  const int cfirst = new_contacts(nlocal, ncon);
   for (int k = 0; k < ncon; k++) {
-    const int r = fc[nlocal] + k;
+    const int r = cfirst + k;
     ctag[r] = (tagint) buf[m++];
     for (int c = 0; c < 3; c++) cxi[3 * (size_t) r + c] = buf[m++];
   }
@@ -210,6 +208,13 @@ void FixTBBMStore::resize_pool(int n)
   nrec = n;
 }
 
+void FixTBBMStore::copy_record(int from, int to)
+{
+  ptag[to] = ptag[from];
+  pstate[to] = pstate[from];
+  for (auto &c : col) c[to] = c[from];
+}
+
 int FixTBBMStore::new_records(int n)
 {
   const int first = nrec;
@@ -229,12 +234,7 @@ void FixTBBMStore::add_bond(int i, tagint partner_id, int st, const double *s)
     new_records(1);
   } else {    // move the atom's records to the end, then append
     first = new_records(n + 1);
-    for (int k = 0; k < n; k++) {
-      const int from = bond_record(i, k), to = first + k;
-      ptag[to] = ptag[from];
-      pstate[to] = pstate[from];
-      for (auto &c : col) c[to] = c[from];
-    }
+    for (int k = 0; k < n; k++) copy_record(bond_record(i, k), first + k);
   }
   const int r = first + n;
   ptag[r] = partner_id;
@@ -254,12 +254,7 @@ void FixTBBMStore::keep_bonds(int i, const std::vector<char> &keep)
     if (keep[k]) kept.push_back(bond_record(i, k));
   // the kept records, in order, to the pool's end (the old ones become garbage until compact)
   const int first = new_records((int) kept.size());
-  for (size_t k = 0; k < kept.size(); k++) {
-    const int from = kept[k], to = first + (int) k;
-    ptag[to] = ptag[from];
-    pstate[to] = pstate[from];
-    for (auto &c : col) c[to] = c[from];
-  }
+  for (size_t k = 0; k < kept.size(); k++) copy_record(kept[k], first + (int) k);
   fb0[i] = first;
   nb0[i] = (int) kept.size();
   fb1[i] = nb1[i] = 0;
@@ -337,7 +332,7 @@ void FixTBBMStore::begin_contacts(int nlocal, const std::vector<int> &count)
     fc[i] = total;
     nc[i] = 0;
     total += count[i];
-    maxexchange = std::max(maxexchange, HEAD + bond_count(i) * BOND_WIDTH + count[i] * CONTACT_WIDTH);
+    maxexchange = std::max(maxexchange, record_doubles(bond_count(i), count[i]));
   }
   ncrec = total;
   ctag.resize(total);
@@ -355,15 +350,21 @@ double *FixTBBMStore::add_contact(int a, tagint partner_id)
 
 void FixTBBMStore::set_contacts(int i, const std::vector<tagint> &tags, const std::vector<double> &xi)
 {
-  const int n = (int) tags.size();
+  const int n = (int) tags.size(), first = new_contacts(i, n);
+  for (int k = 0; k < n; k++) {
+    ctag[first + k] = tags[k];
+    for (int c = 0; c < 3; c++) cxi[3 * (size_t) (first + k) + c] = xi[3 * k + c];
+  }
+  maxexchange = std::max(maxexchange, record_size(i));
+}
+
+// n contact records at the contact pool's end become atom i's; their first index
+int FixTBBMStore::new_contacts(int i, int n)
+{
   fc[i] = ncrec;
   nc[i] = n;
   ncrec += n;
   ctag.resize(ncrec);
   cxi.resize(3 * (size_t) ncrec);
-  for (int k = 0; k < n; k++) {
-    ctag[fc[i] + k] = tags[k];
-    for (int c = 0; c < 3; c++) cxi[3 * (size_t) (fc[i] + k) + c] = xi[3 * k + c];
-  }
-  maxexchange = std::max(maxexchange, record_size(i));
+  return fc[i];
 }

@@ -42,7 +42,7 @@ class FixTBBMStore : public Fix {
   int size_restart(int) override;
   int maxsize_restart() override;
 
-  // ---- bonds of local atom i: records first[i] .. first[i] + n[i] - 1, then the second range ----
+  // ---- bonds of local atom i: pool records fb0[i] .. fb0[i] + nb0[i] - 1, then fb1[i] .. (nb1[i]) ----
   int bond_count(int i) const { return nb0[i] + nb1[i]; }
   // pool index of atom i's k-th bond
   int bond_record(int i, int k) const { return k < nb0[i] ? fb0[i] + k : fb1[i] + (k - nb0[i]); }
@@ -75,7 +75,7 @@ class FixTBBMStore : public Fix {
   // caller derived from the layout is stale when this differs
   long layout() const { return layout_version; }
 
-  // ---- contacts of local atom i: records cfirst[i] .. cfirst[i] + nc[i] - 1 ----
+  // ---- contacts of local atom i: records fc[i] .. fc[i] + nc[i] - 1 ----
   int contact_count(int i) const { return nc[i]; }
   int contact_record(int i, int k) const { return fc[i] + k; }
   tagint contact_partner(int r) const { return ctag[r]; }
@@ -104,12 +104,15 @@ class FixTBBMStore : public Fix {
   // contact pool and the previous one
   std::vector<tagint> ctag, old_ctag;
   std::vector<double> cxi, old_cxi;
-  std::vector<int> old_fc, old_nc, fill;
+  std::vector<int> old_fc, old_nc;
   int ncrec = 0;
   long layout_version = 0;
   int nmax_grown = 0;    // per-atom entries initialised so far
 
-  int new_records(int n);    // n uninitialised records at the pool's end; their first index
+  int new_records(int n);    // n zeroed records at the pool's end; their first index
+  void copy_record(int from, int to);
+  int new_contacts(int i, int n);
+  void clear_atom(int i);
   void resize_pool(int n);
   int record_size(int i) const;
 };

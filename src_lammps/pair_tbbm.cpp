@@ -680,9 +680,10 @@ void PairTBBM::compute_bonds(bool increment)
       if (store->state(r) != INTACT) continue;    // broke since the last compact
       const int i = list_i[r], j = list_j[r];
       const bool scalar = !increment || batch.redo[l];
-      if (scalar || evflag)
+      if (scalar || evflag) {
         for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
-      if (scalar || evflag) store->get(r, s);
+        store->get(r, s);
+      }
       if (increment) {
         int mode;
         if (batch.redo[l]) {
