@@ -663,16 +663,10 @@ void PairTBBM::compute_bonds(bool increment)
         batch.ia[l] = 3L * list_i[start + l];
         batch.ja[l] = 3L * list_j[start + l];
       }
+      // lanes past the end and bonds broken since the last compact keep their state
+      for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || store->state(start + l) != INTACT;
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
       beam_step_batch(batch, dt, beam_opt, shear_fac);
-      // write back the state that changed (LPREV .. TB) as blends, one column at a time;
-      // lanes to redo, bonds broken since the last compact and lanes past the end keep theirs
-      int keep[BATCH];
-      for (int l = 0; l < BATCH; l++) keep[l] = l >= n || batch.redo[l] || store->state(start + l) != INTACT;
-      for (int v = slot::LPREV; v < slot::RB; v++) {
-        double *c = col[v] + start;
-        for (int l = 0; l < BATCH; l++) c[l] = keep[l] ? c[l] : batch.s[v][l];
-      }
     }
 
     for (int l = 0; l < n; l++) {

@@ -312,18 +312,29 @@ inline BeamStress beam_stress(const double *s, const double *ma, const double *m
   return st;
 }
 
-// Failure decision: the mode of the largest stress/strength ratio if it reaches 1.
+// Failure decision from the three stresses and strengths (all strengths > 0):
+// INTACT below all three, else the mode of the largest stress/strength ratio
+// (ties: tension, then shear).  The ratios are compared cross-multiplied, with
+// no division, so the batched kernel computes the same decision branch-free.
+inline int failure_mode(double tension, double shear, double compression, double str_t, double str_s,
+                        double str_c)
+{
+  const int broken = (tension >= str_t) | (shear >= str_s) | (compression >= str_c);
+  const double t_s = tension * str_s, s_t = shear * str_t;          // bt >= bs <=> t_s >= s_t
+  const double t_c = tension * str_c, c_t = compression * str_t;    // bt >= bc
+  const double s_c = shear * str_c, c_s = compression * str_s;      // bs >= bc
+  const int which = (t_s >= s_t && t_c >= c_t) ? BROKEN_TENSION : (s_c >= c_s ? BROKEN_SHEAR : BROKEN_COMPRESSION);
+  return broken ? which : INTACT;
+}
+
+// Failure decision of the scalar path: failure_mode, and BROKEN_FLIP for NaN
+// stresses (a degenerate bond).
 inline int beam_failure(const double *s, const BeamStress &st)
 {
   if (st.tension < s[slot::STR_T] && st.shear < s[slot::STR_S] && st.compression < s[slot::STR_C])
     return INTACT;
   if (st.tension != st.tension || st.shear != st.shear) return BROKEN_FLIP;    // NaN: degenerate bond
-  const double bt = st.tension / s[slot::STR_T];
-  const double bs = st.shear / s[slot::STR_S];
-  const double bc = st.compression / s[slot::STR_C];
-  if (bt >= bs && bt >= bc) return BROKEN_TENSION;
-  if (bs >= bc) return BROKEN_SHEAR;
-  return BROKEN_COMPRESSION;
+  return failure_mode(st.tension, st.shear, st.compression, s[slot::STR_T], s[slot::STR_S], s[slot::STR_C]);
 }
 
 // Elastic energy stored in the bond, U = N^2 / 2 k_a + theta^T K theta / 2 (section 2b).

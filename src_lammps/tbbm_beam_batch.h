@@ -19,23 +19,27 @@ namespace tbbm {
 constexpr int BATCH = 8;
 // BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
 #define TBBM_BATCH_COLUMNS 1
+// ... and updates them in place
+#define TBBM_BATCH_IN_PLACE 1
 
 struct BeamBatch {
   // inputs: positions and half-step angular velocities (3 per atom, contiguous)
   // and, per lane, the offsets 3 i and 3 j of the bond's two atoms
   const double *x, *omega;
   long ia[BATCH], ja[BATCH];
-  // bond state in: structure of arrays, col[v][l] is tbbm::slot v of lane l (the
+  // bond state: structure of arrays, col[v][l] is tbbm::slot v of lane l (the
   // caller points each column at the batch's first bond; lanes are contiguous, so
-  // the loads are plain vector loads); out: the updated state, one array per slot
-  // (only LPREV .. TB change)
-  const double *col[slot::NVALUES];
-  double s[slot::NVALUES][BATCH];
+  // loads and stores are plain vector ones).  The step updates the slots LPREV ..
+  // TB in place, except on the lanes it flags redo (they keep the old state for
+  // the scalar path) and on the lanes the caller marks skip (not bonds, or broken)
+  double *col[slot::NVALUES];
+  long skip[BATCH];
   // outputs: loads on particle a (force, torque) and b (torque), failure mode,
-  // flag for lanes the scalar code must redo
+  // flag for lanes the scalar code must redo (long, as wide as a double: int
+  // lanes would make GCC pick 256-bit vectors for this loop of 8)
   double fa[3][BATCH], ta[3][BATCH], tb[3][BATCH];
-  int mode[BATCH];
-  int redo[BATCH];
+  long mode[BATCH];
+  long redo[BATCH];
 };
 
 // One step, stress check and loads for all lanes of the batch.
@@ -43,7 +47,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 {
   const double twist_on = opt.twisting ? 1.0 : 0.0;
   const double bend_on = opt.bending ? 1.0 : 0.0;
-  const double *const *col = b.col;
+  double *const *col = b.col;
+  double out[slot::RB][BATCH];    // the new state (slots LPREV .. TB), blended in below
 #if defined(__clang__)
 #pragma clang loop vectorize(enable)
 #elif defined(__GNUC__)
@@ -63,8 +68,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double p1 = 0.5 * (wa1 + wb1) * dt;
     const double p2 = 0.5 * (wa2 + wb2) * dt;
     const double a2 = p0 * p0 + p1 * p1 + p2 * p2;
-    const double s1 = 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0);
-    const double s2 = 0.5 - a2 / 24.0 * (1.0 - a2 / 30.0);
+    double s1, s2;
+    rodrigues_series(a2, s1, s2);
 
     const double ox0 = col[slot::X][l], ox1 = col[slot::X + 1][l], ox2 = col[slot::X + 2][l];
     const double oy0 = col[slot::Y][l], oy1 = col[slot::Y + 1][l], oy2 = col[slot::Y + 2][l];
@@ -121,7 +126,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     quat_exp_tiny(v, qc);
     quat_mul(qs, qc, qf);
     double th[2][3], m[2][3];
-    int outside = 0;
+    long outside = 0;
 #pragma GCC unroll 2
     for (int e = 0; e < 2; e++) {
       const double w0 = e ? wb0 : wa0, w1 = e ? wb1 : wa1, w2 = e ? wb2 : wa2;
@@ -151,18 +156,18 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
     const double n = col[slot::KA][l] * (L - col[slot::L0][l]);
 
-    b.s[slot::LPREV][l] = L;
-    b.s[slot::X][l] = x0;
-    b.s[slot::X + 1][l] = x1c;
-    b.s[slot::X + 2][l] = x2;
-    b.s[slot::Y][l] = y0;
-    b.s[slot::Y + 1][l] = y1;
-    b.s[slot::Y + 2][l] = y2;
-    b.s[slot::N][l] = n;
+    out[slot::LPREV][l] = L;
+    out[slot::X][l] = x0;
+    out[slot::X + 1][l] = x1c;
+    out[slot::X + 2][l] = x2;
+    out[slot::Y][l] = y0;
+    out[slot::Y + 1][l] = y1;
+    out[slot::Y + 2][l] = y2;
+    out[slot::N][l] = n;
 #pragma GCC unroll 3
     for (int c = 0; c < 3; c++) {
-      b.s[slot::TA + c][l] = th[0][c];
-      b.s[slot::TB + c][l] = th[1][c];
+      out[slot::TA + c][l] = th[0][c];
+      out[slot::TB + c][l] = th[1][c];
     }
 
     // stresses (section 5) and the failure decision (mode of the largest ratio)
@@ -174,12 +179,8 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double tension = axial + bend > 0.0 ? axial + bend : 0.0;
     const double compression = bend - axial > 0.0 ? bend - axial : 0.0;
     const double shear = 0.5 * std::fabs(max_) * col[slot::RB_I][l] + shear_factor * q * col[slot::INV_A][l];
-    const double bt = tension / col[slot::STR_T][l];
-    const double bs = shear / col[slot::STR_S][l];
-    const double bc = compression / col[slot::STR_C][l];
-    const int broken = (bt >= 1.0) | (bs >= 1.0) | (bc >= 1.0);
-    const int which = (bt >= bs && bt >= bc) ? BROKEN_TENSION : (bs >= bc ? BROKEN_SHEAR : BROKEN_COMPRESSION);
-    b.mode[l] = broken ? which : INTACT;
+    b.mode[l] = failure_mode(tension, shear, compression, col[slot::STR_T][l], col[slot::STR_S][l],
+                             col[slot::STR_C][l]);
 
     // loads on the particles (section 4)
     const double fay = (maz + mbz) * invL, faz = -(may + mby) * invL;
@@ -192,7 +193,16 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     b.tb[0][l] = -(mbx * x0 + mby * y0 + mbz * z0);
     b.tb[1][l] = -(mbx * x1c + mby * y1 + mbz * z1);
     b.tb[2][l] = -(mbx * x2 + mby * y2 + mbz * z2);
+
   }
+
+  // the new state in place, column by column, where the lane is done (a separate
+  // loop: blending inside the one above makes GCC emit masked accesses it then
+  // cannot vectorise)
+  long keep[BATCH];
+  for (int l = 0; l < BATCH; l++) keep[l] = b.skip[l] | b.redo[l];
+  for (int v = slot::LPREV; v < slot::RB; v++)
+    for (int l = 0; l < BATCH; l++) col[v][l] = keep[l] ? col[v][l] : out[v][l];
 }
 
 }    // namespace tbbm

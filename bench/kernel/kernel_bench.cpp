@@ -58,13 +58,18 @@ int main(int argc, char **argv)
 #ifndef TBBM_BATCH_COLUMNS
         b.off[l] = (long) k * slot::NVALUES;
 #endif
+#ifdef TBBM_BATCH_IN_PLACE
+        b.skip[l] = 0;
+#endif
       }
 #ifdef TBBM_BATCH_COLUMNS
       for (int v = 0; v < slot::NVALUES; v++) b.col[v] = cols.data() + (size_t) v * nbond + start;
 #endif
       beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
       for (int l = 0; l < BATCH; l++) {
-#ifdef TBBM_BATCH_COLUMNS
+#if defined(TBBM_BATCH_IN_PLACE)
+        // the kernel wrote the state into the columns
+#elif defined(TBBM_BATCH_COLUMNS)
         for (int v = slot::LPREV; v < slot::RB; v++) cols[(size_t) v * nbond + start + l] = b.s[v][l];
 #else
         double *s = state.data() + (size_t) (start + l) * slot::NVALUES;

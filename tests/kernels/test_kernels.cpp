@@ -356,6 +356,7 @@ int main()
       }
       b.ia[l] = 6L * l;
       b.ja[l] = 6L * l + 3;
+      b.skip[l] = l == 2;    // the caller keeps lane 2 as it is (a bond broken since the last compact)
     }
     ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
     std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads columns: slot v of lane l at v * BATCH + l
@@ -364,9 +365,13 @@ int main()
     for (int v = 0; v < slot::NVALUES; v++) b.col[v] = packed.data() + v * BATCH;
     b.x = xs.data();
     b.omega = ws.data();
-    const std::vector<double> before = packed;    // the batch must leave its input untouched
+    const std::vector<double> before = packed;
     beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
-    check(before == packed, "batch step does not write its input", 0, 0);
+    // the step writes in place, except on the skipped lane and on the lane it flags for the scalar path
+    for (int l : {2, BATCH - 1})
+      for (int v = 0; v < slot::NVALUES; v++)
+        check(packed[v * BATCH + l] == before[v * BATCH + l], "batch step keeps the state of a skipped or redone lane",
+              l, v);
     // differences relative to the scale of each quantity (unit vectors: 1; moments and torques: the
     // largest one; axial force and force: k_a L0, since N = k_a (L - L0) inherits the absolute
     // round-off of L, which FMA contraction changes between the scalar and the vector code)
@@ -392,7 +397,8 @@ int main()
         if (v >= slot::X && v < slot::N) sc = 1.0;
         if (v >= slot::TA && v < slot::RB) sc = mscale;
         if (v == slot::N) sc = r[slot::KA] * r[slot::L0];
-        worst = std::fmax(worst, std::fabs(b.s[v][l] - r[v]) / sc);
+        const double out = l == 2 ? r[v] : packed[v * BATCH + l];    // lane 2 kept its state (checked above)
+        worst = std::fmax(worst, std::fabs(out - r[v]) / sc);
       }
       double fa[3], ta[3], tb[3], ma[3], mb[3];
       beam_moments(r, BeamOptions(), ma, mb);
