@@ -16,7 +16,9 @@
 
 namespace tbbm {
 
-constexpr int BATCH = 8;
+// Lanes per call: four 8-wide iterations, so that the out-of-order core overlaps the
+// kernel's long dependency chains (kernel bench: 32 lanes 0.73x the time of 8)
+constexpr int BATCH = 32;
 // BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
 #define TBBM_BATCH_COLUMNS 1
 // ... and updates them in place

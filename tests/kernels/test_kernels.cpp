@@ -342,10 +342,10 @@ int main()
       double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
       double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
       for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt);
-      // and a total rotation well inside the series range, up to 0.2 rad
+      // and a total rotation well inside the series range, up to 0.16 rad
       for (int c = 0; c < 3; c++) {
-        ref[l][slot::TA + c] += 0.02 * l * (c + 1) / 3.0;
-        ref[l][slot::TB + c] -= 0.015 * l * (3 - c) / 3.0;
+        ref[l][slot::TA + c] += 0.16 * l / BATCH * (c + 1) / 3.0;
+        ref[l][slot::TB + c] -= 0.12 * l / BATCH * (3 - c) / 3.0;
       }
       double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
       for (int c = 0; c < 3; c++) {
