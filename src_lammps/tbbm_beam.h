@@ -107,6 +107,23 @@ inline void beam_init(double *s, const double *d, double RB, const BeamStiffness
   s[slot::RB_I] = 4.0 / (pi * RB * RB * RB);
 }
 
+// Range of chord_series: tan^2 of the chord rotation below 1e-4 (0.01 rad per step).
+constexpr double CHORD_SERIES_T2 = 1e-4;
+
+// The minimal rotation of section 2, step 3, from its cosine cs and squared sine sn2,
+// by series (no division, no trigonometry): per_sine = angle / sine and inv_1pc =
+// 1 / (1 + cs), exact to round-off (relative 3e-16) for sn2 < CHORD_SERIES_T2 cs^2.
+// With e = 1 - cs (exact): 1/cs = 1 + e + e^2 + e^3, t^2 = tan^2 = sn2 / cs^2,
+// atan(t)/t to t^6 (the next term is below 1.2e-17), 1/(2 - e) to e^3.
+inline void chord_series(double sn2, double cs, double &per_sine, double &inv_1pc)
+{
+  const double e = 1.0 - cs;
+  const double inv_c = 1.0 + e * (1.0 + e * (1.0 + e));
+  const double t2 = sn2 * inv_c * inv_c;
+  per_sine = (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0)))) * inv_c;
+  inv_1pc = 0.5 * (1.0 + e * (0.5 + e * (0.25 + e * 0.125)));
+}
+
 struct BeamOptions {
   bool bending = true;     // false: no bending moments, hence no shear force (truss)
   bool twisting = true;    // false: no twisting moment
@@ -141,12 +158,8 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   if (!(cs > 0.0)) return false;
   const double sn2 = dot3(k, k);
   double per_sine, inv_1pc;
-  if (sn2 < 1e-8 * cs * cs) {
-    // series in t = tan(angle), exact to round-off for angles below 1e-4
-    const double t2 = sn2 / (cs * cs), e = 1.0 - cs;
-    const double inv_c = 1.0 + e + e * e;
-    per_sine = (1.0 - t2 * (1.0 / 3.0 - 0.2 * t2)) * inv_c;
-    inv_1pc = 0.5 * (1.0 + 0.5 * e + 0.25 * e * e);
+  if (sn2 < CHORD_SERIES_T2 * cs * cs) {
+    chord_series(sn2, cs, per_sine, inv_1pc);
   } else {
     const double sn = std::sqrt(sn2);
     per_sine = std::atan2(sn, cs) / sn;

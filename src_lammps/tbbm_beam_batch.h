@@ -2,7 +2,7 @@
 // Batched form of the beam step (tbbm_beam.h) for SIMD: BATCH bonds in
 // structure-of-arrays form, one branch-free loop over lanes that compilers
 // vectorise.  It covers the small-rotation regime, where the scalar code takes
-// its series branches: mean spin and chord rotation per step below 1e-4 rad,
+// its series branches: mean spin and chord rotation per step below 0.01 rad,
 // each end's rotation per step below 0.01 rad, its total rotation below 0.25 rad
 // (tbbm_rotation.h); a lane outside
 // it, or a flipped bond, is flagged and the caller repeats it with the scalar
@@ -65,7 +65,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double invL = 1.0 / L;
     const double x0 = dx * invL, x1c = dy * invL, x2 = dz * invL;
 
-    // mean spin, Rodrigues by series (valid for |spin| < 1e-4)
+    // mean spin, Rodrigues by series (valid for |spin| < 0.01)
     const double p0 = 0.5 * (wa0 + wb0) * dt;
     const double p1 = 0.5 * (wa1 + wb1) * dt;
     const double p2 = 0.5 * (wa2 + wb2) * dt;
@@ -92,13 +92,10 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double k0 = r1 * x2 - r2 * x1c, k1 = r2 * x0 - r0 * x2, k2 = r0 * x1c - r1 * x0;
     const double cs = r0 * x0 + r1 * x1c + r2 * x2;
     const double sn2 = k0 * k0 + k1 * k1 + k2 * k2;
-    const double e = 1.0 - cs;
-    const double inv_c = 1.0 + e + e * e;
-    const double t2 = sn2 * inv_c * inv_c;
-    const double per_sine = (1.0 - t2 * (1.0 / 3.0 - 0.2 * t2)) * inv_c;
-    const double inv_1pc = 0.5 * (1.0 + 0.5 * e + 0.25 * e * e);
+    double per_sine, inv_1pc;
+    chord_series(sn2, cs, per_sine, inv_1pc);
     // written so that NaN (coincident centres) also goes to the scalar path
-    b.redo[l] = !(a2 < 1e-8) | !(sn2 < 1e-8 * cs * cs) | !(cs > 0.5) | !(L > 0.0);
+    b.redo[l] = !(a2 < RODRIGUES_SERIES_A2) | !(sn2 < CHORD_SERIES_T2 * cs * cs) | !(cs > 0.5) | !(L > 0.0);
     const double c0 = per_sine * k0, c1 = per_sine * k1, c2 = per_sine * k2;
 
     // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation

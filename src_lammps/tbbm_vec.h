@@ -43,23 +43,26 @@ inline void axpy3(double s, const double *a, double *b)
   b[2] += s * a[2];
 }
 
+// Range of the series of rodrigues_series: |t|^2 < 1e-4 (a step's spin below 0.01 rad)
+constexpr double RODRIGUES_SERIES_A2 = 1e-4;
+
 // s1 and s2 of rodrigues_coefficients below by their series in a2 = |t|^2, exact
-// to round-off for a2 < 1e-8 (constants as products: a division by a literal
-// stays a division without -ffast-math)
+// to round-off (relative 6e-17) for a2 < RODRIGUES_SERIES_A2; constants as products: a
+// division by a literal stays a division without -ffast-math
 inline void rodrigues_series(double a2, double &s1, double &s2)
 {
-  s1 = 1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0));
-  s2 = 0.5 - a2 * (1.0 / 24.0) * (1.0 - a2 * (1.0 / 30.0));
+  s1 = 1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (1.0 - a2 * (1.0 / 42.0)));
+  s2 = 0.5 - a2 * (1.0 / 24.0) * (1.0 - a2 * (1.0 / 30.0) * (1.0 - a2 * (1.0 / 56.0)));
 }
 
 // Coefficients of the exact Rodrigues rotation by the rotation vector t (angle |t|):
 //   v' = v + s1 (t x v) + s2 t x (t x v),  s1 = sin(a)/a,  s2 = (1 - cos a)/a^2.
-// The series branch (|t| < 1e-4, the usual case: omega dt is tiny) is exact to
+// The series branch (|t| < 0.01, the usual case: omega dt is tiny) is exact to
 // round-off and needs no trigonometry.
 inline void rodrigues_coefficients(const double *t, double &s1, double &s2)
 {
   const double a2 = dot3(t, t);
-  if (a2 < 1e-8) {
+  if (a2 < RODRIGUES_SERIES_A2) {
     rodrigues_series(a2, s1, s2);
   } else {
     const double a = std::sqrt(a2);

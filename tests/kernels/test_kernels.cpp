@@ -266,6 +266,29 @@ int main()
     close(jac, 0.0, 0.0, "J_l^-T maps the energy gradient to the moment of a left increment", 1e-9);
   }
 
+  // --- a step's series (tbbm_vec.h, tbbm_beam.h): Rodrigues and the minimal rotation, to their range
+  //     edges (0.01 rad per step), against the closed forms in long double; the tolerances are one
+  //     unit in the last place of the results (s1 < 1, 2 s2 < 1; per_sine and 2 inv_1pc just above 1)
+  {
+    double rod = 0.0, chord = 0.0;
+    for (double a : {1e-7, 1e-4, 1e-3, 0.005, 0.0099}) {
+      double s1, s2;
+      rodrigues_series(a * a, s1, s2);
+      const long double al = a, sh = std::sin(0.5L * al);    // 1 - cos a = 2 sin^2(a/2): no cancellation
+      rod = std::fmax(rod, std::fabs(s1 - (double) (std::sin(al) / al)));
+      rod = std::fmax(rod, std::fabs(s2 - (double) (2.0L * sh * sh / (al * al))) * 2.0);
+      const double cs = std::cos(a), sn = std::sin(a);
+      check(sn * sn < CHORD_SERIES_T2 * cs * cs, "chord angle inside the series range", a, CHORD_SERIES_T2);
+      double per_sine, inv_1pc;
+      chord_series(sn * sn, cs, per_sine, inv_1pc);
+      const long double snl = std::sqrt((long double) sn * sn);
+      chord = std::fmax(chord, std::fabs(per_sine - (double) (std::atan2(snl, (long double) cs) / snl)));
+      chord = std::fmax(chord, std::fabs(inv_1pc - (double) (1.0L / (1.0L + cs))) * 2.0);
+    }
+    close(rod, 0.0, 0.0, "Rodrigues series agree with the closed forms to 0.01 rad", 1.12e-16);
+    close(chord, 0.0, 0.0, "minimal-rotation series agree with the closed forms to 0.01 rad", 2.23e-16);
+  }
+
   // --- strengths: truncation by redraw, determinism by tags ---
   {
     PairRandom a(7, 10, 20), b(7, 10, 20), c(7, 10, 21);
