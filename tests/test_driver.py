@@ -222,7 +222,7 @@ def test_step_budget(tmp_path):
 # the rendered input: the stop file, the limits of ImpactScenario
 # --------------------------------------------------------------------------------
 def test_stop_file_ends_repeated_impacts(tmp_path):
-    """The input stops at the next check (10 steps) once tbbm.stop exists, skips the remaining
+    """The input stops at the next check (STOP_CHECK_EVERY steps) once tbbm.stop exists, skips the remaining
     impacts and still writes final.bonds; `lmp -in` alone honours it the same way."""
     import tbbm
     from tbbm import lammps_data

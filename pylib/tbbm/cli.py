@@ -234,7 +234,7 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
     p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
                 "--set, each over the one before. Everything is checked before packing; the run's step count is "
                 "printed before it starts. "
-                "Ctrl-C stops a run within a second (LAMMPS checks every 10 steps): exit status 130, status.json "
+                "Ctrl-C stops a run within a second (LAMMPS checks every 100 steps): exit status 130, status.json "
                 "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
                 "marked partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
 

@@ -5,7 +5,7 @@ its folder.  In-process through ``lammps.lammps`` or as ``mpirun -np N lmp``;
 either way a progress bar follows the log (simulated time, steps/s, ETA).
 
 Ctrl-C (SIGINT, or SIGTERM) during a run stops it cleanly: tbbm makes the file
-``tbbm.stop`` in the run folder, which the input's ``fix halt`` checks every 10
+``tbbm.stop`` in the run folder, which the input's ``fix halt`` checks every 100
 steps; LAMMPS ends the run there, still writes ``final.bonds`` and exits.  Under
 mpirun (started in its own session, so the terminal's Ctrl-C reaches tbbm only)
 the ranks are killed if they have not stopped within ``GRACE_S``; in-process, the

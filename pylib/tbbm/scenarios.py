@@ -183,8 +183,9 @@ def critical_step(packing: Packing, density: float, particle: ContactMaterial, b
 VELOCITY_MAX = 100.0
 #: the largest dt_fraction (of the eqs 18-21 step) accepted, with pair.dt_check warn or no (stability studies)
 DT_FRACTION_MAX = 10.0
-#: the run stops at the next multiple of this many steps once STOP_FILE exists
-STOP_CHECK_EVERY = 10
+#: the run stops at the next multiple of this many steps once STOP_FILE exists (each check makes
+#: LAMMPS compute energies and virials that step: every 10 steps cost 5 % of the loop)
+STOP_CHECK_EVERY = 100
 #: made next to the input to end a run cleanly (tbbm.run makes it on Ctrl-C)
 STOP_FILE = "tbbm.stop"
 
