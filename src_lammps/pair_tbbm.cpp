@@ -655,6 +655,16 @@ void PairTBBM::compute_bonds(bool increment)
   batch.omega = wf;
   double fa[3], ta[3], tb[3], d[3], s[slot::NVALUES];
   double moved[4] = {0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
+  int keeper = -1;
+  double keeper_f[3] = {0.0, 0.0, 0.0}, keeper_t[3] = {0.0, 0.0, 0.0};
+  auto add_keeper_loads = [&]() {
+    if (keeper < 0) return;
+    for (int c = 0; c < 3; c++) {
+      ff[3 * keeper + c] += keeper_f[c];
+      tf[3 * keeper + c] += keeper_t[c];
+      keeper_f[c] = keeper_t[c] = 0.0;
+    }
+  };
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
@@ -673,6 +683,21 @@ void PairTBBM::compute_bonds(bool increment)
       const int r = start + l;
       if (store->state(r) != INTACT) continue;    // broke since the last compact
       const int i = list_i[r], j = list_j[r];
+      if (increment && !evflag && !batch.redo[l] && batch.mode[l] == INTACT) {
+        // the common case: a keeper's bonds are consecutive, so its side is summed here and
+        // added once (no load waiting on the store of the bond before)
+        if (i != keeper) {
+          add_keeper_loads();
+          keeper = i;
+        }
+        for (int c = 0; c < 3; c++) {
+          keeper_f[c] += batch.fa[c][l];
+          keeper_t[c] += batch.ta[c][l];
+          ff[3 * j + c] -= batch.fa[c][l];
+          tf[3 * j + c] += batch.tb[c][l];
+        }
+        continue;
+      }
       const bool scalar = !increment || batch.redo[l];
       if (scalar || evflag) {
         for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
@@ -737,6 +762,7 @@ void PairTBBM::compute_bonds(bool increment)
                      -d[1], -d[2]);
     }
   }
+  add_keeper_loads();
   if (!increment) report_moved_bonds(moved);
 }
 
