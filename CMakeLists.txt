@@ -186,6 +186,19 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(tbbmplugin PRIVATE -O3 -fno-math-errno)
   if(TBBM_NATIVE)
     target_compile_options(tbbmplugin PRIVATE -march=native)
+    # GCC does not emit vector gathers for Intel CPUs by default (they are slow where the
+    # Downfall microcode mitigation is on).  The beam kernel gathers the positions and
+    # spins of its bonds' atoms: with gathers the whole step is ~7 % faster on a CPU the
+    # kernel reports as not affected, so they are allowed there only.
+    set(_gds "/sys/devices/system/cpu/vulnerabilities/gather_data_sampling")
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND EXISTS "${_gds}")
+      file(READ "${_gds}" _gds_state)
+      include(CheckCXXCompilerFlag)
+      check_cxx_compiler_flag("-mtune-ctrl=use_gather" TBBM_HAVE_USE_GATHER)
+      if(_gds_state MATCHES "^Not affected" AND TBBM_HAVE_USE_GATHER)
+        target_compile_options(tbbmplugin PRIVATE -mtune-ctrl=use_gather)
+      endif()
+    endif()
   endif()
 endif()
 

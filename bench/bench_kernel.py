@@ -8,8 +8,8 @@ Usage (from the repository root)::
     python bench/bench_kernel.py --before v0.1 --bonds 100000 --repeat 7
 
 Builds ``bench/kernel/kernel_bench.cpp`` twice with the plugin's flags (-O3
--march=native): once against this checkout's ``src_lammps/``, once against the
-``src_lammps/`` of ``--before`` (taken with ``git archive``), runs each
+-march=native, and vector gathers where CMakeLists.txt allows them): once against
+this checkout's ``src_lammps/``, once against the ``src_lammps/`` of ``--before`` (taken with ``git archive``), runs each
 ``--repeat`` times alternately and prints the fastest ns per bond update of the
 batched (SIMD) step, the path of bonds in the small-rotation regime, and of the
 scalar step, the path of the rest.  The bonds are independent pairs with the
@@ -32,12 +32,22 @@ DRIVER = ROOT / "bench" / "kernel" / "kernel_bench.cpp"
 INCREMENTAL_LAW = "3ceb1b2"
 
 
+def gather_flags(cxx: str) -> list[str]:
+    """-mtune-ctrl=use_gather where CMakeLists.txt adds it: GCC, on a CPU Linux reports as not
+    affected by Downfall (gather data sampling)."""
+    gds = Path("/sys/devices/system/cpu/vulnerabilities/gather_data_sampling")
+    version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
+    if "clang" in version.lower() or not gds.exists() or not gds.read_text().startswith("Not affected"):
+        return []
+    return ["-mtune-ctrl=use_gather"]
+
+
 def build(src: Path, exe: Path) -> None:
     cxx = shutil.which("c++") or shutil.which("g++")
     if cxx is None:
         sys.exit("bench_kernel: needs a C++ compiler (c++ or g++)")
-    subprocess.run([cxx, "-std=c++17", "-O3", "-march=native", "-fno-math-errno", f"-I{src}", str(DRIVER),
-                    "-o", str(exe)], check=True)
+    subprocess.run([cxx, "-std=c++17", "-O3", "-march=native", *gather_flags(cxx), "-fno-math-errno", f"-I{src}",
+                    str(DRIVER), "-o", str(exe)], check=True)
 
 
 def run(exe: Path, bonds: int, reps: int) -> tuple[float, float]:
