@@ -9,8 +9,8 @@ Usage (from the repository root)::
 
 Builds ``bench/kernel/kernel_bench.cpp`` twice with the plugin's flags (-O3
 -march=native, and vector gathers where CMakeLists.txt allows them): once against
-this checkout's ``src_lammps/``, once against the ``src_lammps/`` of ``--before`` (taken with ``git archive``), runs each
-``--repeat`` times alternately and prints the fastest ns per bond update of the
+this checkout's ``src_lammps/``, once against the ``src_lammps/`` of ``--before``
+(taken with ``git archive``), runs each ``--repeat`` times alternately and prints the fastest ns per bond update of the
 batched (SIMD) step, the path of bonds in the small-rotation regime, and of the
 scalar step, the path of the rest.  The bonds are independent pairs with the
 spins of an impact (|omega| up to 1e3 rad/s at dt = 7.72e-8 s).  It prints
