@@ -418,6 +418,10 @@ fix integ all nve/sphere
 compute bonds all tbbm/bonds
 compute dmg all tbbm/atom
 compute rot all erotate/sphere
+# on several ranks, the cut planes follow the work as the fragments spread (on one, nothing):
+# every 1000 steps, to equal sums of 1 + intact bonds per atom
+variable tbbm_work atom 1+c_dmg[3]
+fix tbbm_balance all balance 1000 1.05 shift xyz 10 1.05 weight var tbbm_work
 variable t equal time-{t0:.17g}
 
 timestep {dt:.17g}
