@@ -3,7 +3,7 @@
 // structure-of-arrays form, one branch-free loop over lanes that compilers
 // vectorise.  It covers the small-rotation regime, where the scalar code takes
 // its series branches: mean spin and chord rotation per step below 0.01 rad,
-// each end's rotation per step below 0.01 rad, its total rotation below 0.25 rad
+// each end's rotation per step below 0.01 rad, its total rotation below 0.1 rad
 // (tbbm_rotation.h); a lane outside
 // it, or a flipped bond, is flagged and the caller repeats it with the scalar
 // beam_update.  Pure code; no LAMMPS types.
@@ -136,21 +136,21 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
       const double t_old[3] = {col[o][l], col[o + 1][l], col[o + 2][l]};
       double qw[4], qd[4], q1[4], q2[4];
       quat_exp_tiny(v, qw);
-      quat_exp_series(t_old, qd);
+      quat_exp_series<BATCH_TERMS_EXP>(t_old, qd);
       quat_mul(qf, qd, q1);
       quat_mul(qw, q1, q2);
-      quat_log_series(q2, th[e]);
+      quat_log_series<BATCH_TERMS_LOG>(q2, th[e]);
       const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
       const double th2 = dot3(th[e], th[e]);
-      outside |= !(dot3(v, v) < ROT_TINY_A2) | !(dot3(t_old, t_old) < ROT_SERIES_A2) | !(q2[0] > 0.0) |
-          !(s2 < ROT_SERIES_T2 * q2[0] * q2[0]) | !(th2 < ROT_SERIES_A2);
+      outside |= !(dot3(v, v) < ROT_TINY_A2) | !(dot3(t_old, t_old) < BATCH_ROT_A2) | !(q2[0] > 0.0) |
+          !(s2 < BATCH_ROT_T2 * q2[0] * q2[0]) | !(th2 < BATCH_ROT_A2);
     }
     b.redo[l] |= outside;
 
     // 2b.3-5: the moments from the rotations
     end_moments(th[0], th[1], twist_on * col[slot::KT][l], bend_on * col[slot::K4][l],
-                bend_on * col[slot::K2][l], jacobian_f_series(dot3(th[0], th[0])),
-                jacobian_f_series(dot3(th[1], th[1])), m[0], m[1]);
+                bend_on * col[slot::K2][l], jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(th[0], th[0])),
+                jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(th[1], th[1])), m[0], m[1]);
     const double max_ = m[0][0], may = m[0][1], maz = m[0][2];
     const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
     const double n = col[slot::KA][l] * (L - col[slot::L0][l]);

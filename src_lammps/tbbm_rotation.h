@@ -20,44 +20,54 @@ namespace tbbm {
 constexpr double ROT_SERIES_A2 = 0.0625;     // |theta|^2 for exp and the Jacobian (|theta| < 0.25 rad)
 constexpr double ROT_SERIES_T2 = 0.0165;     // tan^2(|theta| / 2) for log (|theta| < 0.255 rad)
 constexpr double ROT_TINY_A2 = 1e-4;         // |theta|^2 for the three-term exp (|theta| < 0.01 rad)
+// The batched kernel's narrower range, |theta| < 0.1 rad (bonds of the paper's impact stay
+// below 0.03 rad; beyond, the scalar path takes over), where fewer terms suffice
+// (BATCH_TERMS_* below: each dropped term is below 0.2 units in the last place)
+constexpr double BATCH_ROT_A2 = 0.01;        // |theta|^2 (|theta| < 0.1 rad)
+constexpr double BATCH_ROT_T2 = 0.0025;      // tan^2(|theta| / 2) (|theta| < 0.09997 rad)
+constexpr int BATCH_TERMS_EXP = 5, BATCH_TERMS_LOG = 6, BATCH_TERMS_JACOBIAN = 5;
 
-// c[0] + c[1] x + ... + c[N-1] x^(N-1) by Horner's rule.  Coefficients are constants,
-// so this is multiplications and additions only (written as divisions, x / 12.0
-// would stay a division without -ffast-math).
-template <int N> inline double poly(double x, const double (&c)[N])
+// c[0] + c[1] x + ... + c[K-1] x^(K-1) by Horner's rule, the first K of the N coefficients.
+// Coefficients are constants, so this is multiplications and additions only (written as
+// divisions, x / 12.0 would stay a division without -ffast-math).
+template <int K, int N> inline double poly(double x, const double (&c)[N])
 {
-  double p = c[N - 1];
-  for (int k = N - 2; k >= 0; k--) p = c[k] + x * p;
+  static_assert(K >= 1 && K <= N, "poly: 1 <= K <= N terms");
+  double p = c[K - 1];
+  for (int k = K - 2; k >= 0; k--) p = c[k] + x * p;
   return p;
 }
 
-// cos(a/2) and sin(a/2)/a as polynomials in a^2; truncation < 3e-17 for a^2 < ROT_SERIES_A2.
-inline double half_cos_series(double a2)
+// cos(a/2) and sin(a/2)/a as polynomials in a^2; truncation < 3e-17 for a^2 < ROT_SERIES_A2
+// with all K = 6 terms, < 3e-20 for a^2 < BATCH_ROT_A2 with 5.
+template <int K = 6> inline double half_cos_series(double a2)
 {
   static constexpr double c[] = {1.0, -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0};
-  return poly(0.25 * a2, c);
+  return poly<K>(0.25 * a2, c);
 }
-inline double half_sinc_series(double a2)
+template <int K = 6> inline double half_sinc_series(double a2)
 {
   static constexpr double c[] = {0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0};
-  return poly(0.25 * a2, c);
+  return poly<K>(0.25 * a2, c);
 }
 
-// atan(t)/t as a polynomial in t^2; truncation < 1e-17 for t^2 < ROT_SERIES_T2.
-inline double atanc_series(double t2)
+// atan(t)/t as a polynomial in t^2; truncation < 1e-17 for t^2 < ROT_SERIES_T2 with all K = 11
+// terms, < 2e-17 for t^2 < BATCH_ROT_T2 with 6.
+template <int K = 11> inline double atanc_series(double t2)
 {
   static constexpr double c[] = {1.0,       -1.0 / 3.0,  1.0 / 5.0,  -1.0 / 7.0,  1.0 / 9.0,  -1.0 / 11.0,
                                  1.0 / 13.0, -1.0 / 15.0, 1.0 / 17.0, -1.0 / 19.0, 1.0 / 21.0};
-  return poly(t2, c);
+  return poly<K>(t2, c);
 }
 
 // f(a) = (1 - (a/2) cot(a/2)) / a^2 = sum |B_2n| a^(2n-2) / (2n)!, as a polynomial in
-// a^2; relative truncation < 1e-17 for a^2 < ROT_SERIES_A2.
-inline double jacobian_f_series(double a2)
+// a^2; relative truncation < 1e-17 for a^2 < ROT_SERIES_A2 with all K = 6 terms, < 1e-18
+// for a^2 < BATCH_ROT_A2 with 5.
+template <int K = 6> inline double jacobian_f_series(double a2)
 {
   static constexpr double c[] = {1.0 / 12.0, 1.0 / 720.0, 1.0 / 30240.0, 1.0 / 1209600.0, 1.0 / 47900160.0,
                                  691.0 / 1307674368000.0};
-  return poly(a2, c);
+  return poly<K>(a2, c);
 }
 
 inline double jacobian_f(double a2)
@@ -68,12 +78,12 @@ inline double jacobian_f(double a2)
 }
 
 // q = (w, x, y, z) of the rotation by the rotation vector t, by the polynomials:
-// valid for |t|^2 < ROT_SERIES_A2.
-inline void quat_exp_series(const double *t, double *q)
+// valid for |t|^2 < ROT_SERIES_A2 (K = 6 terms), < BATCH_ROT_A2 (K = BATCH_TERMS_EXP).
+template <int K = 6> inline void quat_exp_series(const double *t, double *q)
 {
   const double a2 = dot3(t, t);
-  const double s = half_sinc_series(a2);
-  q[0] = half_cos_series(a2);
+  const double s = half_sinc_series<K>(a2);
+  q[0] = half_cos_series<K>(a2);
   q[1] = s * t[0];
   q[2] = s * t[1];
   q[3] = s * t[2];
@@ -108,12 +118,13 @@ inline void quat_exp(const double *t, double *q)
 }
 
 // Rotation vector of q by the polynomial: valid for q[0] > 0 and
-// (q[1]^2 + q[2]^2 + q[3]^2) < ROT_SERIES_T2 q[0]^2.  Independent of |q|.
-inline void quat_log_series(const double *q, double *t)
+// (q[1]^2 + q[2]^2 + q[3]^2) < ROT_SERIES_T2 q[0]^2 (K = 11 terms), < BATCH_ROT_T2 q[0]^2
+// (K = BATCH_TERMS_LOG).  Independent of |q|.
+template <int K = 11> inline void quat_log_series(const double *q, double *t)
 {
   const double inv_w = 1.0 / q[0];
   const double r0 = q[1] * inv_w, r1 = q[2] * inv_w, r2 = q[3] * inv_w;
-  const double scale = 2.0 * atanc_series(r0 * r0 + r1 * r1 + r2 * r2);
+  const double scale = 2.0 * atanc_series<K>(r0 * r0 + r1 * r1 + r2 * r2);
   t[0] = scale * r0;
   t[1] = scale * r1;
   t[2] = scale * r2;

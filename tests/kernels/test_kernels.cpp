@@ -230,6 +230,22 @@ int main()
       if (a > 0.01) worst = std::fmax(worst, std::fabs(jacobian_f_series(a2) - f_exact) * 12.0);
     }
     close(worst, 0.0, 0.0, "series of cos, sinc, atan and f agree with the closed forms in range", 4e-15);
+    // the batched kernel's shorter series, to the edge of its range (0.1 rad), in long double
+    double batch_worst = 0.0;
+    for (double a : {1e-6, 0.03, 0.07, 0.0999}) {
+      const double a2 = a * a;
+      const long double al = a, h = 0.5L * al, t = std::tan(h);
+      batch_worst = std::fmax(batch_worst, std::fabs(half_cos_series<BATCH_TERMS_EXP>(a2) - (double) std::cos(h)));
+      batch_worst =
+          std::fmax(batch_worst, std::fabs(half_sinc_series<BATCH_TERMS_EXP>(a2) - (double) (std::sin(h) / al)) * 2.0);
+      check((double) (t * t) < BATCH_ROT_T2, "angle inside the batch's log range", a, BATCH_ROT_T2);
+      batch_worst = std::fmax(batch_worst,
+                              std::fabs(atanc_series<BATCH_TERMS_LOG>((double) (t * t)) - (double) (std::atan(t) / t)));
+      // f against the full series (the closed form cancels: see above)
+      batch_worst = std::fmax(batch_worst,
+                              std::fabs(jacobian_f_series<BATCH_TERMS_JACOBIAN>(a2) - jacobian_f_series(a2)) * 12.0);
+    }
+    close(batch_worst, 0.0, 0.0, "the batch's shorter series agree with the closed forms to 0.1 rad", 2.3e-16);
     double roundtrip = 0.0;
     for (double a : {1e-9, 1e-4, 0.1, 0.24, 0.26, 1.0, 3.0}) {
       double t[3] = {0.36 * a, -0.48 * a, 0.8 * a}, q[4], back[3];
@@ -365,10 +381,10 @@ int main()
       double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
       double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
       for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt);
-      // and a total rotation well inside the series range, up to 0.16 rad
+      // and a total rotation inside the batch's range (0.1 rad), up to 0.075 rad
       for (int c = 0; c < 3; c++) {
-        ref[l][slot::TA + c] += 0.16 * l / BATCH * (c + 1) / 3.0;
-        ref[l][slot::TB + c] -= 0.12 * l / BATCH * (3 - c) / 3.0;
+        ref[l][slot::TA + c] += 0.06 * l / BATCH * (c + 1) / 3.0;
+        ref[l][slot::TB + c] -= 0.045 * l / BATCH * (3 - c) / 3.0;
       }
       double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
       for (int c = 0; c < 3; c++) {
@@ -382,6 +398,7 @@ int main()
       b.skip[l] = l == 2;    // the caller keeps lane 2 as it is (a bond broken since the last compact)
     }
     ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
+    ref[BATCH - 2][slot::TB + 1] = 0.15;    // the one before: a total rotation past the batch's 0.1 rad
     std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads columns: slot v of lane l at v * BATCH + l
     for (int l = 0; l < BATCH; l++)
       for (int v = 0; v < slot::NVALUES; v++) packed[v * BATCH + l] = ref[l][v];
@@ -390,8 +407,8 @@ int main()
     b.omega = ws.data();
     const std::vector<double> before = packed;
     beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
-    // the step writes in place, except on the skipped lane and on the lane it flags for the scalar path
-    for (int l : {2, BATCH - 1})
+    // the step writes in place, except on the skipped lane and on the lanes it flags for the scalar path
+    for (int l : {2, BATCH - 2, BATCH - 1})
       for (int v = 0; v < slot::NVALUES; v++)
         check(packed[v * BATCH + l] == before[v * BATCH + l], "batch step keeps the state of a skipped or redone lane",
               l, v);
@@ -404,7 +421,7 @@ int main()
       for (int i = 0; i < n; i++) m = std::fmax(m, std::fabs(v[i]));
       return m;
     };
-    for (int l = 0; l < BATCH - 1; l++) {
+    for (int l = 0; l < BATCH - 2; l++) {
       check(b.redo[l] == 0, "batch lane within the small-rotation regime is not redone", b.redo[l], 0);
       double d[3], wa[3], wb[3];
       for (int c = 0; c < 3; c++) {
@@ -437,6 +454,8 @@ int main()
     }
     close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);
     check(b.redo[BATCH - 1] == 1, "batch flags a large rotation for the scalar path", b.redo[BATCH - 1], 1);
+    check(b.redo[BATCH - 2] == 1, "batch flags a total rotation past 0.1 rad for the scalar path", b.redo[BATCH - 2],
+          1);
   }
 
   // --- time steps (section 7) ---
