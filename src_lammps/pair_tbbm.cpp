@@ -61,6 +61,53 @@ std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tag
   std::sort(all.begin(), all.end());
   return all;
 }
+
+// The keeper whose side of its bonds' loads is being summed (its bonds are consecutive in
+// the store, so the sum is added once, with no load waiting on the previous bond's store)
+struct KeeperSum {
+  int atom = -1;
+  double f[3] = {0.0, 0.0, 0.0}, t[3] = {0.0, 0.0, 0.0};
+  void flush(double *ff, double *tf)
+  {
+    if (atom < 0) return;
+    for (int c = 0; c < 3; c++) {
+      ff[3 * atom + c] += f[c];
+      tf[3 * atom + c] += t[c];
+      f[c] = t[c] = 0.0;
+    }
+  }
+};
+
+// Adds the loads of the first n lanes of a stepped batch that the kernel finished (not
+// skipped, not flagged for the scalar path, still intact) to the forces ff and torques tf;
+// marks them in done[] and returns how many lanes it left to the caller.  A small function
+// of its own, with unaliased pointers, so the sums stay in registers.
+int add_batch_loads(const BeamBatch &b, int n, const int *list_i, const int *list_j, double *__restrict ff,
+                    double *__restrict tf, KeeperSum &keeper, bool *done)
+{
+  int left = 0;
+  KeeperSum k = keeper;
+  for (int l = 0; l < n; l++) {
+    done[l] = !b.skip[l] && !b.redo[l] && b.mode[l] == INTACT;
+    if (!done[l]) {
+      left++;
+      continue;
+    }
+    const int i = list_i[l], j = list_j[l];
+    if (i != k.atom) {
+      k.flush(ff, tf);
+      k.atom = i;
+    }
+    for (int c = 0; c < 3; c++) {
+      k.f[c] += b.fa[c][l];
+      k.t[c] += b.ta[c][l];
+      ff[3 * j + c] -= b.fa[c][l];
+      tf[3 * j + c] += b.tb[c][l];
+    }
+  }
+  keeper = k;
+  return left;
+}
 }    // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -655,16 +702,9 @@ void PairTBBM::compute_bonds(bool increment)
   batch.omega = wf;
   double fa[3], ta[3], tb[3], d[3], s[slot::NVALUES];
   double moved[4] = {0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
-  int keeper = -1;
-  double keeper_f[3] = {0.0, 0.0, 0.0}, keeper_t[3] = {0.0, 0.0, 0.0};
-  auto add_keeper_loads = [&]() {
-    if (keeper < 0) return;
-    for (int c = 0; c < 3; c++) {
-      ff[3 * keeper + c] += keeper_f[c];
-      tf[3 * keeper + c] += keeper_t[c];
-      keeper_f[c] = keeper_t[c] = 0.0;
-    }
-  };
+  KeeperSum keeper;
+  bool done[BATCH];
+  for (int l = 0; l < BATCH; l++) done[l] = false;
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
@@ -677,27 +717,15 @@ void PairTBBM::compute_bonds(bool increment)
       for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || store->state(start + l) != INTACT;
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
       beam_step_batch(batch, dt, beam_opt, shear_fac);
+      // without energy and virial, the finished lanes' loads at once; the rest below
+      if (!evflag && add_batch_loads(batch, n, &list_i[start], &list_j[start], ff, tf, keeper, done) == 0) continue;
     }
 
     for (int l = 0; l < n; l++) {
       const int r = start + l;
       if (store->state(r) != INTACT) continue;    // broke since the last compact
+      if (increment && !evflag && done[l]) continue;    // loads added by add_batch_loads
       const int i = list_i[r], j = list_j[r];
-      if (increment && !evflag && !batch.redo[l] && batch.mode[l] == INTACT) {
-        // the common case: a keeper's bonds are consecutive, so its side is summed here and
-        // added once (no load waiting on the store of the bond before)
-        if (i != keeper) {
-          add_keeper_loads();
-          keeper = i;
-        }
-        for (int c = 0; c < 3; c++) {
-          keeper_f[c] += batch.fa[c][l];
-          keeper_t[c] += batch.ta[c][l];
-          ff[3 * j + c] -= batch.fa[c][l];
-          tf[3 * j + c] += batch.tb[c][l];
-        }
-        continue;
-      }
       const bool scalar = !increment || batch.redo[l];
       if (scalar || evflag) {
         for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
@@ -762,7 +790,7 @@ void PairTBBM::compute_bonds(bool increment)
                      -d[1], -d[2]);
     }
   }
-  add_keeper_loads();
+  keeper.flush(ff, tf);
   if (!increment) report_moved_bonds(moved);
 }
 
