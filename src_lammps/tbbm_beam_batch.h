@@ -16,8 +16,9 @@
 
 namespace tbbm {
 
-// Lanes per call: four 8-wide iterations, so that the out-of-order core overlaps the
-// kernel's long dependency chains (kernel bench: 32 lanes 0.73x the time of 8)
+// Lanes per call: two iterations of 16 lanes (see the flags below), so that the
+// out-of-order core overlaps more of the kernel's long dependency chains (kernel
+// bench: 32 lanes 0.73x the time of 8, at 8 lanes per iteration)
 constexpr int BATCH = 32;
 // BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
 #define TBBM_BATCH_COLUMNS 1
@@ -35,13 +36,15 @@ struct BeamBatch {
   // TB in place, except on the lanes it flags redo (they keep the old state for
   // the scalar path) and on the lanes the caller marks skip (not bonds, or broken)
   double *col[slot::NVALUES];
-  long skip[BATCH];
+  int skip[BATCH];
   // outputs: loads on particle a (force, torque) and b (torque), failure mode,
-  // flag for lanes the scalar code must redo (long, as wide as a double: int
-  // lanes would make GCC pick 256-bit vectors for this loop of 8)
+  // flag for lanes the scalar code must redo.  The int lanes make GCC vectorise the
+  // loop 16 lanes at a time (16 ints fill a 512-bit vector; each double takes two):
+  // two independent chains interleaved, which hides the kernel's latencies better
+  // than 8 lanes of doubles (kernel bench: 0.85x the time)
   double fa[3][BATCH], ta[3][BATCH], tb[3][BATCH];
-  long mode[BATCH];
-  long redo[BATCH];
+  int mode[BATCH];
+  int redo[BATCH];
 };
 
 // One step, stress check and loads for all lanes of the batch.
@@ -125,7 +128,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     quat_exp_tiny(v, qc);
     quat_mul(qs, qc, qf);
     double th[2][3], m[2][3];
-    long outside = 0;
+    int outside = 0;
 #pragma GCC unroll 2
     for (int e = 0; e < 2; e++) {
       const double w0 = e ? wb0 : wa0, w1 = e ? wb1 : wa1, w2 = e ? wb2 : wa2;
@@ -198,7 +201,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
   // the new state in place, column by column, where the lane is done (a separate
   // loop: blending inside the one above makes GCC emit masked accesses it then
   // cannot vectorise)
-  long keep[BATCH];
+  int keep[BATCH];
   for (int l = 0; l < BATCH; l++) keep[l] = b.skip[l] | b.redo[l];
   for (int v = slot::LPREV; v < slot::RB; v++)
     for (int l = 0; l < BATCH; l++) col[v][l] = keep[l] ? col[v][l] : out[v][l];
