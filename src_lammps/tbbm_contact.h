@@ -84,8 +84,9 @@ struct ContactResult {
 inline double rolling_torque(double roll_sum, double R, double inertia, const double *w, double dt,
                              double applied, double *t)
 {
+  if (roll_sum <= 0.0 || inertia <= 0.0) return 0.0;    // no contact (most particles): no square root
   const double wn = norm3(w);
-  if (wn <= 1e-300 || inertia <= 0.0 || roll_sum <= 0.0) return 0.0;
+  if (wn <= 1e-300) return 0.0;
   double mag = roll_sum * R;
   const double cap = inertia * wn / dt - applied;
   if (mag > cap) mag = cap > 0.0 ? cap : 0.0;
