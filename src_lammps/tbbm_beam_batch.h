@@ -142,7 +142,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
       quat_exp_series<BATCH_TERMS_EXP>(t_old, qd);
       quat_mul(qf, qd, q1);
       quat_mul(qw, q1, q2);
-      quat_log_series<BATCH_TERMS_LOG>(q2, th[e]);
+      quat_log_unit_series(q2, th[e]);    // q2: a product of unit quaternions
       const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
       const double th2 = dot3(th[e], th[e]);
       outside |= !(dot3(v, v) < ROT_TINY_A2) | !(dot3(t_old, t_old) < BATCH_ROT_A2) | !(q2[0] > 0.0) |

@@ -130,6 +130,25 @@ template <int K = 11> inline void quat_log_series(const double *q, double *t)
   t[2] = scale * r2;
 }
 
+// asin(s)/s as a polynomial in s^2; truncation < 5e-18 for s^2 < BATCH_ROT_T2 with 6 terms.
+template <int K = 6> inline double asinc_series(double s2)
+{
+  static constexpr double c[] = {1.0, 1.0 / 6.0, 3.0 / 40.0, 5.0 / 112.0, 35.0 / 1152.0, 63.0 / 2816.0};
+  return poly<K>(s2, c);
+}
+
+// Rotation vector of a unit quaternion q (unit to round-off: a product of unit quaternions)
+// by theta = 2 asin(|v|) v/|v|, v = (q[1], q[2], q[3]): no division, unlike quat_log_series,
+// but a norm |q| = 1 + e scales the result by about 1 + e.  Valid for q[0] > 0 and
+// |v|^2 < BATCH_ROT_T2 (K = BATCH_TERMS_LOG terms).
+template <int K = BATCH_TERMS_LOG> inline void quat_log_unit_series(const double *q, double *t)
+{
+  const double scale = 2.0 * asinc_series<K>(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  t[0] = scale * q[1];
+  t[1] = scale * q[2];
+  t[2] = scale * q[3];
+}
+
 // Rotation vector of the quaternion q (any norm > 0: the result does not depend
 // on it), the shortest one (angle in [0, pi]).
 inline void quat_log(const double *q, double *t)

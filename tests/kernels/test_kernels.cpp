@@ -246,6 +246,16 @@ int main()
                               std::fabs(jacobian_f_series<BATCH_TERMS_JACOBIAN>(a2) - jacobian_f_series(a2)) * 12.0);
     }
     close(batch_worst, 0.0, 0.0, "the batch's shorter series agree with the closed forms to 0.1 rad", 2.3e-16);
+    // its logarithm of unit quaternions (no division) against the closed form, to 0.1 rad
+    double unit_log = 0.0;
+    for (double a : {1e-9, 1e-4, 0.03, 0.0999}) {
+      const double t[3] = {0.36 * a, -0.48 * a, 0.8 * a};
+      double q[4], back[3];
+      quat_exp(t, q);
+      quat_log_unit_series(q, back);
+      for (int c = 0; c < 3; c++) unit_log = std::fmax(unit_log, std::fabs(back[c] - t[c]) / a);
+    }
+    close(unit_log, 0.0, 0.0, "log of unit quaternions by asin agrees with the rotation to 0.1 rad", 5e-16);
     double roundtrip = 0.0;
     for (double a : {1e-9, 1e-4, 0.1, 0.24, 0.26, 1.0, 3.0}) {
       double t[3] = {0.36 * a, -0.48 * a, 0.8 * a}, q[4], back[3];
