@@ -10,12 +10,14 @@ Usage (from the repository root, with the project's venv active)::
 Parts (``--only``, repeatable):
 
 - ``step``: the paper's agglomerate, ``--steps`` steps, tbbm and LAMMPS' BPM peer in the same
-  invocation (``bench/bench_impact.py``) on 1 and 2 ranks: core-ns per bond update over the
-  whole loop, the tbbm/BPM ratio per core, and 1 -> 2 ranks on Loop;
+  invocation (``bench/bench_impact.py``) on 1 and 2 ranks, the fastest of ``--repeat`` runs
+  each: core-ns per bond update over the whole loop, the tbbm/BPM ratio per core, and 1 -> 2
+  ranks on Loop;
 - ``paper``: ``tbbm impact --np 2`` on the paper's full case: the LAMMPS loop and what dumps
   and output took inside it (the report is not run);
 - ``large``: a 100,000-particle agglomerate (the driver's packing), ``--large-steps`` steps on 1
-  rank: core-ns per bond update against the 4,104-particle figure of ``step``;
+  rank, the fastest of ``--repeat`` runs: core-ns per bond update against the 4,104-particle
+  figure of ``step``;
 - ``memory``: a 50,000-particle agglomerate, 100 steps: the peak resident memory above the same
   input stopped after ``read_data``, per bond;
 - ``shatter``: the paper's agglomerate spun at 1e4 rad/s (it flies apart) against 1e3 rad/s
@@ -39,6 +41,10 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "pylib"))
 
+import numpy as np  # noqa: E402
+from scipy.spatial import cKDTree  # noqa: E402
+
+from tbbm.lammps_data import read_data  # noqa: E402
 from tbbm.packing import PackingParams, pack  # noqa: E402
 from tbbm.run import write_agglomerate  # noqa: E402
 from tbbm.scenarios import ImpactScenario  # noqa: E402
@@ -93,13 +99,17 @@ def run_tbbm(work: Path, name: str, scenario: ImpactScenario, packing, steps: in
 
 def part_step(args, work: Path, rows: list, figures: dict) -> None:
     wd = work / "step"
-    BI.main(["--steps", str(args.steps), "--ranks", "1,2", "--workdir", str(wd), "--bpm-bonds", "list"])
+    BI.main(["--steps", str(args.steps), "--ranks", "1,2", "--workdir", str(wd), "--bpm-bonds", "list",
+             "--repeat", str(args.repeat)])
     res = {}
     for engine in ("tbbm", "bpm"):
         for r in (1, 2):
-            log = wd / f"log.{engine}.np{r}"
-            if log.exists():
-                res[(engine, r)] = loop_of(log.read_text())
+            # the fastest of the repeats (bench_impact names them .r0, .r1, ... when there are several)
+            names = [f"log.{engine}.np{r}"] if args.repeat == 1 else [f"log.{engine}.np{r}.r{k}"
+                                                                      for k in range(args.repeat)]
+            runs = [loop_of((wd / n).read_text()) for n in names if (wd / n).exists()]
+            if runs:
+                res[(engine, r)] = min(runs, key=lambda x: x["loop_s"])
     t1, t2, b1, b2 = (res.get(k) for k in (("tbbm", 1), ("tbbm", 2), ("bpm", 1), ("bpm", 2)))
     figures["step"] = {f"{e}.np{r}": v for (e, r), v in res.items()}
     if t1:
@@ -114,6 +124,33 @@ def part_step(args, work: Path, rows: list, figures: dict) -> None:
     if t1 and t2:
         s = t1["loop_s"] / t2["loop_s"]
         rows.append(("1 -> 2 ranks on Loop (paper's case)", ">= 1.9x", f"{s:.2f}x", s >= 1.9, t2["cpu_pct"]))
+        # what LAMMPS' own communication costs on 2 ranks: the same atoms and ghost cutoff with
+        # pair_style zero (forward x, v, omega and reverse f, torque each step, nothing else)
+        comm = comm_floor(wd, t2["steps"])
+        figures["comm_floor"] = comm
+        share = comm["comm_s"] / t2["loop_s"]
+        rows.append(("(information) LAMMPS communication alone on 2 ranks, pair_style zero on the same atoms",
+                     "", f"{1e6 * comm['comm_s'] / comm['steps']:.0f} us per step, {100 * share:.0f} % of the tbbm "
+                     "2-rank loop", None, comm["cpu_pct"]))
+
+
+def comm_floor(wd: Path, steps: int) -> dict:
+    """Comm time of the paper's atoms on 2 ranks with no pair work (pair_style zero), the ghost
+    cutoff the pair style sets (1.2 x the longest bond + skin): the floor of tbbm's 2-rank step."""
+    data = read_data(wd / "agglomerate.data")
+    x, r = data.positions, 0.5 * data.diameters
+    pairs = cKDTree(x).query_pairs(2.4 * float(r.max()), output_type="ndarray")
+    d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+    longest = float(d[d <= 1.2 * (r[pairs[:, 0]] + r[pairs[:, 1]])].max())    # bonds at multiplier 1.2
+    ghost = 1.2 * longest + 0.2e-3
+    text = (f"units si\natom_style sphere\natom_modify map array\ncomm_modify vel yes cutoff {ghost}\n"
+            f"newton on\nboundary m m m\nneighbor 0.2e-3 bin\nread_data {(wd / 'agglomerate.data').resolve()}\n"
+            f"pair_style zero {2 * float(r.max())} nocoeff\npair_coeff * *\nfix integ all nve/sphere\n"
+            f"timestep 7.72e-8\nvelocity all set 0 0 -4\nrun {steps}\n")
+    log = BI.run_lammps(wd, "comm_floor", text, 2, 600)
+    info = BI.parse_log(log)
+    return {"comm_s": info["sections"]["Comm"]["avg"], "loop_s": info["loop_s"], "steps": info["steps"],
+            "cpu_pct": info["cpu_pct"], "ghost_cutoff_m": ghost}
 
 
 def part_paper(args, work: Path, rows: list, figures: dict) -> None:
@@ -138,8 +175,9 @@ def part_large(args, work: Path, rows: list, figures: dict) -> None:
     t = time.time()
     pk = pack(PackingParams(n_particles=100_000))
     t_pack = time.time() - t
-    r = run_tbbm(work / "large", "large", ImpactScenario(dumps=False, thermo_every=args.large_steps), pk,
-                 args.large_steps)
+    # the fastest of --repeat runs, as for the 4,104-particle figure it is compared with
+    r = min((run_tbbm(work / "large", "large", ImpactScenario(dumps=False, thermo_every=args.large_steps), pk,
+                      args.large_steps) for _ in range(args.repeat)), key=lambda x: x["loop_s"])
     figures["large"] = {"pack_s": t_pack, **r}
     base = figures.get("ns_per_bond_4k")
     ns = ns_per_bond(r)
@@ -184,6 +222,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", action="append", choices=list(PARTS), default=[])
     ap.add_argument("--steps", type=int, default=2000, help="steps of the 'step' part (2000)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of the 'step' part per case and of the 'large' one; the fastest counts (3)")
     ap.add_argument("--large-steps", type=int, default=200, help="steps of the 100k run (200)")
     ap.add_argument("--shatter-time", type=float, default=2.5e-3,
                     help="simulated seconds of the spun runs (2.5e-3: the debris has spread by then)")
@@ -196,7 +235,8 @@ def main(argv=None) -> int:
         print(f"# {name} ...", flush=True)
         PARTS[name](args, args.workdir, rows, figures)
     lines = ["| target | goal | measured | met | CPU use % |", "|---|---|---|---|---:|"]
-    lines += [f"| {t} | {g} | {m} | {'yes' if ok else 'no'} | {cpu:.0f} |" for t, g, m, ok, cpu in rows]
+    lines += [f"| {t} | {g} | {m} | {'-' if ok is None else 'yes' if ok else 'no'} | {cpu:.0f} |"
+              for t, g, m, ok, cpu in rows]
     md = "\n".join(lines) + "\n"
     print()
     print(md)
