@@ -344,8 +344,6 @@ inline int failure_mode(double tension, double shear, double compression, double
 // stresses (a degenerate bond).
 inline int beam_failure(const double *s, const BeamStress &st)
 {
-  if (st.tension < s[slot::STR_T] && st.shear < s[slot::STR_S] && st.compression < s[slot::STR_C])
-    return INTACT;
   if (st.tension != st.tension || st.shear != st.shear) return BROKEN_FLIP;    // NaN: degenerate bond
   return failure_mode(st.tension, st.shear, st.compression, s[slot::STR_T], s[slot::STR_S], s[slot::STR_C]);
 }
