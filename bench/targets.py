@@ -42,12 +42,10 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "pylib"))
 
 import numpy as np  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
 
-from tbbm.lammps_data import read_data  # noqa: E402
-from tbbm.packing import PackingParams, pack  # noqa: E402
+from tbbm.packing import PackingParams, bond_pairs, pack  # noqa: E402
 from tbbm.run import write_agglomerate  # noqa: E402
-from tbbm.scenarios import ImpactScenario  # noqa: E402
+from tbbm.scenarios import BondParams, ImpactScenario  # noqa: E402
 
 
 def bench_impact():
@@ -135,20 +133,19 @@ def part_step(args, work: Path, rows: list, figures: dict) -> None:
 
 
 def comm_floor(wd: Path, steps: int) -> dict:
-    """Comm time of the paper's atoms on 2 ranks with no pair work (pair_style zero), the ghost
-    cutoff the pair style sets (1.2 x the longest bond + skin): the floor of tbbm's 2-rank step."""
-    data = read_data(wd / "agglomerate.data")
-    x, r = data.positions, 0.5 * data.diameters
-    pairs = cKDTree(x).query_pairs(2.4 * float(r.max()), output_type="ndarray")
-    d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
-    longest = float(d[d <= 1.2 * (r[pairs[:, 0]] + r[pairs[:, 1]])].max())    # bonds at multiplier 1.2
-    ghost = 1.2 * longest + 0.2e-3
+    """Comm time of the paper's atoms on 2 ranks with no pair work (pair_style zero), with the
+    ghost cutoff pair_style tbbm sets (init_style: 1.2 x the longest bond + skin): the floor of
+    tbbm's 2-rank step."""
+    pk = pack(PackingParams())    # the paper's agglomerate, the one bench_impact runs
+    pairs = bond_pairs(pk, BondParams().multiplier)
+    x = pk.positions
+    longest = float(np.linalg.norm(x[pairs[:, 1]] - x[pairs[:, 0]], axis=1).max())
+    ghost = 1.2 * longest + BI.SKIN
     text = (f"units si\natom_style sphere\natom_modify map array\ncomm_modify vel yes cutoff {ghost}\n"
-            f"newton on\nboundary m m m\nneighbor 0.2e-3 bin\nread_data {(wd / 'agglomerate.data').resolve()}\n"
-            f"pair_style zero {2 * float(r.max())} nocoeff\npair_coeff * *\nfix integ all nve/sphere\n"
-            f"timestep 7.72e-8\nvelocity all set 0 0 -4\nrun {steps}\n")
-    log = BI.run_lammps(wd, "comm_floor", text, 2, 600)
-    info = BI.parse_log(log)
+            f"newton on\nboundary m m m\nneighbor {BI.SKIN} bin\nread_data {(wd / 'agglomerate.data').resolve()}\n"
+            f"pair_style zero {2 * float(pk.radii.max())} nocoeff\npair_coeff * *\nfix integ all nve/sphere\n"
+            f"timestep {BI.DT}\nvelocity all set 0 0 {BI.VZ}\nrun {steps}\n")
+    info = BI.parse_log(BI.run_lammps(wd, "comm_floor", text, 2, 600))
     return {"comm_s": info["sections"]["Comm"]["avg"], "loop_s": info["loop_s"], "steps": info["steps"],
             "cpu_pct": info["cpu_pct"], "ghost_cutoff_m": ghost}
 
