@@ -181,9 +181,17 @@ target_compile_definitions(tbbmplugin PRIVATE
   "TBBM_VERSION=\"${PROJECT_VERSION}\"")
 # Speed: the batched beam kernel is written for SIMD.  -march=native suits a
 # plugin built where it runs (pip install .); turn it off to build for other CPUs.
+# Either way the kernel comes for every x86-64 level (tbbm_kernel_targets.cpp, built
+# for the baseline: each of its functions raises its own target) and the plugin picks
+# the best one the CPU runs when it starts.
 option(TBBM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+set(_kernel_src "${CMAKE_CURRENT_SOURCE_DIR}/src_lammps/tbbm_kernel_targets.cpp")
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(tbbmplugin PRIVATE -O3 -fno-math-errno)
+  if(TBBM_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+    # the kernels' file stays at the baseline (options given per file come last)
+    set_source_files_properties("${_kernel_src}" PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
+  endif()
   if(TBBM_NATIVE)
     target_compile_options(tbbmplugin PRIVATE -march=native)
     # GCC does not emit vector gathers for Intel CPUs by default (they are slow where the

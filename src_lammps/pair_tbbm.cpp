@@ -26,11 +26,13 @@
 #include "utils.h"
 
 #include "tbbm_beam_batch.h"
+#include "tbbm_kernel_targets.h"
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 using namespace LAMMPS_NS;
@@ -128,6 +130,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   dt_check = 2;
   comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
   comm_vec = nullptr;
+  kernel = nullptr;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -447,6 +450,7 @@ void PairTBBM::init_style()
   if (domain->triclinic) error->all(FLERR, "pair_style tbbm does not support triclinic boxes");
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
 
+  choose_beam_kernel();
   ensure_storage();
   check_atom_ids();
   warn_translation_only_integrators();
@@ -477,6 +481,26 @@ void PairTBBM::init_style()
    bonds and contacts act through torques: an integrator that moves atoms but
    leaves omega alone (fix nve, nvt, ...) silently drops them
 ------------------------------------------------------------------------- */
+
+/* ----------------------------------------------------------------------
+   the batched beam kernel: the best compiled target this CPU runs, or the one
+   TBBM_KERNEL names; said in the log when it is first chosen or changes
+------------------------------------------------------------------------- */
+
+void PairTBBM::choose_beam_kernel()
+{
+  const char *forced = std::getenv("TBBM_KERNEL");
+  std::string why;
+  const tbbm::KernelTarget *chosen = tbbm::choose_kernel(forced, why);
+  if (!chosen) error->all(FLERR, "pair_style tbbm: environment variable TBBM_KERNEL={}: {}", forced, why);
+  if (chosen != kernel && comm->me == 0)
+    utils::logmesg(lmp, "pair_style tbbm: beam kernel {} ({}), {}\n", chosen->name, chosen->isa,
+                   forced && *forced ? "forced by TBBM_KERNEL"
+                                     : "the best this CPU runs of " + tbbm::kernel_target_names());
+  kernel = chosen;
+}
+
+/* ---------------------------------------------------------------------- */
 
 void PairTBBM::warn_translation_only_integrators()
 {
@@ -716,7 +740,7 @@ void PairTBBM::compute_bonds(bool increment)
       // lanes past the end and bonds broken since the last compact keep their state
       for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || store->state(start + l) != INTACT;
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
-      beam_step_batch(batch, dt, beam_opt, shear_fac);
+      kernel->step(batch, dt, beam_opt, shear_fac);
       // without energy and virial, the finished lanes' loads at once; the rest below
       if (!evflag && add_batch_loads(batch, n, &list_i[start], &list_j[start], ff, tf, keeper, done) == 0) continue;
     }

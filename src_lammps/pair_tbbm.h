@@ -16,6 +16,7 @@
 #include "tbbm_cells.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
+#include "tbbm_kernel_targets.h"
 
 #include <map>
 #include <string>
@@ -114,6 +115,7 @@ class PairTBBM : public Pair {
   // settings
   bool beam_timoshenko, rolling, contacts, clamp;
   tbbm::BeamOptions beam_opt;
+  const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
   double shear_fac;
   int dt_check;    // 0 off, 1 warn, 2 error
 
@@ -148,6 +150,7 @@ class PairTBBM : public Pair {
   void compute_bonds(bool increment);
   void compute_contacts(bool increment);
   void check_timestep();
+  void choose_beam_kernel();
   void warn_translation_only_integrators();
   void check_atom_ids();
   bool intact_bond(int a, tagint tb) const;

@@ -328,16 +328,18 @@ inline BeamStress beam_stress(const double *s, const double *ma, const double *m
 // Failure decision from the three stresses and strengths (all strengths > 0):
 // INTACT below all three, else the mode of the largest stress/strength ratio
 // (ties: tension, then shear).  The ratios are compared cross-multiplied, with
-// no division, so the batched kernel computes the same decision branch-free.
-inline int failure_mode(double tension, double shear, double compression, double str_t, double str_s,
-                        double str_c)
+// no division, and combined by selects, with no branch, so that the batched kernel
+// computes the same decision in its vector loop (T = double there: see beam_step_batch).
+template <class T = int>
+inline T failure_mode(double tension, double shear, double compression, double str_t, double str_s, double str_c)
 {
-  const int broken = (tension >= str_t) | (shear >= str_s) | (compression >= str_c);
-  const double t_s = tension * str_s, s_t = shear * str_t;          // bt >= bs <=> t_s >= s_t
-  const double t_c = tension * str_c, c_t = compression * str_t;    // bt >= bc
-  const double s_c = shear * str_c, c_s = compression * str_s;      // bs >= bc
-  const int which = (t_s >= s_t && t_c >= c_t) ? BROKEN_TENSION : (s_c >= c_s ? BROKEN_SHEAR : BROKEN_COMPRESSION);
-  return broken ? which : INTACT;
+  const bool broken = (tension >= str_t) | (shear >= str_s) | (compression >= str_c);
+  // bt >= bs and bt >= bc, bs >= bc (b = stress / strength)
+  const bool tension_first = (tension * str_s >= shear * str_t) & (tension * str_c >= compression * str_t);
+  const bool shear_over_c = shear * str_c >= compression * str_s;
+  const T shear_or_c = shear_over_c ? T(BROKEN_SHEAR) : T(BROKEN_COMPRESSION);
+  const T which = tension_first ? T(BROKEN_TENSION) : shear_or_c;
+  return broken ? which : T(INTACT);
 }
 
 // Failure decision of the scalar path: failure_mode, and BROKEN_FLIP for NaN

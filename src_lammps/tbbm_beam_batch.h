@@ -16,9 +16,8 @@
 
 namespace tbbm {
 
-// Lanes per call: two iterations of 16 lanes (see the flags below), so that the
-// out-of-order core overlaps more of the kernel's long dependency chains (kernel
-// bench: 32 lanes 0.73x the time of 8, at 8 lanes per iteration)
+// Lanes per call: the out-of-order core overlaps several vector iterations of the
+// kernel's long dependency chains
 constexpr int BATCH = 32;
 // BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
 #define TBBM_BATCH_COLUMNS 1
@@ -38,22 +37,37 @@ struct BeamBatch {
   double *col[slot::NVALUES];
   int skip[BATCH];
   // outputs: loads on particle a (force, torque) and b (torque), failure mode,
-  // flag for lanes the scalar code must redo.  The int lanes make GCC vectorise the
-  // loop 16 lanes at a time (16 ints fill a 512-bit vector; each double takes two):
-  // two independent chains interleaved, which hides the kernel's latencies better
-  // than 8 lanes of doubles (kernel bench: 0.85x the time)
+  // flag for lanes the scalar code must redo
   double fa[3][BATCH], ta[3][BATCH], tb[3][BATCH];
   int mode[BATCH];
   int redo[BATCH];
 };
 
-// One step, stress check and loads for all lanes of the batch.
-inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, double shear_factor)
+// The kernel runs as three loops over the lanes (the frame, the ends' rotations, the
+// moments and loads) that pass their results through small arrays: each loop keeps few
+// values live, so that it fits the 16 vector registers of AVX2 and SSE2 without spills.
+// The loops compute doubles only: flags are doubles 0/1 set by selects (an int written
+// from a double comparison leaves a loop scalar on x86-64, SSE2), and BeamBatch's ints
+// are written by the short loop at the end.
+namespace batch_detail {
+  // per-lane results of the frame loop, read by the next two
+  enum : int {
+    Z = 0,          // frame axis z (3)
+    INV_L = 3,      // 1 / L
+    QF = 4,         // quaternion of the frame's turn, Rot(-spin'') Rot(-theta_c'') (4)
+    WA = 8,         // end a's rotation this step, new-frame components (3)
+    WB = 11,        // end b's (3)
+    INSIDE = 14,    // 1 while the lane stays in the small-rotation regime
+    NFRAME = 15
+  };
+}
+
+// One step of the frame of each lane, its rotations by the mean spin and the chord, with
+// the increments of both ends in the new frame (sections 2 and 2b.1).
+inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], double (*fr)[BATCH])
 {
-  const double twist_on = opt.twisting ? 1.0 : 0.0;
-  const double bend_on = opt.bending ? 1.0 : 0.0;
+  using namespace batch_detail;
   double *const *col = b.col;
-  double out[slot::RB][BATCH];    // the new state (slots LPREV .. TB), blended in below
 #if defined(__clang__)
 #pragma clang loop vectorize(enable)
 #elif defined(__GNUC__)
@@ -97,8 +111,6 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     const double sn2 = k0 * k0 + k1 * k1 + k2 * k2;
     double per_sine, inv_1pc;
     chord_series(sn2, cs, per_sine, inv_1pc);
-    // written so that NaN (coincident centres) also goes to the scalar path
-    b.redo[l] = !(a2 < RODRIGUES_SERIES_A2) | !(sn2 < CHORD_SERIES_T2 * cs * cs) | !(cs > 0.5) | !(L > 0.0);
     const double c0 = per_sine * k0, c1 = per_sine * k1, c2 = per_sine * k2;
 
     // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation
@@ -115,9 +127,9 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     y2 *= nrm;
     const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
 
-    // 2b.1: each end's total rotation D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D,
-    // '' = new-frame components, as quaternion products
-    double v[3], qs[4], qc[4], qf[4];
+    // 2b.1: the frame's part of each end's update, Rot(-spin'') Rot(-theta_c''), '' =
+    // new-frame components, and the ends' own increments w'' dt
+    double v[3], qs[4], qc[4];
     v[0] = -(p0 * x0 + p1 * x1c + p2 * x2);
     v[1] = -(p0 * y0 + p1 * y1 + p2 * y2);
     v[2] = -(p0 * z0 + p1 * z1 + p2 * z2);
@@ -126,38 +138,17 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     v[1] = -(c0 * y0 + c1 * y1 + c2 * y2);
     v[2] = -(c0 * z0 + c1 * z1 + c2 * z2);
     quat_exp_tiny(v, qc);
+    double qf[4];
     quat_mul(qs, qc, qf);
-    double th[2][3], m[2][3];
-    int outside = 0;
-#pragma GCC unroll 2
-    for (int e = 0; e < 2; e++) {
-      const double w0 = e ? wb0 : wa0, w1 = e ? wb1 : wa1, w2 = e ? wb2 : wa2;
-      v[0] = (w0 * x0 + w1 * x1c + w2 * x2) * dt;
-      v[1] = (w0 * y0 + w1 * y1 + w2 * y2) * dt;
-      v[2] = (w0 * z0 + w1 * z1 + w2 * z2) * dt;
-      const int o = e ? slot::TB : slot::TA;
-      const double t_old[3] = {col[o][l], col[o + 1][l], col[o + 2][l]};
-      double qw[4], qd[4], q1[4], q2[4];
-      quat_exp_tiny(v, qw);
-      quat_exp_series<BATCH_TERMS_EXP>(t_old, qd);
-      quat_mul(qf, qd, q1);
-      quat_mul(qw, q1, q2);
-      quat_log_unit_series(q2, th[e]);    // q2: a product of unit quaternions
-      const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
-      const double th2 = dot3(th[e], th[e]);
-      outside |= !(dot3(v, v) < ROT_TINY_A2) | !(dot3(t_old, t_old) < BATCH_ROT_A2) | !(q2[0] > 0.0) |
-          !(s2 < BATCH_ROT_T2 * q2[0] * q2[0]) | !(th2 < BATCH_ROT_A2);
-    }
-    b.redo[l] |= outside;
+    const double va0 = (wa0 * x0 + wa1 * x1c + wa2 * x2) * dt, va1 = (wa0 * y0 + wa1 * y1 + wa2 * y2) * dt,
+                 va2 = (wa0 * z0 + wa1 * z1 + wa2 * z2) * dt;
+    const double vb0 = (wb0 * x0 + wb1 * x1c + wb2 * x2) * dt, vb1 = (wb0 * y0 + wb1 * y1 + wb2 * y2) * dt,
+                 vb2 = (wb0 * z0 + wb1 * z1 + wb2 * z2) * dt;
 
-    // 2b.3-5: the moments from the rotations
-    end_moments(th[0], th[1], twist_on * col[slot::KT][l], bend_on * col[slot::K4][l],
-                bend_on * col[slot::K2][l], jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(th[0], th[0])),
-                jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(th[1], th[1])), m[0], m[1]);
-    const double max_ = m[0][0], may = m[0][1], maz = m[0][2];
-    const double mbx = m[1][0], mby = m[1][1], mbz = m[1][2];
-    const double n = col[slot::KA][l] * (L - col[slot::L0][l]);
-
+    // written so that NaN (coincident centres) also goes to the scalar path
+    const bool inside = (a2 < RODRIGUES_SERIES_A2) & (sn2 < CHORD_SERIES_T2 * cs * cs) & (cs > 0.5) & (L > 0.0) &
+        (va0 * va0 + va1 * va1 + va2 * va2 < ROT_TINY_A2) & (vb0 * vb0 + vb1 * vb1 + vb2 * vb2 < ROT_TINY_A2);
+    fr[INSIDE][l] = inside ? 1.0 : 0.0;
     out[slot::LPREV][l] = L;
     out[slot::X][l] = x0;
     out[slot::X + 1][l] = x1c;
@@ -165,46 +156,117 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
     out[slot::Y][l] = y0;
     out[slot::Y + 1][l] = y1;
     out[slot::Y + 2][l] = y2;
+    fr[Z][l] = z0;
+    fr[Z + 1][l] = z1;
+    fr[Z + 2][l] = z2;
+    fr[INV_L][l] = invL;
+    for (int c = 0; c < 4; c++) fr[QF + c][l] = qf[c];
+    fr[WA][l] = va0;
+    fr[WA + 1][l] = va1;
+    fr[WA + 2][l] = va2;
+    fr[WB][l] = vb0;
+    fr[WB + 1][l] = vb1;
+    fr[WB + 2][l] = vb2;
+  }
+}
+
+// 2b.1 for one end: D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D, as quaternion products;
+// t_old, t_new: the end's slots TA or TB (old state, new state), w: its increment in fr.
+inline void batch_end(const double *const *t_old, double (*t_new)[BATCH], double (*fr)[BATCH], int w)
+{
+  using namespace batch_detail;
+#if defined(__clang__)
+#pragma clang loop vectorize(enable)
+#elif defined(__GNUC__)
+#pragma GCC ivdep
+#endif
+  for (int l = 0; l < BATCH; l++) {
+    const double t[3] = {t_old[0][l], t_old[1][l], t_old[2][l]};
+    const double v[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
+    const double qf[4] = {fr[QF][l], fr[QF + 1][l], fr[QF + 2][l], fr[QF + 3][l]};
+    double qw[4], qd[4], q1[4], q2[4], th[3];
+    quat_exp_tiny(v, qw);
+    quat_exp_series<BATCH_TERMS_EXP>(t, qd);
+    quat_mul(qf, qd, q1);
+    quat_mul(qw, q1, q2);
+    quat_log_unit_series(q2, th);    // q2: a product of unit quaternions
+    const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
+    const bool inside = (dot3(t, t) < BATCH_ROT_A2) & (q2[0] > 0.0) & (s2 < BATCH_ROT_T2 * q2[0] * q2[0]) &
+        (dot3(th, th) < BATCH_ROT_A2);
+    fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
+    for (int c = 0; c < 3; c++) t_new[c][l] = th[c];
+  }
+}
+
+// One step, stress check and loads for all lanes of the batch.
+inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, double shear_factor)
+{
+  using namespace batch_detail;
+  const double twist_on = opt.twisting ? 1.0 : 0.0;
+  const double bend_on = opt.bending ? 1.0 : 0.0;
+  double *const *col = b.col;
+  double out[slot::RB][BATCH];    // the new state (slots LPREV .. TB), blended in below
+  double fr[NFRAME][BATCH];
+  double mode[BATCH];
+  batch_frame(b, dt, out, fr);
+  batch_end(col + slot::TA, out + slot::TA, fr, WA);
+  batch_end(col + slot::TB, out + slot::TB, fr, WB);
+
+#if defined(__clang__)
+#pragma clang loop vectorize(enable)
+#elif defined(__GNUC__)
+#pragma GCC ivdep
+#endif
+  for (int l = 0; l < BATCH; l++) {
+    // 2b.3-5: the moments from the rotations
+    const double ta[3] = {out[slot::TA][l], out[slot::TA + 1][l], out[slot::TA + 2][l]};
+    const double tb[3] = {out[slot::TB][l], out[slot::TB + 1][l], out[slot::TB + 2][l]};
+    double ma[3], mb[3];
+    end_moments(ta, tb, twist_on * col[slot::KT][l], bend_on * col[slot::K4][l], bend_on * col[slot::K2][l],
+                jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(ta, ta)),
+                jacobian_f_series<BATCH_TERMS_JACOBIAN>(dot3(tb, tb)), ma, mb);
+    const double L = out[slot::LPREV][l], invL = fr[INV_L][l];
+    const double n = col[slot::KA][l] * (L - col[slot::L0][l]);
     out[slot::N][l] = n;
-#pragma GCC unroll 3
-    for (int c = 0; c < 3; c++) {
-      out[slot::TA + c][l] = th[0][c];
-      out[slot::TB + c][l] = th[1][c];
-    }
 
     // stresses (section 5) and the failure decision (mode of the largest ratio)
-    const double ma2 = may * may + maz * maz, mb2 = mby * mby + mbz * mbz;
+    const double ma2 = ma[1] * ma[1] + ma[2] * ma[2], mb2 = mb[1] * mb[1] + mb[2] * mb[2];
     const double bend = col[slot::RB_I][l] * std::sqrt(ma2 > mb2 ? ma2 : mb2);
     const double axial = n * col[slot::INV_A][l];
-    const double sy = may + mby, sz = maz + mbz;
+    const double sy = ma[1] + mb[1], sz = ma[2] + mb[2];
     const double q = std::sqrt(sy * sy + sz * sz) * invL;
     const double tension = axial + bend > 0.0 ? axial + bend : 0.0;
     const double compression = bend - axial > 0.0 ? bend - axial : 0.0;
-    const double shear = 0.5 * std::fabs(max_) * col[slot::RB_I][l] + shear_factor * q * col[slot::INV_A][l];
-    b.mode[l] = failure_mode(tension, shear, compression, col[slot::STR_T][l], col[slot::STR_S][l],
-                             col[slot::STR_C][l]);
+    const double shear = 0.5 * std::fabs(ma[0]) * col[slot::RB_I][l] + shear_factor * q * col[slot::INV_A][l];
+    mode[l] = failure_mode<double>(tension, shear, compression, col[slot::STR_T][l], col[slot::STR_S][l],
+                                   col[slot::STR_C][l]);
 
     // loads on the particles (section 4)
-    const double fay = (maz + mbz) * invL, faz = -(may + mby) * invL;
-    b.fa[0][l] = n * x0 - fay * y0 - faz * z0;
-    b.fa[1][l] = n * x1c - fay * y1 - faz * z1;
-    b.fa[2][l] = n * x2 - fay * y2 - faz * z2;
-    b.ta[0][l] = -(max_ * x0 + may * y0 + maz * z0);
-    b.ta[1][l] = -(max_ * x1c + may * y1 + maz * z1);
-    b.ta[2][l] = -(max_ * x2 + may * y2 + maz * z2);
-    b.tb[0][l] = -(mbx * x0 + mby * y0 + mbz * z0);
-    b.tb[1][l] = -(mbx * x1c + mby * y1 + mbz * z1);
-    b.tb[2][l] = -(mbx * x2 + mby * y2 + mbz * z2);
-
+    const double x[3] = {out[slot::X][l], out[slot::X + 1][l], out[slot::X + 2][l]};
+    const double y[3] = {out[slot::Y][l], out[slot::Y + 1][l], out[slot::Y + 2][l]};
+    const double z[3] = {fr[Z][l], fr[Z + 1][l], fr[Z + 2][l]};
+    const double fay = sz * invL, faz = -sy * invL;
+    for (int c = 0; c < 3; c++) {
+      b.fa[c][l] = n * x[c] - fay * y[c] - faz * z[c];
+      b.ta[c][l] = -(ma[0] * x[c] + ma[1] * y[c] + ma[2] * z[c]);
+      b.tb[c][l] = -(mb[0] * x[c] + mb[1] * y[c] + mb[2] * z[c]);
+    }
   }
 
-  // the new state in place, column by column, where the lane is done (a separate
-  // loop: blending inside the one above makes GCC emit masked accesses it then
-  // cannot vectorise)
-  int keep[BATCH];
-  for (int l = 0; l < BATCH; l++) keep[l] = b.skip[l] | b.redo[l];
+  // the flags as ints, and which lanes keep their old state
+  double keep[BATCH];
+  for (int l = 0; l < BATCH; l++) {
+    b.redo[l] = fr[INSIDE][l] == 0.0;
+    b.mode[l] = (int) mode[l];
+    keep[l] = b.skip[l] | b.redo[l] ? 1.0 : 0.0;
+  }
+  // the new state in place, column by column, where the lane is done (both values
+  // loaded first: a load under a condition needs masked loads, which SSE2 lacks)
   for (int v = slot::LPREV; v < slot::RB; v++)
-    for (int l = 0; l < BATCH; l++) col[v][l] = keep[l] ? col[v][l] : out[v][l];
+    for (int l = 0; l < BATCH; l++) {
+      const double kept = col[v][l], fresh = out[v][l];
+      col[v][l] = keep[l] != 0.0 ? kept : fresh;
+    }
 }
 
 }    // namespace tbbm

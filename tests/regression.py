@@ -39,6 +39,12 @@ HERE = Path(__file__).resolve().parent
 DATA = HERE / "data" / "regression_scene.yaml"
 REGENERATE = "python tests/regression.py --regenerate"
 EPSILON = 1e-12
+#: The references are made with a kernel that contracts a*b+c into FMA instructions, as every
+#: x86-64-v3/v4 and ARM target does.  The x86-64 baseline target has no FMA: each bond's
+#: round-off then differs by about an ulp per operation, and the scene's 100 preparation steps
+#: amplify that to 1.5e-12 (measured); it is compared at this tolerance, which is still 7000
+#: times below what a 1e-6 change of one coefficient moves (test_detects_a_change: 7e-8).
+EPSILON_NO_FMA = 1e-11
 
 sys.path.insert(0, str(HERE))
 from scenes import HEADER, PAPER_COEFFS, SLOT, STEEL_WALL  # noqa: E402,F401

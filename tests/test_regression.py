@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import regression as reg
+from kernel_targets import runnable_targets
 from mpi_runner import mpi_run, needs_mpi
 
 
@@ -94,3 +95,32 @@ def test_two_ranks_match_references(ref, tmp_path):
     bad = reg.compare(reg.read_mpi_run(tmp_path), ref)
     if bad:
         pytest.fail(reg.report(bad, "mpirun -np 2"), pytrace=False)
+
+
+@pytest.mark.parametrize("target", runnable_targets())
+def test_every_kernel_target_matches_references(ref, target, monkeypatch):
+    """The references hold, at the same tolerance, with each batched-kernel target this CPU
+    runs forced by TBBM_KERNEL: x86-64-v3 and v4 at the references' 1e-12 (they contract the
+    same products into FMA; only the vector width differs), the x86-64 baseline, which has no
+    FMA, at reg.EPSILON_NO_FMA (see there)."""
+    monkeypatch.setenv("TBBM_KERNEL", target)
+    bad = reg.compare(reg.compute_states(), ref, reg.EPSILON_NO_FMA if target == "x86-64" else None)
+    if bad:
+        pytest.fail(reg.report(bad, f"TBBM_KERNEL={target}"), pytrace=False)
+
+
+def test_log_names_the_kernel(tmp_path, monkeypatch):
+    """The first run's log names the kernel: the best this CPU runs, or the forced one; a
+    target the CPU lacks or an unknown name stops with the names it may take."""
+    monkeypatch.delenv("TBBM_KERNEL", raising=False)
+    best = runnable_targets()[-1]
+    log = mpi_run(1, tmp_path, reg.mpi_input(1), timeout=60)
+    assert f"pair_style tbbm: beam kernel {best} (" in log and "the best this CPU runs of" in log, log[-2000:]
+    assert log.count("beam kernel") == 1, "said once, not at every run"
+    monkeypatch.setenv("TBBM_KERNEL", runnable_targets()[0])
+    log = mpi_run(1, tmp_path, reg.mpi_input(1), timeout=60)
+    assert f"beam kernel {runnable_targets()[0]} (" in log and "forced by TBBM_KERNEL" in log
+    monkeypatch.setenv("TBBM_KERNEL", "avx9000")
+    with pytest.raises(Exception) as err:
+        mpi_run(1, tmp_path, reg.mpi_input(1), timeout=60)
+    assert "TBBM_KERNEL=avx9000: unknown kernel target 'avx9000'; compiled in:" in str(err.value)

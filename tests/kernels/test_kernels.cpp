@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: GPL-2.0-only
 // Unit tests of the pure TBBM kernels (no LAMMPS): build with
-//   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_kernels.cpp
+//   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_kernels.cpp src_lammps/tbbm_kernel_targets.cpp
 // Prints one line per failed check and "N passed, N failed" at the end.
 #include "tbbm_beam.h"
 #include "tbbm_beam_batch.h"
+#include "tbbm_kernel_targets.h"
 #include "tbbm_contact.h"
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "check.h"
@@ -33,6 +35,99 @@ static double table2_fay(double sign, double alpha, double L, double EI, double 
   const double va_y = 0.0, vb_y = alpha * L;    // b = a + L x, omega = alpha z
   const double du = sign * (va_y - vb_y);
   return k12 * du + k6 * (alpha + alpha);
+}
+
+// The batched (SIMD) step of one compiled target equals the scalar one to round-off, keeps
+// the state of the lanes it skips or flags, and flags what it cannot do.
+static void check_batch_step(BatchStep step, const char *target)
+{
+  std::printf("batch kernel %s\n", target);
+  BeamBatch b;
+  std::vector<std::vector<double>> ref(BATCH, std::vector<double>(slot::NVALUES));
+  std::vector<double> xs(6 * BATCH), ws(6 * BATCH);    // atoms 2l (end a) and 2l+1 (end b)
+  const double dt = 1e-7;
+  for (int l = 0; l < BATCH; l++) {
+    double d[3] = {1.5e-3, 0.0, 0.0};
+    make_doublet(ref[l].data(), d);
+    // preload with a few scalar steps so that every slot is non-trivial
+    double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
+    double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
+    for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt);
+    // and a total rotation inside the batch's range (0.1 rad), up to 0.075 rad
+    for (int c = 0; c < 3; c++) {
+      ref[l][slot::TA + c] += 0.06 * l / BATCH * (c + 1) / 3.0;
+      ref[l][slot::TB + c] -= 0.045 * l / BATCH * (3 - c) / 3.0;
+    }
+    double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
+    for (int c = 0; c < 3; c++) {
+      xs[6 * l + c] = 1e-3 * l;    // end a somewhere, end b at a + dnext
+      xs[6 * l + 3 + c] = 1e-3 * l + dnext[c];
+      ws[6 * l + c] = wa[c] * (1 + 0.1 * l);
+      ws[6 * l + 3 + c] = wb[c];
+    }
+    b.ia[l] = 6L * l;
+    b.ja[l] = 6L * l + 3;
+    b.skip[l] = l == 2;    // the caller keeps lane 2 as it is (a bond broken since the last compact)
+  }
+  ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
+  ref[BATCH - 2][slot::TB + 1] = 0.15;    // the one before: a total rotation past the batch's 0.1 rad
+  std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads columns: slot v of lane l at v * BATCH + l
+  for (int l = 0; l < BATCH; l++)
+    for (int v = 0; v < slot::NVALUES; v++) packed[v * BATCH + l] = ref[l][v];
+  for (int v = 0; v < slot::NVALUES; v++) b.col[v] = packed.data() + v * BATCH;
+  b.x = xs.data();
+  b.omega = ws.data();
+  const std::vector<double> before = packed;
+  step(b, dt, BeamOptions(), 4.0 / 3.0);
+  // the step writes in place, except on the skipped lane and on the lanes it flags for the scalar path
+  for (int l : {2, BATCH - 2, BATCH - 1})
+    for (int v = 0; v < slot::NVALUES; v++)
+      check(packed[v * BATCH + l] == before[v * BATCH + l], "batch step keeps the state of a skipped or redone lane",
+            l, v);
+  // differences relative to the scale of each quantity (unit vectors: 1; moments and torques: the
+  // largest one; axial force and force: k_a L0, since N = k_a (L - L0) inherits the absolute
+  // round-off of L, which FMA contraction changes between the scalar and the vector code)
+  double worst = 0.0;
+  auto scale_of = [](const double *v, int n) {
+    double m = 0.0;
+    for (int i = 0; i < n; i++) m = std::fmax(m, std::fabs(v[i]));
+    return m;
+  };
+  for (int l = 0; l < BATCH - 2; l++) {
+    check(b.redo[l] == 0, "batch lane within the small-rotation regime is not redone", b.redo[l], 0);
+    double d[3], wa[3], wb[3];
+    for (int c = 0; c < 3; c++) {
+      d[c] = xs[6 * l + 3 + c] - xs[6 * l + c];
+      wa[c] = ws[6 * l + c];
+      wb[c] = ws[6 * l + 3 + c];
+    }
+    beam_update(ref[l].data(), d, wa, wb, dt);
+    const double *r = ref[l].data();
+    const double mscale = std::fmax(scale_of(r + slot::TA, 3), scale_of(r + slot::TB, 3));
+    for (int v = slot::LPREV; v < slot::RB; v++) {    // the slots a step changes
+      double sc = std::fabs(r[v]);
+      if (v >= slot::X && v < slot::N) sc = 1.0;
+      if (v >= slot::TA && v < slot::RB) sc = mscale;
+      if (v == slot::N) sc = r[slot::KA] * r[slot::L0];
+      const double out = l == 2 ? r[v] : packed[v * BATCH + l];    // lane 2 kept its state (checked above)
+      worst = std::fmax(worst, std::fabs(out - r[v]) / sc);
+    }
+    double fa[3], ta[3], tb[3], ma[3], mb[3];
+    beam_moments(r, BeamOptions(), ma, mb);
+    beam_particle_loads(r, ma, mb, fa, ta, tb);
+    const double fscale = r[slot::KA] * r[slot::L0], tscale = std::fmax(scale_of(ta, 3), scale_of(tb, 3));
+    for (int c = 0; c < 3; c++) {
+      worst = std::fmax(worst, std::fabs(b.fa[c][l] - fa[c]) / fscale);
+      worst = std::fmax(worst, std::fabs(b.ta[c][l] - ta[c]) / tscale);
+      worst = std::fmax(worst, std::fabs(b.tb[c][l] - tb[c]) / tscale);
+    }
+    check(b.mode[l] == beam_failure(r, beam_stress(r, ma, mb, 4.0 / 3.0)), "batch failure mode equals scalar",
+          b.mode[l], 0);
+  }
+  close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);
+  check(b.redo[BATCH - 1] == 1, "batch flags a large rotation for the scalar path", b.redo[BATCH - 1], 1);
+  check(b.redo[BATCH - 2] == 1, "batch flags a total rotation past 0.1 rad for the scalar path", b.redo[BATCH - 2],
+        1);
 }
 
 int main()
@@ -378,94 +473,32 @@ int main()
     close(std::hypot(press.fa[1], press.fa[2]), 0.5 * -press.fa[0], 1e-12, "sliding at mu_s F_n");
   }
 
-  // --- the batched (SIMD) step equals the scalar one, and flags what it cannot do ---
+  // --- the batched (SIMD) step of every compiled target this CPU runs, and the choice ---
   {
-    BeamBatch b;
-    std::vector<std::vector<double>> ref(BATCH, std::vector<double>(slot::NVALUES));
-    std::vector<double> xs(6 * BATCH), ws(6 * BATCH);    // atoms 2l (end a) and 2l+1 (end b)
-    const double dt = 1e-7;
-    for (int l = 0; l < BATCH; l++) {
-      double d[3] = {1.5e-3, 0.0, 0.0};
-      make_doublet(ref[l].data(), d);
-      // preload with a few scalar steps so that every slot is non-trivial
-      double wa[3] = {3.0 + l, -2.0, 5.0}, wb[3] = {-1.0, 4.0 - l, 2.0};
-      double dn[3] = {1.5e-3 + 1e-7 * l, 2e-8 * l, -1e-8};
-      for (int n = 0; n < 3; n++) beam_update(ref[l].data(), dn, wa, wb, dt);
-      // and a total rotation inside the batch's range (0.1 rad), up to 0.075 rad
-      for (int c = 0; c < 3; c++) {
-        ref[l][slot::TA + c] += 0.06 * l / BATCH * (c + 1) / 3.0;
-        ref[l][slot::TB + c] -= 0.045 * l / BATCH * (3 - c) / 3.0;
+    int ntargets = 0;
+    const KernelTarget *targets = kernel_targets(ntargets);
+    int ran = 0;
+    for (int t = 0; t < ntargets; t++)
+      if (targets[t].supported()) {
+        check_batch_step(targets[t].step, targets[t].name);
+        ran++;
       }
-      double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
-      for (int c = 0; c < 3; c++) {
-        xs[6 * l + c] = 1e-3 * l;    // end a somewhere, end b at a + dnext
-        xs[6 * l + 3 + c] = 1e-3 * l + dnext[c];
-        ws[6 * l + c] = wa[c] * (1 + 0.1 * l);
-        ws[6 * l + 3 + c] = wb[c];
-      }
-      b.ia[l] = 6L * l;
-      b.ja[l] = 6L * l + 3;
-      b.skip[l] = l == 2;    // the caller keeps lane 2 as it is (a bond broken since the last compact)
+    check(ran >= 1 && targets[0].supported(), "the lowest target runs on every CPU of its architecture", ran, 1);
+    std::string why;
+    const KernelTarget *best = choose_kernel(nullptr, why);
+    check(best == choose_kernel("", why), "an empty TBBM_KERNEL chooses as none", 0, 0);
+    for (int t = 0; t < ntargets; t++) {
+      // the choice: the highest target the CPU runs; a lower one when forced
+      check(targets[t].supported() == (t <= best - targets), "the best target is the highest one supported", t,
+            (int) (best - targets));
+      const KernelTarget *forced = choose_kernel(targets[t].name, why);
+      check(forced == (targets[t].supported() ? &targets[t] : nullptr), "TBBM_KERNEL forces the target it names",
+            t, 0);
+      if (!forced) check(why.find("cannot run") != std::string::npos, "forcing a target the CPU lacks says so", t, 0);
     }
-    ws[6 * (BATCH - 1)] = 2e3 / dt;    // last lane: a rotation far outside the series regime
-    ref[BATCH - 2][slot::TB + 1] = 0.15;    // the one before: a total rotation past the batch's 0.1 rad
-    std::vector<double> packed(BATCH * slot::NVALUES);    // the kernel reads columns: slot v of lane l at v * BATCH + l
-    for (int l = 0; l < BATCH; l++)
-      for (int v = 0; v < slot::NVALUES; v++) packed[v * BATCH + l] = ref[l][v];
-    for (int v = 0; v < slot::NVALUES; v++) b.col[v] = packed.data() + v * BATCH;
-    b.x = xs.data();
-    b.omega = ws.data();
-    const std::vector<double> before = packed;
-    beam_step_batch(b, dt, BeamOptions(), 4.0 / 3.0);
-    // the step writes in place, except on the skipped lane and on the lanes it flags for the scalar path
-    for (int l : {2, BATCH - 2, BATCH - 1})
-      for (int v = 0; v < slot::NVALUES; v++)
-        check(packed[v * BATCH + l] == before[v * BATCH + l], "batch step keeps the state of a skipped or redone lane",
-              l, v);
-    // differences relative to the scale of each quantity (unit vectors: 1; moments and torques: the
-    // largest one; axial force and force: k_a L0, since N = k_a (L - L0) inherits the absolute
-    // round-off of L, which FMA contraction changes between the scalar and the vector code)
-    double worst = 0.0;
-    auto scale_of = [](const double *v, int n) {
-      double m = 0.0;
-      for (int i = 0; i < n; i++) m = std::fmax(m, std::fabs(v[i]));
-      return m;
-    };
-    for (int l = 0; l < BATCH - 2; l++) {
-      check(b.redo[l] == 0, "batch lane within the small-rotation regime is not redone", b.redo[l], 0);
-      double d[3], wa[3], wb[3];
-      for (int c = 0; c < 3; c++) {
-        d[c] = xs[6 * l + 3 + c] - xs[6 * l + c];
-        wa[c] = ws[6 * l + c];
-        wb[c] = ws[6 * l + 3 + c];
-      }
-      beam_update(ref[l].data(), d, wa, wb, dt);
-      const double *r = ref[l].data();
-      const double mscale = std::fmax(scale_of(r + slot::TA, 3), scale_of(r + slot::TB, 3));
-      for (int v = slot::LPREV; v < slot::RB; v++) {    // the slots a step changes
-        double sc = std::fabs(r[v]);
-        if (v >= slot::X && v < slot::N) sc = 1.0;
-        if (v >= slot::TA && v < slot::RB) sc = mscale;
-        if (v == slot::N) sc = r[slot::KA] * r[slot::L0];
-        const double out = l == 2 ? r[v] : packed[v * BATCH + l];    // lane 2 kept its state (checked above)
-        worst = std::fmax(worst, std::fabs(out - r[v]) / sc);
-      }
-      double fa[3], ta[3], tb[3], ma[3], mb[3];
-      beam_moments(r, BeamOptions(), ma, mb);
-      beam_particle_loads(r, ma, mb, fa, ta, tb);
-      const double fscale = r[slot::KA] * r[slot::L0], tscale = std::fmax(scale_of(ta, 3), scale_of(tb, 3));
-      for (int c = 0; c < 3; c++) {
-        worst = std::fmax(worst, std::fabs(b.fa[c][l] - fa[c]) / fscale);
-        worst = std::fmax(worst, std::fabs(b.ta[c][l] - ta[c]) / tscale);
-        worst = std::fmax(worst, std::fabs(b.tb[c][l] - tb[c]) / tscale);
-      }
-      check(b.mode[l] == beam_failure(r, beam_stress(r, ma, mb, 4.0 / 3.0)), "batch failure mode equals scalar",
-            b.mode[l], 0);
-    }
-    close(worst, 0.0, 0.0, "batch step equals the scalar step to round-off", 1e-13);
-    check(b.redo[BATCH - 1] == 1, "batch flags a large rotation for the scalar path", b.redo[BATCH - 1], 1);
-    check(b.redo[BATCH - 2] == 1, "batch flags a total rotation past 0.1 rad for the scalar path", b.redo[BATCH - 2],
-          1);
+    check(choose_kernel("avx9000", why) == nullptr && why.find(targets[0].name) != std::string::npos,
+          "an unknown TBBM_KERNEL is refused with the compiled names", 0, 0);
+    std::printf("kernel chosen %s of %s\n", best->name, kernel_target_names().c_str());
   }
 
   // --- time steps (section 7) ---
