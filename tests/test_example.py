@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: GPL-2.0-only
 """inputs/impact is the paper's case as `tbbm example` writes it from ImpactScenario (one impact
-input for the driver, the example and the bench): regenerating it gives the committed files,
-and it runs with lmp on 1 and 2 ranks to the same thermo output."""
+input for the driver, the example and the bench): regenerating it gives the committed files
+(the input byte for byte, the packing to the rounding of the CPU it ran on), and it runs with
+lmp on 1 and 2 ranks to the same thermo output."""
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -18,12 +20,106 @@ from tbbm.analysis import thermo
 EXAMPLE = Path(__file__).resolve().parent.parent / "inputs" / "impact"
 
 
+# How closely a regenerated agglomerate.data must match the committed one.  The packing is the
+# same on every machine only to the rounding of its floating-point work: on another CPU (AMD EPYC,
+# AVX2 and no AVX-512) numpy/scipy take other code paths and 4,107 of its 4,115 lines (every atom
+# line and the box) differed by up to 4.4e-10 relative, while one machine writes the same bytes every
+# time.  Collective-rearrangement packing iterates to a tolerance, so differences of that size in
+# the numbers it writes are expected; 1e-8 relative keeps a 20x margin over them, while a real
+# change of the packing (seed, size distribution, algorithm, placement) moves positions by far more.
+# The absolute floor, 1e-12 of the largest magnitude in the column, only spares values near zero
+# (coordinates close to the centre) that relative differences alone would overstate.  Everything
+# else is compared exactly: the words, the line structure, the counts and every integer field
+# (atom ids, types, the density 2650).  in.impact is compared byte for byte: its numbers are the
+# scenario's parameters and the Rayleigh time step of the smallest radius, none from the packing's
+# iteration (it would need the tolerance too if the bond step, from bond lengths, became the lower).
+DATA_RTOL = 1e-8
+DATA_ATOL_OF_COLUMN_MAX = 1e-12
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_INTEGER = re.compile(r"[+-]?\d+")
+
+
+def _shape(tokens: list[str]) -> tuple:
+    """The words of a line with None where a number stands: lines of one shape form a table."""
+    return tuple(None if _NUMBER.fullmatch(t) else t for t in tokens)
+
+
+def data_file_differences(new: str, ref: str, name: str, rtol: float = DATA_RTOL,
+                          atol_of_column_max: float = DATA_ATOL_OF_COLUMN_MAX, limit: int = 10) -> list[str]:
+    """Where the text `new` of the data file `name` differs from the committed `ref`, as lines
+    'name:LINE: token K: NEW != committed REF' (the first `limit` and a count of the rest).
+
+    Lines must have the same words at the same places; numbers are grouped into tables of
+    consecutive lines of one shape under the same section, and a column of a table is compared at
+    `rtol` (atol = `atol_of_column_max` * largest |value| of the committed column) if any of its
+    committed entries is written as a float, exactly as text if all are integers."""
+    new_lines, ref_lines = new.split("\n"), ref.split("\n")     # a last '' where the file ends in a newline
+    if len(new_lines) != len(ref_lines):
+        n = next((n for n, (a, b) in enumerate(zip(new_lines, ref_lines), start=1) if a != b),
+                 min(len(new_lines), len(ref_lines)))
+        a, b = (lines[n - 1] if n <= len(lines) else "(end of file)" for lines in (new_lines, ref_lines))
+        return [f"{name}: {new.count(chr(10))} newlines, committed {ref.count(chr(10))}; first different line "
+                f"{n}: {a!r}, committed {b!r}"]
+    out: list[tuple[int, str]] = []                # (line number, message)
+    tables: list[tuple[list[int], list[list[str]], list[list[str]]]] = []   # (line numbers, new, ref)
+    key = None
+    section = ""
+    for n, (a, b) in enumerate(zip(new_lines, ref_lines), start=1):
+        ta, tb = a.split(), b.split()
+        sa, sb = _shape(ta), _shape(tb)
+        # structure, exactly: the same words and the same white space, numbers where numbers stand
+        if sa == sb and re.split(r"\S+", a) != re.split(r"\S+", b):
+            return [f"{name}:{n}: other white space: {a!r}, committed {b!r}"]
+        if sa != sb:
+            k = next((k for k, (x, y) in enumerate(zip(sa, sb)) if x != y), min(len(sa), len(sb)))
+            return [f"{name}:{n}: token {k + 1}: {ta[k] if k < len(ta) else '(none)'} != committed "
+                    f"{tb[k] if k < len(tb) else '(none)'} (words and number of tokens compared exactly); "
+                    f"line {a!r}, committed {b!r}"]
+        if tb and all(s is not None for s in sb):
+            section = b                           # a line of words only: a title or a section header
+        if None not in sb:
+            key = None
+            continue
+        if (section, sb) != key:
+            key = (section, sb)
+            tables.append(([], [], []))
+        tables[-1][0].append(n)
+        tables[-1][1].append(ta)
+        tables[-1][2].append(tb)
+    for line_no, rows_new, rows_ref in tables:
+        cols = [k for k, s in enumerate(_shape(rows_ref[0])) if s is None]
+        for k in cols:
+            col_new = [r[k] for r in rows_new]
+            col_ref = [r[k] for r in rows_ref]
+            if all(_INTEGER.fullmatch(t) for t in col_ref):      # an integer field: exact
+                bad = [i for i, (x, y) in enumerate(zip(col_new, col_ref)) if x != y]
+                out += [(line_no[i], f"{name}:{line_no[i]}: token {k + 1}: {col_new[i]} != committed "
+                                     f"{col_ref[i]} (integer field, compared exactly)") for i in bad]
+                continue
+            x = np.array(col_new, dtype=float)
+            y = np.array(col_ref, dtype=float)
+            atol = atol_of_column_max * float(np.abs(y).max())
+            bad = np.flatnonzero(~np.isclose(x, y, rtol=rtol, atol=atol))
+            out += [(line_no[i], f"{name}:{line_no[i]}: token {k + 1}: {col_new[i]} != committed {col_ref[i]} "
+                                 f"(relative difference {abs(x[i] - y[i]) / max(abs(y[i]), atol):.2g} > rtol "
+                                 f"{rtol:g}, atol {atol:.2g})") for i in bad]
+    msgs = [m for _, m in sorted(out, key=lambda o: o[0])]
+    if len(msgs) > limit:
+        msgs = msgs[:limit] + [f"{name}: ... and {len(msgs) - limit} more differences"]
+    return msgs
+
+
 def test_example_is_what_the_scenario_renders(tmp_path):
     proc = run_cli("example", str(tmp_path / "ex"), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    for name in ("in.impact", "agglomerate.data"):
-        assert (tmp_path / "ex" / name).read_text() == (EXAMPLE / name).read_text(), \
-            f"inputs/impact/{name} is out of date: regenerate it with `tbbm example inputs/impact`"
+    hint = "regenerate it with `tbbm example inputs/impact`"
+    assert (tmp_path / "ex" / "in.impact").read_text() == (EXAMPLE / "in.impact").read_text(), \
+        f"inputs/impact/in.impact is out of date: {hint}"
+    diffs = data_file_differences((tmp_path / "ex" / "agglomerate.data").read_text(),
+                                  (EXAMPLE / "agglomerate.data").read_text(), "inputs/impact/agglomerate.data")
+    assert not diffs, (f"inputs/impact/agglomerate.data is out of date (beyond rtol {DATA_RTOL:g}): {hint}\n"
+                       + "\n".join(diffs))
 
 
 @needs_mpi
