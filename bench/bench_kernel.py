@@ -7,12 +7,14 @@ Usage (from the repository root)::
     python bench/bench_kernel.py                       # against the incremental law (3ceb1b2)
     python bench/bench_kernel.py --before v0.1 --bonds 100000 --repeat 7
 
-Builds ``bench/kernel/kernel_bench.cpp`` twice with the plugin's flags (-O3
--march=native, and vector gathers where CMakeLists.txt allows them): once against
-this checkout's ``src_lammps/``, once against the ``src_lammps/`` of ``--before``
-(taken with ``git archive``), runs each ``--repeat`` times alternately and prints the fastest ns per bond update of the
-batched (SIMD) step, the path of bonds in the small-rotation regime, and of the
-scalar step, the path of the rest.  The bonds are independent pairs with the
+Builds ``bench/kernel/kernel_bench.cpp`` for each target (``--targets``: the x86-64
+levels the plugin carries, x86-64 = SSE2, x86-64-v3 = AVX2 + FMA, x86-64-v4 = AVX-512, and
+native; vector gathers where CMakeLists.txt allows them) against this checkout's
+``src_lammps/`` and against the ``src_lammps/`` of ``--before`` (taken with ``git
+archive``), runs each ``--repeat`` times alternately and prints, with the CPU's model, the
+fastest ns per bond update of the batched (SIMD) step, the path of bonds in the
+small-rotation regime, and of the scalar step, the path of the rest.  Targets this CPU
+cannot run are left out.  The bonds are independent pairs with the
 spins of an impact (|omega| up to 1e3 rad/s at dt = 7.72e-8 s).  It prints
 figures; it never passes or fails.
 """
@@ -20,6 +22,7 @@ figures; it never passes or fails.
 from __future__ import annotations
 
 import argparse
+import platform
 import shutil
 import subprocess
 import sys
@@ -42,12 +45,32 @@ def gather_flags(cxx: str) -> list[str]:
     return ["-mtune-ctrl=use_gather"]
 
 
-def build(src: Path, exe: Path) -> None:
+def build(src: Path, exe: Path, target: str) -> None:
     cxx = shutil.which("c++") or shutil.which("g++")
     if cxx is None:
         sys.exit("bench_kernel: needs a C++ compiler (c++ or g++)")
-    subprocess.run([cxx, "-std=c++17", "-O3", "-march=native", *gather_flags(cxx), "-fno-math-errno", f"-I{src}",
+    subprocess.run([cxx, "-std=c++17", "-O3", f"-march={target}", *gather_flags(cxx), "-fno-math-errno", f"-I{src}",
                     str(DRIVER), "-o", str(exe)], check=True)
+
+
+def cpu_model() -> str:
+    """The CPU's model name as Linux reports it."""
+    info = Path("/proc/cpuinfo")
+    text = info.read_text() if info.exists() else ""
+    return next((ln.split(":", 1)[1].strip() for ln in text.splitlines() if ln.startswith("model name")),
+                platform.processor() or platform.machine())
+
+
+def runnable(target: str) -> bool:
+    """Whether this CPU runs code built for target (the x86-64 levels by their instruction sets)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from kernel_targets import X86_LEVELS, cpu_flags  # noqa: PLC0415
+
+    levels = dict(X86_LEVELS)
+    if target not in levels:
+        return True
+    names = [n for n, _ in X86_LEVELS]
+    return all(levels[n] <= cpu_flags() for n in names[:names.index(target) + 1])
 
 
 def run(exe: Path, bonds: int, reps: int) -> tuple[float, float]:
@@ -62,7 +85,10 @@ def main() -> None:
     ap.add_argument("--bonds", type=int, default=18000, help="bonds (18000: the paper's agglomerate)")
     ap.add_argument("--reps", type=int, default=100, help="passes over the bonds per run (100)")
     ap.add_argument("--repeat", type=int, default=5, help="runs per build; the fastest counts (5)")
+    ap.add_argument("--targets", default="x86-64,x86-64-v3,x86-64-v4,native",
+                    help="-march targets, comma separated (x86-64,x86-64-v3,x86-64-v4,native)")
     args = ap.parse_args()
+    targets = [t for t in args.targets.split(",") if runnable(t)]
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -71,9 +97,12 @@ def main() -> None:
         archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.before, "src_lammps"], check=True,
                                  capture_output=True).stdout
         subprocess.run(["tar", "-x", "-C", str(old_src)], input=archive, check=True)
-        exes = {"this checkout": tmp / "now", f"{args.before}": tmp / "before_exe"}
-        build(ROOT / "src_lammps", exes["this checkout"])
-        build(old_src / "src_lammps", exes[args.before])
+        exes = {}
+        for t in targets:
+            exes[("this checkout", t)] = tmp / f"now_{t}"
+            exes[(args.before, t)] = tmp / f"before_{t}"
+            build(ROOT / "src_lammps", exes[("this checkout", t)], t)
+            build(old_src / "src_lammps", exes[(args.before, t)], t)
         best = {k: [float("inf"), float("inf")] for k in exes}
         for _ in range(args.repeat):
             for k, exe in exes.items():
@@ -81,12 +110,17 @@ def main() -> None:
                 best[k] = [min(best[k][0], b), min(best[k][1], s)]
 
     print(f"## Beam kernel cost ({args.bonds} bonds, {args.reps} passes, fastest of {args.repeat})\n")
-    print("| kernel | batched step (ns/bond) | scalar step (ns/bond) |")
-    print("|---|---:|---:|")
-    for k, (b, s) in best.items():
-        print(f"| {k} | {b:.1f} | {s:.1f} |")
-    (nb, ns), (ob, os_) = best["this checkout"], best[args.before]
-    print(f"\nthis checkout / {args.before}: batched x{nb / ob:.2f}, scalar x{ns / os_:.2f}")
+    print(f"CPU: {cpu_model()}; {platform.machine()}\n")
+    print(f"| target | batched, this checkout | batched, {args.before} | ratio | scalar, this checkout | "
+          f"scalar, {args.before} | ratio |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for t in targets:
+        (nb, ns), (ob, os_) = best[("this checkout", t)], best[(args.before, t)]
+        print(f"| {t} | {nb:.1f} | {ob:.1f} | {nb / ob:.2f} | {ns:.1f} | {os_:.1f} | {ns / os_:.2f} |")
+    if "x86-64-v3" in targets and "x86-64-v4" in targets:
+        v3, v4 = best[("this checkout", "x86-64-v3")][0], best[("this checkout", "x86-64-v4")][0]
+        print(f"\nbatched step, AVX2 / AVX-512 (this checkout): {v3 / v4:.2f}")
+    print("\nns per bond update; ratio: this checkout / the other revision, same target")
 
 
 if __name__ == "__main__":

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from kernel_targets import runnable_targets
+
 BIN = Path(sys.executable).parent
 TIMEOUT = 180
 
@@ -131,6 +133,9 @@ def test_plugin_path_listed_once(tmp_path: Path, first: str) -> None:
 
 
 def test_cli_info(tmp_path: Path) -> None:
+    """tbbm info says the plugin loads and names the beam kernel: the best target this CPU
+    runs (tests/kernel_targets.py reads /proc/cpuinfo), or the one TBBM_KERNEL forces."""
     proc = _run([_venv_tool("tbbm"), "info"], tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "plugin loaded:      yes" in proc.stdout
+    assert f"beam kernel:        {runnable_targets()[-1]} (" in proc.stdout, proc.stdout
