@@ -19,6 +19,15 @@ namespace tbbm {
 // Lanes per call: the out-of-order core overlaps several vector iterations of the
 // kernel's long dependency chains
 constexpr int BATCH = 32;
+// Put before each loop over the lanes: its iterations are independent, vectorise it
+// (tests/test_vectorisation.py checks from the compiler's report that each such loop is)
+#if defined(__clang__)
+#define TBBM_LANE_LOOP _Pragma("clang loop vectorize(enable)")
+#elif defined(__GNUC__)
+#define TBBM_LANE_LOOP _Pragma("GCC ivdep")
+#else
+#define TBBM_LANE_LOOP
+#endif
 // BeamBatch reads its state from columns (bench/kernel builds against older layouts too)
 #define TBBM_BATCH_COLUMNS 1
 // ... and updates them in place
@@ -68,11 +77,7 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
 {
   using namespace batch_detail;
   double *const *col = b.col;
-#if defined(__clang__)
-#pragma clang loop vectorize(enable)
-#elif defined(__GNUC__)
-#pragma GCC ivdep
-#endif
+  TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
     const long ia = b.ia[l], ja = b.ja[l];
     const double dx = b.x[ja] - b.x[ia], dy = b.x[ja + 1] - b.x[ia + 1], dz = b.x[ja + 2] - b.x[ia + 2];
@@ -175,11 +180,7 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
 inline void batch_end(const double *const *t_old, double (*t_new)[BATCH], double (*fr)[BATCH], int w)
 {
   using namespace batch_detail;
-#if defined(__clang__)
-#pragma clang loop vectorize(enable)
-#elif defined(__GNUC__)
-#pragma GCC ivdep
-#endif
+  TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
     const double t[3] = {t_old[0][l], t_old[1][l], t_old[2][l]};
     const double v[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
@@ -212,11 +213,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
   batch_end(col + slot::TA, out + slot::TA, fr, WA);
   batch_end(col + slot::TB, out + slot::TB, fr, WB);
 
-#if defined(__clang__)
-#pragma clang loop vectorize(enable)
-#elif defined(__GNUC__)
-#pragma GCC ivdep
-#endif
+  TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
     // 2b.3-5: the moments from the rotations
     const double ta[3] = {out[slot::TA][l], out[slot::TA + 1][l], out[slot::TA + 2][l]};

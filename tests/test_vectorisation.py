@@ -4,7 +4,7 @@ from the compiler's own report (-fopt-info-vec-optimized), which no timing noise
 
 src_lammps/tbbm_kernel_targets.cpp is compiled as CMakeLists.txt compiles it (the x86-64
 baseline; each kernel function raises its own target), and each vector loop of
-tbbm_beam_batch.h (a loop under `#pragma GCC ivdep`, plus the write-back loop) must be reported
+tbbm_beam_batch.h (a loop marked TBBM_LANE_LOOP, plus the write-back loop) must be reported
 vectorised once per target at that target's width: 16 bytes (SSE2), 32 (AVX2), 64 (AVX-512).
 On aarch64 (NEON, 16 bytes) it is compiled with Debian's cross compiler
 g++-aarch64-linux-gnu; .ci/run installs it and sets TBBM_REQUIRE_CROSS=1, without which a
@@ -35,7 +35,7 @@ def vector_loops() -> dict[int, int]:
     lines = BATCH_HEADER.read_text().splitlines()
     loops = {}
     for k, text in enumerate(lines):
-        if text.strip() == "#pragma GCC ivdep":
+        if text.strip() == "TBBM_LANE_LOOP":
             n = next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for ("))
             loops[n + 1] = 1
         if text.strip().startswith("const double kept = col[v][l]"):
