@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-only
 // Batched form of the beam step (tbbm_beam.h) for SIMD: BATCH bonds in
-// structure-of-arrays form, one branch-free loop over lanes that compilers
+// structure-of-arrays form, branch-free loops over the lanes that compilers
 // vectorise.  It covers the small-rotation regime, where the scalar code takes
 // its series branches: mean spin and chord rotation per step below 0.01 rad,
 // each end's rotation per step below 0.01 rad, its total rotation below 0.1 rad
