@@ -494,9 +494,11 @@ void PairTBBM::choose_beam_kernel()
   const tbbm::KernelTarget *chosen = tbbm::choose_kernel(forced, why);
   if (!chosen) error->all(FLERR, "pair_style tbbm: environment variable TBBM_KERNEL={}: {}", forced, why);
   if (chosen != kernel && comm->me == 0)
-    utils::logmesg(lmp, "pair_style tbbm: beam kernel {} ({}), {}\n", chosen->name, chosen->isa,
+    utils::logmesg(lmp, "pair_style tbbm: beam kernel {} ({}), {}; FMA in the kernel: {}, in the rest: {}\n",
+                   chosen->name, chosen->isa,
                    forced && *forced ? "forced by TBBM_KERNEL"
-                                     : "the best this CPU runs of " + tbbm::kernel_target_names());
+                                     : "the best this CPU runs of " + tbbm::kernel_target_names(),
+                   chosen->fma ? "yes" : "no", TBBM_BUILT_WITH_FMA ? "yes" : "no");
   kernel = chosen;
 }
 

@@ -56,9 +56,9 @@ bool has_v4()
 #endif
 
 const KernelTarget TARGETS[] = {
-    {"x86-64", "SSE2", step_x86_64, always},
-    {"x86-64-v3", "AVX2 + FMA", step_x86_64_v3, has_v3},
-    {"x86-64-v4", "AVX-512", step_x86_64_v4, has_v4},
+    {"x86-64", "SSE2", false, step_x86_64, always},
+    {"x86-64-v3", "AVX2 + FMA", true, step_x86_64_v3, has_v3},
+    {"x86-64-v4", "AVX-512", true, step_x86_64_v4, has_v4},
 };
 
 #else
@@ -69,7 +69,7 @@ void step_generic(BeamBatch &b, double dt, const BeamOptions &opt, double sf)
   beam_step_batch(b, dt, opt, sf);
 }
 bool always() { return true; }
-const KernelTarget TARGETS[] = {{"generic", "the compiler's default target", step_generic, always}};
+const KernelTarget TARGETS[] = {{"generic", "the compiler's default target", TBBM_BUILT_WITH_FMA, step_generic, always}};
 
 #endif
 

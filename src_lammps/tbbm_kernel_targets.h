@@ -10,6 +10,14 @@
 
 #include <string>
 
+// Whether the file including this is compiled for a target with fused multiply-add, which
+// the compiler contracts a*b+c into (aarch64 always has it)
+#if defined(__FMA__) || defined(__aarch64__) || defined(__ARM_FEATURE_FMA)
+#define TBBM_BUILT_WITH_FMA true
+#else
+#define TBBM_BUILT_WITH_FMA false
+#endif
+
 namespace tbbm {
 
 using BatchStep = void (*)(BeamBatch &, double dt, const BeamOptions &, double shear_factor);
@@ -17,6 +25,7 @@ using BatchStep = void (*)(BeamBatch &, double dt, const BeamOptions &, double s
 struct KernelTarget {
   const char *name;           // the compiler's name of the target, e.g. "x86-64-v3"
   const char *isa;            // what it adds, in words, e.g. "AVX2 + FMA"
+  bool fma;                   // whether it contracts a*b+c into one rounding (results differ by round-off)
   BatchStep step;             // beam_step_batch compiled for it
   bool (*supported)();        // whether this CPU (and its OS) can run it
 };

@@ -29,8 +29,10 @@ from __future__ import annotations
 
 import datetime
 import math
+import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -39,12 +41,21 @@ HERE = Path(__file__).resolve().parent
 DATA = HERE / "data" / "regression_scene.yaml"
 REGENERATE = "python tests/regression.py --regenerate"
 EPSILON = 1e-12
-#: The references are made with a kernel that contracts a*b+c into FMA instructions, as every
-#: x86-64-v3/v4 and ARM target does.  The x86-64 baseline target has no FMA: each bond's
-#: round-off then differs by about an ulp per operation, and the scene's 100 preparation steps
-#: amplify that to 1.5e-12 (measured); it is compared at this tolerance, which is still 7000
-#: times below what a 1e-6 change of one coefficient moves (test_detects_a_change: 7e-8).
+#: The references are made with a plugin that contracts a*b+c into FMA instructions everywhere
+#: (a native build on any x86-64-v3/v4 or ARM CPU, its kernel an FMA target).  Without FMA (the
+#: x86-64 baseline kernel, forced by TBBM_KERNEL, or a plugin built with -DTBBM_NATIVE=OFF) each
+#: operation's round-off differs by up to an ulp and the scene's 100 preparation steps amplify
+#: that to 1.5e-12 (baseline kernel) and 3.2e-12 (portable build), measured; such a run, which
+#: the log says has no FMA, is compared at this tolerance, still 7000 times below what a 1e-6
+#: change of one coefficient moves (test_detects_a_change: 7e-8).
 EPSILON_NO_FMA = 1e-11
+
+
+def fma_everywhere(log: str) -> bool:
+    """Whether the pair style's log line says both its kernel and the rest use FMA."""
+    line = next((ln for ln in log.splitlines() if "pair_style tbbm: beam kernel" in ln), "")
+    assert line, "the log does not name the beam kernel"
+    return "FMA in the kernel: yes, in the rest: yes" in line
 
 sys.path.insert(0, str(HERE))
 from scenes import HEADER, PAPER_COEFFS, SLOT, STEEL_WALL  # noqa: E402,F401
@@ -237,7 +248,8 @@ def compute_states(scene: str | None = None) -> dict:
     import tbbm  # noqa: PLC0415
     from scenes import bond_state  # noqa: PLC0415
     scene = scene_input() if scene is None else scene
-    L = tbbm.new_lammps()
+    log = Path(tempfile.mkdtemp()) / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
     try:
         L.commands_string(scene)
         L.command("run 0")
@@ -249,7 +261,9 @@ def compute_states(scene: str | None = None) -> dict:
         lo, hi = L.extract_box()[:2]
     finally:
         L.close()
-    return {"init": init, "run": run, "lammps_version": version, "scene": scene,
+    fma = fma_everywhere(log.read_text())
+    shutil.rmtree(log.parent)
+    return {"init": init, "run": run, "lammps_version": version, "scene": scene, "fma": fma,
             "volume": float(np.prod(np.array(hi) - np.array(lo)))}
 
 
@@ -284,7 +298,7 @@ def read_mpi_run(workdir: Path) -> dict:
                     break
                 v = [float(x) for x in row.split()]
                 rows.setdefault(int(v[0]), v[1:])
-    states = {}
+    states = {"fma": fma_everywhere("\n".join(log))}
     for st, step in (("init", N_PREP), ("run", N_PREP + N_RUN)):
         a, g = frames[step], rows[step]
         assert np.array_equal(a[:, 0], np.arange(1, len(a) + 1))
@@ -402,8 +416,10 @@ def worst_rel(new: np.ndarray, ref: np.ndarray) -> tuple[float, tuple]:
 
 def compare(new: dict, ref: dict, eps: float | None = None) -> list[str]:
     """Every quantity of `new` that differs from `ref` by more than eps (default: the
-    reference file's epsilon, as in LAMMPS' YAML files), one message each."""
-    eps = float(ref["epsilon"]) if eps is None else eps
+    reference file's epsilon, as in LAMMPS' YAML files, or EPSILON_NO_FMA for a run whose
+    log says it had no FMA), one message each."""
+    if eps is None:
+        eps = float(ref["epsilon"]) if new.get("fma", True) else EPSILON_NO_FMA
     bad = []
     if new.get("scene") is not None and new["scene"].strip() != ref["scene"].strip():
         a, b = new["scene"].strip().splitlines(), ref["scene"].strip().splitlines()
@@ -451,6 +467,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     states = compute_states()
     if args.regenerate:
+        if not states["fma"]:
+            sys.exit("regression.py: this run has no FMA (see EPSILON_NO_FMA); regenerate the references with a "
+                     "native build on an x86-64-v3/v4 or ARM CPU and TBBM_KERNEL unset")
         write_reference(states)
         c = states["init"]["counts"]
         print(f"wrote {DATA}: {len(states['init']['forces'])} atoms; init: {c['bonds_intact']} intact and "

@@ -138,4 +138,5 @@ def test_cli_info(tmp_path: Path) -> None:
     proc = _run([_venv_tool("tbbm"), "info"], tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "plugin loaded:      yes" in proc.stdout
-    assert f"beam kernel:        {runnable_targets()[-1]} (" in proc.stdout, proc.stdout
+    expect = os.environ.get("TBBM_KERNEL") or runnable_targets()[-1]
+    assert f"beam kernel:        {expect} (" in proc.stdout, proc.stdout

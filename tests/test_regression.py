@@ -100,11 +100,14 @@ def test_two_ranks_match_references(ref, tmp_path):
 @pytest.mark.parametrize("target", runnable_targets())
 def test_every_kernel_target_matches_references(ref, target, monkeypatch):
     """The references hold, at the same tolerance, with each batched-kernel target this CPU
-    runs forced by TBBM_KERNEL: x86-64-v3 and v4 at the references' 1e-12 (they contract the
-    same products into FMA; only the vector width differs), the x86-64 baseline, which has no
-    FMA, at reg.EPSILON_NO_FMA (see there)."""
+    runs forced by TBBM_KERNEL: x86-64-v3 and v4 at the references' 1e-12 in a native build
+    (they contract the same products into FMA; only the vector width differs), the x86-64
+    baseline, whose log says it has no FMA, at reg.EPSILON_NO_FMA (see there)."""
     monkeypatch.setenv("TBBM_KERNEL", target)
-    bad = reg.compare(reg.compute_states(), ref, reg.EPSILON_NO_FMA if target == "x86-64" else None)
+    states = reg.compute_states()
+    if target == "x86-64":
+        assert not states["fma"], "the log must say the baseline kernel has no FMA"
+    bad = reg.compare(states, ref)
     if bad:
         pytest.fail(reg.report(bad, f"TBBM_KERNEL={target}"), pytrace=False)
 
