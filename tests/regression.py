@@ -78,7 +78,7 @@ DESCRIPTION = """\
 (multiplier 1.2); one of them is of type 2 (E = 72 GPa, weak 1-2 bonds, other
 e and mu_s for 1-2 pairs) and sits 0.3 um into the sphere below it.  6 free
 spheres 0.1 um off the block faces move into it (3 of them on the wall).  A
-bonded doublet tumbles at 6000 rad/s (3e-4 rad per step, the scalar kernel).
+bonded doublet tumbles at 6000 rad/s (3e-4 rad per step, a fast-turning frame).
 Every sphere gets a deterministic velocity and spin, all move down onto the
 wall; 100 steps of nve/sphere at 5e-8 s build the preload: bonds stretched,
 compressed, bent and twisted, the 5 weak bonds broken (one pair becomes a
@@ -139,7 +139,8 @@ def scene_atoms() -> list[dict]:
             x = [b["x"][c] + dist * d[c] for c in range(3)]
         atoms.append(dict(id=len(atoms) + 1, type=1, group="free", r=r, x=x, dir=d))
     # a bonded doublet tumbling at SPIN_FAST, away from the rest: its mean spin turns the
-    # bond frame by 3e-4 rad per step, above the 1e-4 rad of the 8-wide batch kernel
+    # bond frame by 3e-4 rad per step (inside the batched kernel's 0.01 rad: no bond of the
+    # scene takes the scalar path, which test_kernels checks against the batched one instead)
     centre, axis = np.array([-3.5e-3, 2.0e-3, 3.5e-3]), np.array([1.0, 0.3, 0.2]) / math.sqrt(1.13)
     spin = SPIN_FAST * np.array([0.2, -0.5, 1.0]) / math.sqrt(1.29)
     ra, rb = 0.72e-3, 0.77e-3
