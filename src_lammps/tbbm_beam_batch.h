@@ -59,48 +59,67 @@ struct BeamBatch {
 // from a double comparison leaves a loop scalar on x86-64, SSE2), and BeamBatch's ints
 // are written by the short loop at the end.
 namespace batch_detail {
-  // per-lane results of the frame loop, read by the next two
+  // per-lane results of the frame loops, read by the ones after them
   enum : int {
     Z = 0,          // frame axis z (3)
     INV_L = 3,      // 1 / L
     QF = 4,         // quaternion of the frame's turn, Rot(-spin'') Rot(-theta_c'') (4)
-    WA = 8,         // end a's rotation this step, new-frame components (3)
+    WA = 8,         // end a's spin, then its rotation this step in new-frame components (3)
     WB = 11,        // end b's (3)
     INSIDE = 14,    // 1 while the lane stays in the small-rotation regime
-    NFRAME = 15
+    P = 15,         // mean spin times dt (3)
+    R = 18,         // old x axis turned by the mean spin (3)
+    Q = 21,         // old y axis turned by the mean spin (3)
+    C = 24,         // chord rotation (3)
+    NFRAME = 27
   };
 }
 
 // One step of the frame of each lane, its rotations by the mean spin and the chord, with
-// the increments of both ends in the new frame (sections 2 and 2b.1).
+// the increments of both ends in the new frame (sections 2 and 2b.1).  Four loops, as one
+// holds more instructions than the out-of-order core can overlap between lanes: its long
+// dependency chain (square root, division, chord series, Gram-Schmidt) then sets the time.
 inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], double (*fr)[BATCH])
 {
   using namespace batch_detail;
   double *const *col = b.col;
+  // the bond axis and length, the ends' spins and their mean (the atoms' data gathered once)
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
     const long ia = b.ia[l], ja = b.ja[l];
     const double dx = b.x[ja] - b.x[ia], dy = b.x[ja + 1] - b.x[ia + 1], dz = b.x[ja + 2] - b.x[ia + 2];
-    const double wa0 = b.omega[ia], wa1 = b.omega[ia + 1], wa2 = b.omega[ia + 2];
-    const double wb0 = b.omega[ja], wb1 = b.omega[ja + 1], wb2 = b.omega[ja + 2];
     const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double invL = 1.0 / L;
-    const double x0 = dx * invL, x1c = dy * invL, x2 = dz * invL;
+    out[slot::LPREV][l] = L;
+    out[slot::X][l] = dx * invL;
+    out[slot::X + 1][l] = dy * invL;
+    out[slot::X + 2][l] = dz * invL;
+    fr[INV_L][l] = invL;
+    for (int c = 0; c < 3; c++) {
+      const double wa = b.omega[ia + c], wb = b.omega[ja + c];
+      fr[WA + c][l] = wa;
+      fr[WB + c][l] = wb;
+      fr[P + c][l] = 0.5 * (wa + wb) * dt;
+    }
+    // written so that NaN (coincident centres) also goes to the scalar path
+    fr[INSIDE][l] = L > 0.0 ? 1.0 : 0.0;
+  }
 
-    // mean spin, Rodrigues by series (valid for |spin| < 0.01)
-    const double p0 = 0.5 * (wa0 + wb0) * dt;
-    const double p1 = 0.5 * (wa1 + wb1) * dt;
-    const double p2 = 0.5 * (wa2 + wb2) * dt;
+  // the old frame turned by the mean spin, Rodrigues by series (valid for |spin| < 0.01)
+  TBBM_LANE_LOOP
+  for (int l = 0; l < BATCH; l++) {
+    const double p0 = fr[P][l], p1 = fr[P + 1][l], p2 = fr[P + 2][l];
     const double a2 = p0 * p0 + p1 * p1 + p2 * p2;
     double s1, s2;
     rodrigues_series(a2, s1, s2);
-
     const double ox0 = col[slot::X][l], ox1 = col[slot::X + 1][l], ox2 = col[slot::X + 2][l];
     const double oy0 = col[slot::Y][l], oy1 = col[slot::Y + 1][l], oy2 = col[slot::Y + 2][l];
     // x1 = R(spin) xprev
     double tv0 = p1 * ox2 - p2 * ox1, tv1 = p2 * ox0 - p0 * ox2, tv2 = p0 * ox1 - p1 * ox0;
     double tt0 = p1 * tv2 - p2 * tv1, tt1 = p2 * tv0 - p0 * tv2, tt2 = p0 * tv1 - p1 * tv0;
-    const double r0 = ox0 + s1 * tv0 + s2 * tt0, r1 = ox1 + s1 * tv1 + s2 * tt1, r2 = ox2 + s1 * tv2 + s2 * tt2;
+    fr[R][l] = ox0 + s1 * tv0 + s2 * tt0;
+    fr[R + 1][l] = ox1 + s1 * tv1 + s2 * tt1;
+    fr[R + 2][l] = ox2 + s1 * tv2 + s2 * tt2;
     // y1 = R(spin) yprev
     tv0 = p1 * oy2 - p2 * oy1;
     tv1 = p2 * oy0 - p0 * oy2;
@@ -108,15 +127,26 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
     tt0 = p1 * tv2 - p2 * tv1;
     tt1 = p2 * tv0 - p0 * tv2;
     tt2 = p0 * tv1 - p1 * tv0;
-    const double q0 = oy0 + s1 * tv0 + s2 * tt0, q1 = oy1 + s1 * tv1 + s2 * tt1, q2 = oy2 + s1 * tv2 + s2 * tt2;
+    fr[Q][l] = oy0 + s1 * tv0 + s2 * tt0;
+    fr[Q + 1][l] = oy1 + s1 * tv1 + s2 * tt1;
+    fr[Q + 2][l] = oy2 + s1 * tv2 + s2 * tt2;
+    fr[INSIDE][l] = a2 < RODRIGUES_SERIES_A2 ? fr[INSIDE][l] : 0.0;
+  }
 
-    // minimal rotation x1 -> x, series branch of the scalar code
+  // the minimal rotation x1 -> x (series branch of the scalar code) and the new y and z
+  TBBM_LANE_LOOP
+  for (int l = 0; l < BATCH; l++) {
+    const double x0 = out[slot::X][l], x1c = out[slot::X + 1][l], x2 = out[slot::X + 2][l];
+    const double r0 = fr[R][l], r1 = fr[R + 1][l], r2 = fr[R + 2][l];
+    const double q0 = fr[Q][l], q1 = fr[Q + 1][l], q2 = fr[Q + 2][l];
     const double k0 = r1 * x2 - r2 * x1c, k1 = r2 * x0 - r0 * x2, k2 = r0 * x1c - r1 * x0;
     const double cs = r0 * x0 + r1 * x1c + r2 * x2;
     const double sn2 = k0 * k0 + k1 * k1 + k2 * k2;
     double per_sine, inv_1pc;
     chord_series(sn2, cs, per_sine, inv_1pc);
-    const double c0 = per_sine * k0, c1 = per_sine * k1, c2 = per_sine * k2;
+    fr[C][l] = per_sine * k0;
+    fr[C + 1][l] = per_sine * k1;
+    fr[C + 2][l] = per_sine * k2;
 
     // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation
     const double kq0 = k1 * q2 - k2 * q1, kq1 = k2 * q0 - k0 * q2, kq2 = k0 * q1 - k1 * q0;
@@ -130,72 +160,76 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
     y0 *= nrm;
     y1 *= nrm;
     y2 *= nrm;
-    const double z0 = x1c * y2 - x2 * y1, z1 = x2 * y0 - x0 * y2, z2 = x0 * y1 - x1c * y0;
-
-    // 2b.1: the frame's part of each end's update, Rot(-spin'') Rot(-theta_c''), '' =
-    // new-frame components, and the ends' own increments w'' dt
-    double v[3], qs[4], qc[4];
-    v[0] = -(p0 * x0 + p1 * x1c + p2 * x2);
-    v[1] = -(p0 * y0 + p1 * y1 + p2 * y2);
-    v[2] = -(p0 * z0 + p1 * z1 + p2 * z2);
-    quat_exp_tiny(v, qs);
-    v[0] = -(c0 * x0 + c1 * x1c + c2 * x2);
-    v[1] = -(c0 * y0 + c1 * y1 + c2 * y2);
-    v[2] = -(c0 * z0 + c1 * z1 + c2 * z2);
-    quat_exp_tiny(v, qc);
-    double qf[4];
-    quat_mul(qs, qc, qf);
-    const double va0 = (wa0 * x0 + wa1 * x1c + wa2 * x2) * dt, va1 = (wa0 * y0 + wa1 * y1 + wa2 * y2) * dt,
-                 va2 = (wa0 * z0 + wa1 * z1 + wa2 * z2) * dt;
-    const double vb0 = (wb0 * x0 + wb1 * x1c + wb2 * x2) * dt, vb1 = (wb0 * y0 + wb1 * y1 + wb2 * y2) * dt,
-                 vb2 = (wb0 * z0 + wb1 * z1 + wb2 * z2) * dt;
-
-    // written so that NaN (coincident centres) also goes to the scalar path
-    const bool inside = (a2 < RODRIGUES_SERIES_A2) & (sn2 < CHORD_SERIES_T2 * cs * cs) & (cs > 0.5) & (L > 0.0) &
-        (va0 * va0 + va1 * va1 + va2 * va2 < ROT_TINY_A2) & (vb0 * vb0 + vb1 * vb1 + vb2 * vb2 < ROT_TINY_A2);
-    fr[INSIDE][l] = inside ? 1.0 : 0.0;
-    out[slot::LPREV][l] = L;
-    out[slot::X][l] = x0;
-    out[slot::X + 1][l] = x1c;
-    out[slot::X + 2][l] = x2;
     out[slot::Y][l] = y0;
     out[slot::Y + 1][l] = y1;
     out[slot::Y + 2][l] = y2;
-    fr[Z][l] = z0;
-    fr[Z + 1][l] = z1;
-    fr[Z + 2][l] = z2;
-    fr[INV_L][l] = invL;
-    for (int c = 0; c < 4; c++) fr[QF + c][l] = qf[c];
-    fr[WA][l] = va0;
-    fr[WA + 1][l] = va1;
-    fr[WA + 2][l] = va2;
-    fr[WB][l] = vb0;
-    fr[WB + 1][l] = vb1;
-    fr[WB + 2][l] = vb2;
+    fr[Z][l] = x1c * y2 - x2 * y1;
+    fr[Z + 1][l] = x2 * y0 - x0 * y2;
+    fr[Z + 2][l] = x0 * y1 - x1c * y0;
+    const bool inside = (sn2 < CHORD_SERIES_T2 * cs * cs) & (cs > 0.5);
+    fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
+  }
+
+  // 2b.1: the frame's part of each end's update, Rot(-spin'') Rot(-theta_c''), '' =
+  // new-frame components, and the ends' own increments w'' dt
+  TBBM_LANE_LOOP
+  for (int l = 0; l < BATCH; l++) {
+    const double x[3] = {out[slot::X][l], out[slot::X + 1][l], out[slot::X + 2][l]};
+    const double y[3] = {out[slot::Y][l], out[slot::Y + 1][l], out[slot::Y + 2][l]};
+    const double z[3] = {fr[Z][l], fr[Z + 1][l], fr[Z + 2][l]};
+    const double p[3] = {fr[P][l], fr[P + 1][l], fr[P + 2][l]};
+    const double c[3] = {fr[C][l], fr[C + 1][l], fr[C + 2][l]};
+    double v[3], qs[4], qc[4], qf[4];
+    v[0] = -dot3(p, x);
+    v[1] = -dot3(p, y);
+    v[2] = -dot3(p, z);
+    quat_exp_tiny(v, qs);
+    v[0] = -dot3(c, x);
+    v[1] = -dot3(c, y);
+    v[2] = -dot3(c, z);
+    quat_exp_tiny(v, qc);
+    quat_mul(qs, qc, qf);
+    for (int k = 0; k < 4; k++) fr[QF + k][l] = qf[k];
+    bool inside = true;
+    for (int w = WA; w <= WB; w += WB - WA) {
+      const double om[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
+      v[0] = dot3(om, x) * dt;
+      v[1] = dot3(om, y) * dt;
+      v[2] = dot3(om, z) * dt;
+      inside = inside & (dot3(v, v) < ROT_TINY_A2);
+      for (int k = 0; k < 3; k++) fr[w + k][l] = v[k];
+    }
+    fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
   }
 }
 
-// 2b.1 for one end: D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D, as quaternion products;
-// t_old, t_new: the end's slots TA or TB (old state, new state), w: its increment in fr.
-inline void batch_end(const double *const *t_old, double (*t_new)[BATCH], double (*fr)[BATCH], int w)
+// 2b.1 for both ends: D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D, as quaternion products,
+// the old rotations from the slots TA and TB of col, the new ones into those of out (one loop:
+// the two ends' chains are independent, so the core overlaps them).
+inline void batch_ends(double *const *col, double (*out)[BATCH], double (*fr)[BATCH])
 {
   using namespace batch_detail;
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
-    const double t[3] = {t_old[0][l], t_old[1][l], t_old[2][l]};
-    const double v[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
     const double qf[4] = {fr[QF][l], fr[QF + 1][l], fr[QF + 2][l], fr[QF + 3][l]};
-    double qw[4], qd[4], q1[4], q2[4], th[3];
-    quat_exp_tiny(v, qw);
-    quat_exp_series<BATCH_TERMS_EXP>(t, qd);
-    quat_mul(qf, qd, q1);
-    quat_mul(qw, q1, q2);
-    quat_log_unit_series(q2, th);    // q2: a product of unit quaternions
-    const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
-    const bool inside = (dot3(t, t) < BATCH_ROT_A2) & (q2[0] > 0.0) & (s2 < BATCH_ROT_T2 * q2[0] * q2[0]) &
-        (dot3(th, th) < BATCH_ROT_A2);
+    bool inside = true;
+#pragma GCC unroll 2
+    for (int e = 0; e < 2; e++) {
+      const int o = e ? slot::TB : slot::TA, w = e ? WB : WA;
+      const double t[3] = {col[o][l], col[o + 1][l], col[o + 2][l]};
+      const double v[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
+      double qw[4], qd[4], q1[4], q2[4], th[3];
+      quat_exp_tiny(v, qw);
+      quat_exp_series<BATCH_TERMS_EXP>(t, qd);
+      quat_mul(qf, qd, q1);
+      quat_mul(qw, q1, q2);
+      quat_log_unit_series(q2, th);    // q2: a product of unit quaternions
+      const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
+      inside = inside & (dot3(t, t) < BATCH_ROT_A2) & (q2[0] > 0.0) & (s2 < BATCH_ROT_T2 * q2[0] * q2[0]) &
+          (dot3(th, th) < BATCH_ROT_A2);
+      for (int c = 0; c < 3; c++) out[o + c][l] = th[c];
+    }
     fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
-    for (int c = 0; c < 3; c++) t_new[c][l] = th[c];
   }
 }
 
@@ -210,8 +244,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
   double fr[NFRAME][BATCH];
   double mode[BATCH];
   batch_frame(b, dt, out, fr);
-  batch_end(col + slot::TA, out + slot::TA, fr, WA);
-  batch_end(col + slot::TB, out + slot::TB, fr, WB);
+  batch_ends(col, out, fr);
 
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
@@ -252,17 +285,25 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
 
   // the flags as ints, and which lanes keep their old state
   double keep[BATCH];
+  int kept = 0;
   for (int l = 0; l < BATCH; l++) {
     b.redo[l] = fr[INSIDE][l] == 0.0;
     b.mode[l] = (int) mode[l];
     keep[l] = b.skip[l] | b.redo[l] ? 1.0 : 0.0;
+    kept += b.skip[l] | b.redo[l];
   }
-  // the new state in place, column by column, where the lane is done (both values
-  // loaded first: a load under a condition needs masked loads, which SSE2 lacks)
+  // the new state in place, column by column: a plain copy where every lane is done (the
+  // usual case), else a blend (both values loaded first: a load under a condition needs
+  // masked loads, which SSE2 lacks)
+  if (kept == 0) {
+    for (int v = slot::LPREV; v < slot::RB; v++)
+      for (int l = 0; l < BATCH; l++) col[v][l] = out[v][l];
+    return;
+  }
   for (int v = slot::LPREV; v < slot::RB; v++)
     for (int l = 0; l < BATCH; l++) {
-      const double kept = col[v][l], fresh = out[v][l];
-      col[v][l] = keep[l] != 0.0 ? kept : fresh;
+      const double old = col[v][l], fresh = out[v][l];
+      col[v][l] = keep[l] != 0.0 ? old : fresh;
     }
 }
 
