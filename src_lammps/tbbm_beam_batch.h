@@ -52,9 +52,10 @@ struct BeamBatch {
   int redo[BATCH];
 };
 
-// The kernel runs as three loops over the lanes (the frame, the ends' rotations, the
-// moments and loads) that pass their results through small arrays: each loop keeps few
-// values live, so that it fits the 16 vector registers of AVX2 and SSE2 without spills.
+// The kernel runs as six loops over the lanes (four for the frame, one for the ends'
+// rotations, one for the moments and loads) that pass their results through small arrays:
+// each loop keeps few values live, so that it fits the 16 vector registers of AVX2 and SSE2,
+// and is short enough for the out-of-order core to overlap lanes.
 // The loops compute doubles only: flags are doubles 0/1 set by selects (an int written
 // from a double comparison leaves a loop scalar on x86-64, SSE2), and BeamBatch's ints
 // are written by the short loop at the end.
