@@ -14,8 +14,10 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fix_tbbm_energy.h"
 #include "force.h"
 #include "memory.h"
+#include "modify.h"
 #include "pair_tbbm.h"
 #include "update.h"
 #include "utils.h"
@@ -118,6 +120,7 @@ int FixTBBMWall::setmask() { return POST_FORCE; }
 void FixTBBMWall::init()
 {
   pair = PairTBBM::require(lmp, "fix tbbm/wall");
+  ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
   const int n = atom->ntypes;
   law.assign(n + 1, ContactLaw());
   for (int t = 1; t <= n; t++) {
@@ -198,6 +201,7 @@ void FixTBBMWall::post_force(int /*vflag*/)
   scale3(-1.0, normal, n);    // from the particle towards the wall
   for (int m = 0; m < 5; m++) wall_local[m] = 0.0;
   reduced = false;
+  double side[4][3] = {};    // this rank's sums of the force on the particles: all, its dissipative parts
 
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
@@ -216,17 +220,36 @@ void FixTBBMWall::post_force(int /*vflag*/)
                  atom->tag[i], delta / R, update->ntimestep, dt, pair->timestep_limits().stable);
     ContactBody a{v[i], omega[i], R, 0.4 * m * R * R};
     ContactBody b{vwall, zero, 0.0, 0.0};
-    ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
-    hertz_mindlin(law[type[i]], n, delta, R, m, a, b, dt, increment, history[i], res);
+    ContactResult res;
+    law[type[i]].force(n, delta, R, m, a, b, dt, increment, history[i], res);
     // rolling: what the particle contacts (and walls before this one) left of the cap I |w| / dt
-    pair->add_rolling_applied(i, rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, pair->rolling_applied(i), res.ta));
+    double roll[3] = {0.0, 0.0, 0.0};
+    pair->add_rolling_applied(i, rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, pair->rolling_applied(i), roll));
     for (int c = 0; c < 3; c++) {
       f[i][c] += res.fa[c];
-      torque[i][c] += res.ta[c];
+      torque[i][c] += res.ta[c] + roll[c];
       wall_local[c] -= res.fa[c];
+      side[0][c] += res.fa[c];
+      side[1][c] += res.fdamp_n[c];
+      side[2][c] += res.fdamp_t[c];
+      side[3][c] += res.fspring_t[c];
     }
     wall_local[3] += dot3(res.fa, normal);
     wall_local[4] += 1.0;
+    if (ledger) ledger->add_wall_contact(i, res, n, roll);
+  }
+
+  // the work the wall's own motion does on the particles, by the trapezoidal rule over the
+  // step (its force is uniform in time within a segment of the ledger: a run)
+  if (ledger) {
+    static constexpr FixTBBMEnergy::Event which[4] = {FixTBBMEnergy::WALL_WORK, FixTBBMEnergy::WALL_SIDE_DAMP_N,
+                                                      FixTBBMEnergy::WALL_SIDE_DAMP_T, FixTBBMEnergy::WALL_SIDE_SPRING_T};
+    for (int k = 0; k < 4; k++) {
+      if (increment && side_valid)
+        ledger->add_event(which[k], 0.5 * dt * (dot3(side_prev[k], vwall) + dot3(side[k], vwall)));
+      copy3(side[k], side_prev[k]);
+    }
+    side_valid = true;
   }
 }
 

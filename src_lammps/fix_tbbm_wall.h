@@ -56,6 +56,9 @@ class FixTBBMWall : public Fix {
   bigint last_step;
   void warn_initial_overlap();
   class PairTBBM *pair = nullptr;
+  class FixTBBMEnergy *ledger = nullptr;    // the energy ledger, if any
+  double side_prev[4][3];                   // the last step's sums of the force on the particles (ledger)
+  bool side_valid = false;
 };
 
 }    // namespace LAMMPS_NS

@@ -25,6 +25,7 @@
 #include "update.h"
 #include "utils.h"
 
+#include "fix_tbbm_energy.h"
 #include "tbbm_beam_batch.h"
 #include "tbbm_kernel_targets.h"
 #include "tbbm_strength.h"
@@ -452,6 +453,7 @@ void PairTBBM::init_style()
 
   choose_beam_kernel();
   ensure_storage();
+  ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
   check_atom_ids();
   warn_translation_only_integrators();
   // no neighbor list: the contact candidates come from our own cell list (build_candidates),
@@ -666,11 +668,21 @@ void PairTBBM::compute(int eflag, int vflag)
   const bool increment = !update->setupflag && step != last_step;
   last_step = step;
 
+  broke_now.clear();
+  fout = ledger ? ledger->pair_force() : atom->f[0];
+  tout = ledger ? ledger->pair_torque() : atom->torque[0];
   compute_bonds(increment);
   if (contacts)
     compute_contacts(increment);
   else
     roll_applied.assign(atom->nlocal, 0.0);
+  if (ledger) {
+    double *f = atom->f[0], *t = atom->torque[0];
+    for (int k = 0, n = 3 * (atom->nlocal + atom->nghost); k < n; k++) {
+      f[k] += fout[k];
+      t[k] += tout[k];
+    }
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -681,7 +693,7 @@ void PairTBBM::compute(int eflag, int vflag)
 
 void PairTBBM::compute_bonds(bool increment)
 {
-  double **x = atom->x, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double **x = atom->x, **omega = atom->omega;
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
@@ -719,7 +731,7 @@ void PairTBBM::compute_bonds(bool increment)
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
-  double *ff = f[0], *tf = torque[0];
+  double *ff = fout, *tf = tout;
   const int nb = store->intact_end();
   double *col[slot::NVALUES];
   for (int v = 0; v < slot::NVALUES; v++) col[v] = store->column(v);
@@ -844,6 +856,22 @@ void PairTBBM::report_moved_bonds(const double *moved)
                    (bigint) all_sums[1]);
 }
 
+/* ---------------------------------------------------------------------- */
+
+double PairTBBM::bond_energy_local()
+{
+  double u = 0.0, s[slot::NVALUES];
+  for (int i = 0; i < atom->nlocal; i++) {
+    const BondSlots b = bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != INTACT) continue;
+      b.get(k, s);
+      u += beam_energy(s, beam_opt);
+    }
+  }
+  return u;
+}
+
 /* ----------------------------------------------------------------------
    true if local keeper a holds an intact bond with the atom of ID tb (such a
    pair is a bond, not a contact)
@@ -917,14 +945,26 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
     cand_a.push_back(i);
     cand_b.push_back(j);
   }
+  if (ledger) {
+    // the energy the bond held, and half the work its loads would have done over this step,
+    // which the trapezoidal sum of the ledger counts for the step and the bond no longer does
+    double fa[3], ta[3], tb[3];
+    beam_particle_loads(s, ma, mb, fa, ta, tb);
+    double **v = atom->v, **w = atom->omega;
+    const double dt = update->dt;
+    double half_work = 0.0;
+    for (int c = 0; c < 3; c++)
+      half_work += fa[c] * (v[i][c] - v[j][c]) + ta[c] * w[i][c] + tb[c] * w[j][c];
+    ledger->add_event(FixTBBMEnergy::RELEASED, beam_energy(s, beam_opt) + 0.5 * dt * half_work);
+    broke_now.emplace_back(i, atom->tag[j]);
+  }
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
   const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[slot::LPREV];
   if (contacts && delta > 0.0) {
     const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
-    const double Rs = Ra * Rb / (Ra + Rb);
-    const double hertz = 8.0 / 15.0 * l.Estar * std::sqrt(Rs) * std::pow(delta, 2.5);
+    const double hertz = l.normal_energy(Ra * Rb / (Ra + Rb), delta);
     const double gain = hertz - beam_energy(s, beam_opt);
     if (gain > 0.0) {
       handover[0] += 1.0;
@@ -985,7 +1025,7 @@ void PairTBBM::build_candidates()
 
 void PairTBBM::compute_contacts(bool increment)
 {
-  double **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+  double **v = atom->v, **omega = atom->omega;
   double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
   int *type = atom->type;
@@ -1011,8 +1051,7 @@ void PairTBBM::compute_contacts(bool increment)
     const double *xa = xf + 3 * a, *xb = xf + 3 * b;
     const double rsq = (xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
         (xb[2] - xa[2]) * (xb[2] - xa[2]);
-    const double radsum = radius[a] + radius[b];
-    if (rsq >= radsum * radsum) continue;
+    if (!ContactLaw::touching(rsq, radius[a], radius[b])) continue;
     touching.push_back(m);
     touch_count[a]++;
   }
@@ -1035,25 +1074,38 @@ void PairTBBM::compute_contacts(bool increment)
     scale3(1.0 / r, d, n);
 
     double *hist = store->add_contact(a, tag[b]);
-    for (int h = 0, nold = store->old_contact_count(a); h < nold; h++)
+    bool continued = false;
+    for (int h = 0, nold = store->old_contact_count(a); h < nold && !continued; h++)
       if (store->old_contact_partner(a, h) == tag[b]) {
         const double *old = store->old_contact_xi(a, h);
         for (int c = 0; c < 3; c++) hist[c] = old[c];
-        break;
+        continued = true;
       }
 
     const double Ra = radius[a], Rb = radius[b];
     const double ma = rmass[a], mb = rmass[b];
     ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
     ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
-    ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
-    hertz_mindlin(law[type[a] * ntp + type[b]], n, radsum - r, Ra * Rb / radsum, ma * mb / (ma + mb), ba, bb, dt,
-                  increment, hist, res);
+    ContactResult res;
+    const ContactLaw &l = law[type[a] * ntp + type[b]];
+    const double delta = ContactLaw::overlap(r, Ra, Rb), Rstar = Ra * Rb / radsum;
+    l.force(n, delta, Rstar, ma * mb / (ma + mb), ba, bb, dt, increment, hist, res);
     for (int c = 0; c < 3; c++) {
-      f[a][c] += res.fa[c];
-      f[b][c] -= res.fa[c];
-      torque[a][c] += res.ta[c];
-      torque[b][c] += res.tb[c];
+      fout[3 * a + c] += res.fa[c];
+      fout[3 * b + c] -= res.fa[c];
+      tout[3 * a + c] += res.ta[c];
+      tout[3 * b + c] += res.tb[c];
+    }
+    if (ledger) {
+      ledger->add_contact(a, b, res, n);
+      // a contact that takes over from a bond broken this step starts at its overlap: its
+      // elastic energy appears, with half the work of its elastic force over the step (as
+      // for a failing bond)
+      if (!continued && std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end()) {
+        const double fel = 4.0 / 3.0 * l.Estar * std::sqrt(Rstar * delta) * delta;
+        double dv[3] = {v[a][0] - v[b][0], v[a][1] - v[b][1], v[a][2] - v[b][2]};
+        ledger->add_event(FixTBBMEnergy::HANDOVER, l.normal_energy(Rstar, delta) - 0.5 * dt * fel * dot3(n, dv));
+      }
     }
     roll_sum[a] += res.roll;
     roll_sum[b] += res.roll;
@@ -1079,11 +1131,14 @@ void PairTBBM::apply_rolling()
   comm->reverse_comm(this);
   comm_vec = saved;
   comm_width = 6;
-  double **omega = atom->omega, **torque = atom->torque;
+  double **omega = atom->omega;
   double *radius = atom->radius, *rmass = atom->rmass;
   for (int i = 0; i < atom->nlocal; i++) {
     const double R = radius[i];
-    roll_applied[i] = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, torque[i]);
+    double t[3] = {0.0, 0.0, 0.0};
+    roll_applied[i] = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
+    for (int c = 0; c < 3; c++) tout[3 * i + c] += t[c];
+    if (ledger) ledger->add_rolling(i, t);
   }
 }
 

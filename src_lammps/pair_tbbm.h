@@ -20,6 +20,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -110,6 +111,8 @@ class PairTBBM : public Pair {
     bool valid = false;
   };
   const TimestepLimits &timestep_limits() const { return dtlim; }
+  // elastic energy of the intact bonds this rank keeps (energy ledger)
+  double bond_energy_local();
 
  protected:
   // settings
@@ -118,6 +121,12 @@ class PairTBBM : public Pair {
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
   double shear_fac;
   int dt_check;    // 0 off, 1 warn, 2 error
+
+  // the energy ledger (compute tbbm/energy), if any; with one the loads go to its arrays
+  // first (fout, tout: 3 per local and ghost atom), and from there into f and torque
+  class FixTBBMEnergy *ledger = nullptr;
+  double *fout = nullptr, *tout = nullptr;
+  std::vector<std::pair<int, tagint>> broke_now;    // bonds broken this step: keeper, partner (ledger)
 
   // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
   // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law

@@ -36,12 +36,56 @@ inline double restitution_beta(double e)
   return le / std::sqrt(le * le + pi * pi);
 }
 
+// One side of a contact.  For a wall, side b has R = 0, w = 0 and its velocity.
+struct ContactBody {
+  const double *v;    // velocity
+  const double *w;    // angular velocity
+  double R;           // lever arm to the contact point (radius)
+  double inertia;     // moment of inertia (rolling limit); 0 = not a particle
+};
+
+// What one contact evaluation gives: the loads, and their parts and energies for the energy
+// ledger (compute tbbm/energy).  The force on a is fa = normal elastic + fdamp_n + fspring_t +
+// fdamp_t; each tangential part f gives the torques arm_a n x f on a and arm_b n x f on b.
+struct ContactResult {
+  double fa[3] = {0.0, 0.0, 0.0};    // force on a (b receives -fa)
+  double ta[3] = {0.0, 0.0, 0.0};    // torque on a
+  double tb[3] = {0.0, 0.0, 0.0};    // torque on b
+  double fdamp_n[3] = {0.0, 0.0, 0.0};      // normal damping (and what the clamp removed)
+  double fspring_t[3] = {0.0, 0.0, 0.0};    // tangential spring, -St xi after the Coulomb cap
+  double fdamp_t[3] = {0.0, 0.0, 0.0};      // tangential damping, -ct u_t
+  double arm_a = 0.0, arm_b = 0.0;          // lever arms of the tangential force
+  double energy = 0.0;     // Hertz normal elastic energy
+  double energy_t = 0.0;   // tangential spring energy St |xi|^2 / 2
+  double roll = 0.0;       // mu_r F_el: each particle's rolling torque is -roll R w_hat (summed over
+                           // its contacts and capped by the caller, rolling_torque)
+};
+
+// The Hertz-Mindlin law of one pair of materials: touch test, stiffness, energy and force,
+// used alike by the particle contacts, the walls and the stability estimate.
 struct ContactLaw {
   double Estar, Gstar;    // effective moduli
   double beta;            // from the restitution coefficient
   double mu_s, mu_r;      // static and rolling friction
   bool rolling = true;    // rolling torque on/off
   bool clamp = false;     // clamp F_n >= 0 (D4: off by default)
+
+  // touch test of two spheres with centres r apart (rsq = r^2) and the overlap once they do
+  static bool touching(double rsq, double Ra, double Rb) { return rsq < (Ra + Rb) * (Ra + Rb); }
+  static double overlap(double r, double Ra, double Rb) { return Ra + Rb - r; }
+  // tangent stiffnesses at overlap delta > 0: normal dF/d(delta), tangential spring
+  double normal_stiffness(double Rstar, double delta) const { return 2.0 * Estar * std::sqrt(Rstar * delta); }
+  double tangential_stiffness(double Rstar, double delta) const { return 8.0 * Gstar * std::sqrt(Rstar * delta); }
+  // Hertz normal elastic energy, the integral of 4/3 E* sqrt(R*) delta^1.5
+  double normal_energy(double Rstar, double delta) const
+  {
+    return delta > 0.0 ? 8.0 / 15.0 * Estar * std::sqrt(Rstar * delta) * delta * delta : 0.0;
+  }
+  // The loads at overlap delta > 0: n unit normal from a to b, Rstar and mstar effective
+  // radius and mass, xi the tangential history (updated in place); increment = false repeats
+  // an evaluation without advancing the history (run setup).  Results are added to r.
+  void force(const double *n, double delta, double Rstar, double mstar, const ContactBody &a, const ContactBody &b,
+             double dt, bool increment, double *xi, ContactResult &r) const;
 };
 
 // The law between materials a and b (Young's modulus, Poisson's ratio) with restitution e
@@ -60,23 +104,6 @@ inline ContactLaw contact_law(double Ea, double nua, double Eb, double nub, doub
   return l;
 }
 
-// One side of a contact.  For a wall, side b has R = 0, w = 0 and its velocity.
-struct ContactBody {
-  const double *v;    // velocity
-  const double *w;    // angular velocity
-  double R;           // lever arm to the contact point (radius)
-  double inertia;     // moment of inertia (rolling limit); 0 = not a particle
-};
-
-struct ContactResult {
-  double fa[3];    // force on a (b receives -fa)
-  double ta[3];    // torque on a
-  double tb[3];    // torque on b
-  double energy;   // Hertz normal elastic energy
-  double roll;     // mu_r F_el: each particle's rolling torque is -roll R w_hat (summed over
-                   // its contacts and capped by the caller, rolling_torque)
-};
-
 // Rolling torque of one particle over all its contacts: -sum(mu_r F_el) R w_hat (every
 // contact's torque is along the particle's own spin), limited to I |w| / dt minus what is
 // already applied, so that all contacts together cannot reverse the spin within a step.
@@ -94,13 +121,8 @@ inline double rolling_torque(double roll_sum, double R, double inertia, const do
   return mag;
 }
 
-// n: unit normal from a to b; delta > 0: overlap; Rstar, mstar: effective radius
-// and mass; xi: tangential history (updated in place); increment = false repeats
-// a force evaluation without advancing the history (run setup).  Results are
-// added to r.
-inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, double Rstar, double mstar,
-                          const ContactBody &a, const ContactBody &b, double dt, bool increment, double *xi,
-                          ContactResult &r)
+inline void ContactLaw::force(const double *n, double delta, double Rstar, double mstar, const ContactBody &a,
+                              const ContactBody &b, double dt, bool increment, double *xi, ContactResult &r) const
 {
   // contact velocity of a relative to b.  Between particles at the contact point (lever
   // arms R - delta/2, so that a rigidly rotating pair has none); against a wall (R = 0)
@@ -115,16 +137,15 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
   double ut[3];
   for (int c = 0; c < 3; c++) ut[c] = u[c] - un * n[c];
 
-  const double sqrt_rd = std::sqrt(Rstar * delta);
-  const double Sn = 2.0 * law.Estar * sqrt_rd;
-  const double St = 8.0 * law.Gstar * sqrt_rd;
-  const double damp = -2.0 * std::sqrt(5.0 / 6.0) * law.beta;
+  const double Sn = normal_stiffness(Rstar, delta);
+  const double St = tangential_stiffness(Rstar, delta);
+  const double damp = -2.0 * std::sqrt(5.0 / 6.0) * beta;
   const double cn = damp * std::sqrt(Sn * mstar);
   const double ct = damp * std::sqrt(St * mstar);
 
-  const double fel = 4.0 / 3.0 * law.Estar * sqrt_rd * delta;
+  const double fel = 4.0 / 3.0 * Estar * std::sqrt(Rstar * delta) * delta;
   double fn = fel + cn * un;
-  if (law.clamp && fn < 0.0) fn = 0.0;
+  if (clamp && fn < 0.0) fn = 0.0;
   r.energy += 0.4 * fel * delta;
 
   // tangential spring, carried with the contact: between particles first turned with
@@ -146,8 +167,10 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
   for (int c = 0; c < 3; c++) ft[c] = -St * xi[c] - ct * ut[c];
   const double ftmag = norm3(ft);
   // Coulomb: friction up to mu_s times the compressive normal force; none while the
-  // contact pulls (damping can make the total normal force attractive as it opens)
-  const double cap = law.mu_s * (fn > 0.0 ? fn : 0.0);
+  // contact pulls (damping can make the total normal force attractive as it opens).
+  // The capped force is again spring plus damping, with the spring shortened: the energy
+  // the cap takes from the spring is what sliding dissipates
+  const double cap = mu_s * (fn > 0.0 ? fn : 0.0);
   if (ftmag > cap) {
     const double sc = ftmag > 0.0 ? cap / ftmag : 0.0;
     for (int c = 0; c < 3; c++) {
@@ -155,6 +178,7 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
       xi[c] = -(ft[c] + ct * ut[c]) / St;
     }
   }
+  r.energy_t += 0.5 * St * dot3(xi, xi);
 
   double tt[3];
   cross3(n, ft, tt);
@@ -162,8 +186,13 @@ inline void hertz_mindlin(const ContactLaw &law, const double *n, double delta, 
     r.fa[c] += -fn * n[c] + ft[c];
     r.ta[c] += arm_a * tt[c];
     r.tb[c] += arm_b * tt[c];
+    r.fdamp_n[c] += (fel - fn) * n[c];
+    r.fdamp_t[c] += -ct * ut[c];
+    r.fspring_t[c] += ft[c] + ct * ut[c];
   }
-  if (law.rolling) r.roll += law.mu_r * fel;
+  r.arm_a = arm_a;
+  r.arm_b = arm_b;
+  if (rolling) r.roll += mu_r * fel;
 }
 
 }    // namespace tbbm

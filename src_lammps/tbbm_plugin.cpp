@@ -8,8 +8,10 @@
 #include "compute_tbbm_bond_local.h"
 #include "compute_tbbm_bonds.h"
 #include "compute_tbbm_breaks.h"
+#include "compute_tbbm_energy.h"
 #include "compute_tbbm_timestep.h"
 #include "create_tbbm_bonds.h"
+#include "fix_tbbm_energy.h"
 #include "fix_tbbm_addtorque.h"
 #include "fix_tbbm_store.h"
 #include "fix_tbbm_wall.h"
@@ -81,6 +83,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory2 *) &make<FixTBBMWall>);
   add(reg, lmp, handle, "fix", "tbbm/store", "bond and contact state of pair_style tbbm (internal)", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMStore>);
+  add(reg, lmp, handle, "fix", "tbbm/energy", "energy ledger behind compute tbbm/energy (internal)", nullptr,
+      (lammpsplugin_factory2 *) &make<FixTBBMEnergy>);
   add(reg, lmp, handle, "fix", "tbbm/addtorque", "add a torque to each atom of a group", nullptr,
       (lammpsplugin_factory2 *) &make<FixTBBMAddTorque>);
   add(reg, lmp, handle, "compute", "tbbm/atom", "per-atom damage ratio and bond counts", nullptr,
@@ -91,6 +95,8 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
       (lammpsplugin_factory2 *) &make<ComputeTBBMBondLocal>);
   add(reg, lmp, handle, "compute", "tbbm/breaks", "bond failures since the last call", nullptr,
       (lammpsplugin_factory2 *) &make<ComputeTBBMBreaks>);
+  add(reg, lmp, handle, "compute", "tbbm/energy", "energy ledger: kinetic, elastic, dissipated, external work",
+      nullptr, (lammpsplugin_factory2 *) &make<ComputeTBBMEnergy>);
   add(reg, lmp, handle, "compute", "tbbm/timestep", "critical step (eqs 18-21) and stability limit", nullptr,
       (lammpsplugin_factory2 *) &make<ComputeTBBMTimestep>);
 }

@@ -446,10 +446,10 @@ int main()
     law.mu_r = 0.0;
     const double n[3] = {1, 0, 0}, va[3] = {1, 0, 0}, vb[3] = {0, 0, 0}, w0[3] = {0, 0, 0};
     ContactBody a{va, w0, 1e-3, 1e-12}, b{vb, w0, 1e-3, 1e-12};
-    ContactResult r{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    ContactResult r;
     double xi[3] = {0, 0, 0};
     const double delta = 1e-6, Rs = 0.5e-3, ms = 1e-5;
-    hertz_mindlin(law, n, delta, Rs, ms, a, b, 1e-8, true, xi, r);
+    law.force(n, delta, Rs, ms, a, b, 1e-8, true, xi, r);
     const double Sn = 2 * law.Estar * std::sqrt(Rs * delta);
     const double cn = -2 * std::sqrt(5.0 / 6.0) * law.beta * std::sqrt(Sn * ms);
     close(-r.fa[0], 4.0 / 3.0 * law.Estar * std::sqrt(Rs) * std::pow(delta, 1.5) + cn * 1.0, 1e-12,
@@ -460,16 +460,16 @@ int main()
     law.mu_s = 0.5;
     const double va2[3] = {-3.0, 0.2, 0.0};    // separating at 3 m/s, sliding at 0.2 m/s
     ContactBody a2{va2, w0, 1e-3, 1e-12};
-    ContactResult pull{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    ContactResult pull;
     double xi2[3] = {0, -1e-7, 0};
-    hertz_mindlin(law, n, 1e-9, Rs, ms, a2, b, 1e-8, true, xi2, pull);
+    law.force(n, 1e-9, Rs, ms, a2, b, 1e-8, true, xi2, pull);
     check(pull.fa[0] > 0.0, "the opening contact pulls (total normal force attractive)", pull.fa[0], 0);
     close(std::hypot(pull.fa[1], pull.fa[2]), 0.0, 0.0, "no friction while the contact pulls", 1e-300);
     const double va3[3] = {0.0, 0.2, 0.0};
     ContactBody a3{va3, w0, 1e-3, 1e-12};
-    ContactResult press{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
+    ContactResult press;
     double xi3[3] = {0, 1e-5, 0};
-    hertz_mindlin(law, n, 1e-6, Rs, ms, a3, b, 1e-8, true, xi3, press);
+    law.force(n, 1e-6, Rs, ms, a3, b, 1e-8, true, xi3, press);
     close(std::hypot(press.fa[1], press.fa[2]), 0.5 * -press.fa[0], 1e-12, "sliding at mu_s F_n");
   }
 

@@ -1,0 +1,376 @@
+// SPDX-License-Identifier: GPL-2.0-only
+/* ----------------------------------------------------------------------
+   tbbm: fix tbbm/energy (see fix_tbbm_energy.h and docs/energy.md)
+------------------------------------------------------------------------- */
+
+#include "fix_tbbm_energy.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "group.h"
+#include "modify.h"
+#include "update.h"
+
+#include "pair_tbbm.h"
+#include "tbbm_contact.h"
+
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+using namespace tbbm;
+
+FixTBBMEnergy::FixTBBMEnergy(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
+{
+  if (narg != 3) error->all(FLERR, "fix tbbm/energy takes no arguments (compute tbbm/energy creates it)");
+  if (strcmp(id, ID) != 0)
+    error->all(FLERR, "fix tbbm/energy is internal: define compute tbbm/energy, which creates it as {}", ID);
+  if (igroup != 0) error->all(FLERR, "fix tbbm/energy: the ledger covers group all, not {}", group->names[igroup]);
+  nevery = 1;
+  restart_global = 1;
+  comm_reverse = 6 + STRIDE;
+  for (double &s : state) s = 0.0;
+  for (double &e : event) e = 0.0;
+  for (double &s : start_state) s = 0.0;
+}
+
+int FixTBBMEnergy::setmask() { return PRE_FORCE | POST_INTEGRATE | END_OF_STEP; }
+
+void FixTBBMEnergy::init()
+{
+  pair = PairTBBM::require(lmp, "compute tbbm/energy");
+  for (const Fix *f : modify->get_fix_list())
+    if (f->time_integrate && strcmp(f->style, "nve/sphere") != 0 && comm->me == 0)
+      error->warning(FLERR,
+                     "compute tbbm/energy: fix {} (style {}) integrates atoms; the ledger assumes the velocity "
+                     "Verlet steps of fix nve/sphere, so what fix {} does to the energy shows in the residual",
+                     f->id, f->style, f->id);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMEnergy::size_arrays()
+{
+  const size_t nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  pf.assign(3 * nall, 0.0);
+  pt.assign(3 * nall, 0.0);
+  pp.assign(STRIDE * nall, 0.0);
+  wf.assign(3 * nlocal, 0.0);
+  wt.assign(3 * nlocal, 0.0);
+  wp.assign(STRIDE * nlocal, 0.0);
+  for (double &s : state) s = 0.0;
+}
+
+void FixTBBMEnergy::setup_pre_force(int)
+{
+  size_arrays();
+  segment_due = true;
+}
+
+// the pair's loads and parts are complete (the pair computed at setup); those on ghosts go home
+void FixTBBMEnergy::setup(int) { comm->reverse_comm(this); }
+
+void FixTBBMEnergy::pre_force(int) { size_arrays(); }
+
+// the first step of a run: forces and half-step velocities give the full-step ones of its start
+void FixTBBMEnergy::post_integrate()
+{
+  if (segment_due) open_segment(-0.5);
+}
+
+void FixTBBMEnergy::end_of_step()
+{
+  if (summed_step == update->ntimestep) return;
+  comm->reverse_comm(this);
+  StepSums sums[NPART];
+  step_sums(sums, shadow, 0.0);
+  const double dt = update->dt;
+  for (int k = 0; k < NPART; k++) work[k].step(sums[k], dt);
+  summed_step = update->ntimestep;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMEnergy::add_contact(int a, int b, const ContactResult &r, const double *n)
+{
+  double ta[3], tb[3];
+  double *pa = &pp[STRIDE * a], *pb = &pp[STRIDE * b];
+  for (int c = 0; c < 3; c++) {
+    pa[DAMP_N + c] += r.fdamp_n[c];
+    pb[DAMP_N + c] -= r.fdamp_n[c];
+    pa[DAMP_T_F + c] += r.fdamp_t[c];
+    pb[DAMP_T_F + c] -= r.fdamp_t[c];
+    pa[SPRING_T_F + c] += r.fspring_t[c];
+    pb[SPRING_T_F + c] -= r.fspring_t[c];
+  }
+  cross3(n, r.fdamp_t, ta);
+  scale3(r.arm_b, ta, tb);
+  scale3(r.arm_a, ta, ta);
+  add3(pa + DAMP_T_T, ta);
+  add3(pb + DAMP_T_T, tb);
+  cross3(n, r.fspring_t, ta);
+  scale3(r.arm_b, ta, tb);
+  scale3(r.arm_a, ta, ta);
+  add3(pa + SPRING_T_T, ta);
+  add3(pb + SPRING_T_T, tb);
+  state[U_N_PP] += r.energy;
+  state[U_T_PP] += r.energy_t;
+}
+
+void FixTBBMEnergy::add_wall_contact(int i, const ContactResult &r, const double *n, const double *roll)
+{
+  double *p = &wp[STRIDE * i], t[3];
+  add3(&wf[3 * i], r.fa);
+  add3(&wt[3 * i], r.ta);
+  add3(&wt[3 * i], roll);
+  add3(p + DAMP_N, r.fdamp_n);
+  add3(p + DAMP_T_F, r.fdamp_t);
+  add3(p + SPRING_T_F, r.fspring_t);
+  cross3(n, r.fdamp_t, t);
+  scale3(r.arm_a, t, t);
+  add3(p + DAMP_T_T, t);
+  cross3(n, r.fspring_t, t);
+  scale3(r.arm_a, t, t);
+  add3(p + SPRING_T_T, t);
+  add3(p + ROLL, roll);
+  state[U_N_W] += r.energy;
+  state[U_T_W] += r.energy_t;
+}
+
+/* ----------------------------------------------------------------------
+   one step's sums over the local atoms; dv_scale -0.5 turns the half-step
+   velocities of post_integrate back into those at the step's start
+------------------------------------------------------------------------- */
+
+void FixTBBMEnergy::step_sums(StepSums *sums, double &shadow_local, double dv_scale)
+{
+  double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  double *rmass = atom->rmass, *radius = atom->radius;
+  const double dt = update->dt, dtf = dv_scale * dt * force->ftm2v;
+  const double zero[3] = {0.0, 0.0, 0.0};
+  shadow_local = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double inv_m = 1.0 / rmass[i], inv_I = inv_m / (0.4 * radius[i] * radius[i]);
+    double vi[3], wi[3], fo[3], to[3];
+    for (int c = 0; c < 3; c++) {
+      vi[c] = v[i][c] + dtf * inv_m * f[i][c];
+      wi[c] = omega[i][c] + dtf * inv_I * torque[i][c];
+      fo[c] = f[i][c] - pf[3 * i + c] - wf[3 * i + c];
+      to[c] = torque[i][c] - pt[3 * i + c] - wt[3 * i + c];
+    }
+    sums[OTHER].add_force(fo, vi, f[i], inv_m);
+    sums[OTHER].add_force(to, wi, torque[i], inv_I);
+    shadow_local += 0.125 * dt * dt * (dot3(f[i], f[i]) * inv_m + dot3(torque[i], torque[i]) * inv_I);
+    for (int side = 0; side < 2; side++) {
+      const double *p = side ? &wp[STRIDE * i] : &pp[STRIDE * i];
+      StepSums *s = side ? sums + W_DAMP_N : sums + PP_DAMP_N;    // the four parts of this side
+      s[0].add_force(p + DAMP_N, vi, f[i], inv_m);
+      s[1].add_force(p + DAMP_T_F, vi, f[i], inv_m);
+      s[1].add_force(p + DAMP_T_T, wi, torque[i], inv_I);
+      s[2].add_force(p + SPRING_T_F, vi, f[i], inv_m);
+      s[2].add_force(p + SPRING_T_T, wi, torque[i], inv_I);
+      s[3].add_force(zero, vi, f[i], inv_m);
+      s[3].add_force(p + ROLL, wi, torque[i], inv_I);
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   a run's first step (or its setup, when the ledger is read there): a new
+   segment of every work sum; the ledger's start values the first time
+------------------------------------------------------------------------- */
+
+void FixTBBMEnergy::open_segment(double dv_scale)
+{
+  segment_due = false;
+  StepSums sums[NPART];
+  double sh = 0.0;
+  step_sums(sums, sh, dv_scale);
+  const double dt = update->dt;
+  for (int k = 0; k < NPART; k++) work[k].start(sums[k], dt);
+  if (begun) shadow_closed += shadow - shadow_start;
+  shadow = shadow_start = sh;
+  if (begun) return;
+  begun = true;
+  double local[NSTATE + 2], all[NSTATE + 2];
+  for (int s = 0; s < NSTATE; s++) local[s] = state[s];
+  double rot = 0.0;
+  // kinetic energy at the step's start (v + dv_scale dt F / m, as in step_sums)
+  double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
+  double *rmass = atom->rmass, *radius = atom->radius;
+  const double dtf = dv_scale * dt * force->ftm2v;
+  double ke = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double m = rmass[i], I = 0.4 * m * radius[i] * radius[i];
+    for (int c = 0; c < 3; c++) {
+      const double vi = v[i][c] + dtf / m * f[i][c], wi = omega[i][c] + dtf / I * torque[i][c];
+      ke += 0.5 * m * vi * vi;
+      rot += 0.5 * I * wi * wi;
+    }
+  }
+  local[NSTATE] = ke + rot + pair->bond_energy_local();
+  local[NSTATE + 1] = 0.0;
+  MPI_Allreduce(local, all, NSTATE + 2, MPI_DOUBLE, MPI_SUM, world);
+  for (int s = 0; s < NSTATE; s++) start_state[s] = all[s];
+  start_state[NSTATE] = gravity_energy();
+  start_state[NSTATE + 1] = all[NSTATE] + all[U_N_PP] + all[U_T_PP] + all[U_N_W] + all[U_T_W];
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixTBBMEnergy::gravity_energy()
+{
+  double u = 0.0;
+  for (Fix *f : modify->get_fix_by_style("^gravity")) u += f->compute_scalar();
+  return u;
+}
+
+double FixTBBMEnergy::kinetic(double *rot)
+{
+  double **v = atom->v, **omega = atom->omega;
+  double *rmass = atom->rmass, *radius = atom->radius;
+  double ke = 0.0;
+  *rot = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    ke += 0.5 * rmass[i] * dot3(v[i], v[i]);
+    *rot += 0.2 * rmass[i] * radius[i] * radius[i] * dot3(omega[i], omega[i]);
+  }
+  return ke;
+}
+
+/* ----------------------------------------------------------------------
+   the ledger (docs/energy.md): state terms now, sums since the start, and
+   the residual of K + U + D + released - appeared - W_ext against the start
+------------------------------------------------------------------------- */
+
+void FixTBBMEnergy::ledger(double *values)
+{
+  if (!pair) pair = PairTBBM::require(lmp, "compute tbbm/energy");
+  if (update->setupflag && segment_due) open_segment(0.0);
+  // read at the end of a step before this fix added it (by a fix ahead of it): add it now
+  if (!update->setupflag && !segment_due && begun && summed_step != update->ntimestep) end_of_step();
+
+  enum { L_KE, L_ROT, L_BOND, L_SHADOW = L_BOND + 1 + NSTATE, L_WORK, L_EVENT = L_WORK + NPART, L_N = L_EVENT + NEVENT };
+  double local[L_N], all[L_N];
+  local[L_KE] = kinetic(&local[L_ROT]);
+  local[L_BOND] = pair->bond_energy_local();
+  for (int s = 0; s < NSTATE; s++) local[L_BOND + 1 + s] = state[s];
+  local[L_SHADOW] = shadow_closed + shadow - shadow_start;
+  for (int k = 0; k < NPART; k++) local[L_WORK + k] = work[k].work();
+  for (int e = 0; e < NEVENT; e++) local[L_EVENT + e] = event[e];
+  MPI_Allreduce(local, all, L_N, MPI_DOUBLE, MPI_SUM, world);
+  const double *u = all + L_BOND + 1, *w = all + L_WORK, *ev = all + L_EVENT;
+  const double ugrav = gravity_energy();
+  if (!begun) {    // read before any run: the start is now
+    for (int s = 0; s < NSTATE; s++) start_state[s] = u[s];
+    start_state[NSTATE] = ugrav;
+    start_state[NSTATE + 1] = all[L_KE] + all[L_ROT] + all[L_BOND] + u[U_N_PP] + u[U_T_PP] + u[U_N_W] + u[U_T_W];
+  }
+
+  values[KE_TRANS] = all[L_KE];
+  values[KE_ROT] = all[L_ROT];
+  values[U_BOND] = all[L_BOND];
+  values[U_CONTACT_N] = u[U_N_PP];
+  values[U_CONTACT_T] = u[U_T_PP];
+  values[U_WALL_N] = u[U_N_W];
+  values[U_WALL_T] = u[U_T_W];
+  // dissipation: minus the work of each part, relative to the wall for the walls; sliding
+  // is what the tangential spring's work did not store
+  values[D_DAMP_N] = -w[PP_DAMP_N];
+  values[D_DAMP_T] = -w[PP_DAMP_T];
+  values[D_SLIDE] = -w[PP_SPRING_T] - (u[U_T_PP] - start_state[U_T_PP]);
+  values[D_ROLL] = -w[PP_ROLL];
+  values[D_WALL_DAMP_N] = -(w[W_DAMP_N] - ev[WALL_SIDE_DAMP_N]);
+  values[D_WALL_DAMP_T] = -(w[W_DAMP_T] - ev[WALL_SIDE_DAMP_T]);
+  values[D_WALL_SLIDE] = -(w[W_SPRING_T] - ev[WALL_SIDE_SPRING_T]) - (u[U_T_W] - start_state[U_T_W]);
+  values[D_WALL_ROLL] = -w[W_ROLL];
+  values[E_RELEASED] = ev[RELEASED];
+  values[E_HANDOVER] = ev[HANDOVER];
+  values[W_GRAVITY] = -(ugrav - start_state[NSTATE]);
+  values[W_WALLS] = ev[WALL_WORK];
+  values[W_OTHER] = w[OTHER] - values[W_GRAVITY];
+  values[E_START] = start_state[NSTATE + 1];
+  double total = 0.0;
+  for (int t = KE_TRANS; t <= E_RELEASED; t++) total += values[t];
+  total -= values[E_HANDOVER] + values[W_GRAVITY] + values[W_WALLS] + values[W_OTHER];
+  values[RESIDUAL] = total - all[L_SHADOW] - values[E_START];
+}
+
+/* ----------------------------------------------------------------------
+   reverse comm: the pair's loads and contact parts on ghosts, to their owners
+------------------------------------------------------------------------- */
+
+int FixTBBMEnergy::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    for (int c = 0; c < 3; c++) buf[m++] = pf[3 * i + c];
+    for (int c = 0; c < 3; c++) buf[m++] = pt[3 * i + c];
+    for (int c = 0; c < STRIDE; c++) buf[m++] = pp[STRIDE * i + c];
+  }
+  return m;
+}
+
+void FixTBBMEnergy::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++) {
+    const int i = list[k];
+    for (int c = 0; c < 3; c++) pf[3 * i + c] += buf[m++];
+    for (int c = 0; c < 3; c++) pt[3 * i + c] += buf[m++];
+    for (int c = 0; c < STRIDE; c++) pp[STRIDE * i + c] += buf[m++];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   restart: the sums from all ranks, as closed numbers; rank 0 carries them on
+------------------------------------------------------------------------- */
+
+namespace {
+constexpr int RESTART_SIZE = 2 + FixTBBMEnergy::NPART + FixTBBMEnergy::NEVENT + FixTBBMEnergy::NSTATE + 2 + 1;
+}
+
+void FixTBBMEnergy::write_restart(FILE *fp)
+{
+  double local[RESTART_SIZE], all[RESTART_SIZE];
+  int m = 0;
+  local[m++] = 0.0;    // format
+  local[m++] = 0.0;    // begun (rank 0's)
+  for (int k = 0; k < NPART; k++) local[m++] = work[k].work();
+  for (int e = 0; e < NEVENT; e++) local[m++] = event[e];
+  for (int s = 0; s < NSTATE + 2; s++) local[m++] = 0.0;    // start values: global already
+  local[m++] = shadow_closed + shadow - shadow_start;
+  MPI_Allreduce(local, all, RESTART_SIZE, MPI_DOUBLE, MPI_SUM, world);
+  all[0] = 1.0;
+  all[1] = begun ? 1.0 : 0.0;
+  for (int s = 0; s < NSTATE + 2; s++) all[2 + NPART + NEVENT + s] = start_state[s];
+  if (comm->me == 0) {
+    const int size = RESTART_SIZE * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(all, sizeof(double), RESTART_SIZE, fp);
+  }
+}
+
+void FixTBBMEnergy::restart(char *buf)
+{
+  const auto *d = (const double *) buf;
+  if (d[0] != 1.0)
+    error->all(FLERR, "compute tbbm/energy: the restart file's energy ledger has format {}, this version reads 1; "
+               "start a new ledger by running from the data file", d[0]);
+  begun = d[1] != 0.0;
+  const bool carrier = comm->me == 0;    // the sums are global: one rank holds them
+  int m = 2;
+  for (int k = 0; k < NPART; k++, m++) work[k].set_closed(carrier ? d[m] : 0.0);
+  for (int e = 0; e < NEVENT; e++, m++) event[e] = carrier ? d[m] : 0.0;
+  for (int s = 0; s < NSTATE + 2; s++) start_state[s] = d[m++];
+  shadow_closed = carrier ? d[m] : 0.0;
+  shadow = shadow_start = 0.0;
+}
+
+double FixTBBMEnergy::memory_usage()
+{
+  return (double) (pf.capacity() + pt.capacity() + pp.capacity() + wf.capacity() + wt.capacity() + wp.capacity()) *
+      sizeof(double);
+}
