@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
-   tbbm: fix tbbm/energy (see fix_tbbm_energy.h and docs/energy.md)
+   tbbm: fix tbbm/energy (see fix_tbbm_energy.h and docs/compute_tbbm_energy.md)
 ------------------------------------------------------------------------- */
 
 #include "fix_tbbm_energy.h"
@@ -241,7 +241,7 @@ double FixTBBMEnergy::kinetic(double *rot)
 }
 
 /* ----------------------------------------------------------------------
-   the ledger (docs/energy.md): state terms now, sums since the start, and
+   the ledger (docs/compute_tbbm_energy.md): state terms now, sums since the start, and
    the residual of K + U + D + released - appeared - W_ext against the start
 ------------------------------------------------------------------------- */
 

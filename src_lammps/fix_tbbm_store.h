@@ -50,6 +50,7 @@ class FixTBBMStore : public Fix {
   int state(int r) const { return pstate[r]; }
   void set_state(int r, int s) { pstate[r] = s; }
   double value(int r, int v) const { return col[v][r]; }
+  void set_value(int r, int v, double x) { col[v][r] = x; }
   void get(int r, double *s) const
   {
     for (int v = 0; v < tbbm::slot::NVALUES; v++) s[v] = col[v][r];

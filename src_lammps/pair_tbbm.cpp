@@ -45,7 +45,8 @@ constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
 // (end rotations, section 2b, in fix tbbm/store); files of the incremental law
 // start with 0 or 1, those of the fixed slots in fix property/atom with ..02
-constexpr int RESTART_MAGIC = 0x7bb20003;
+constexpr int RESTART_MAGIC = 0x7bb20004;
+constexpr int RESTART_MAGIC_NO_HANDOVER = 0x7bb20003;    // before the handover keyword: the paper's rule
 constexpr int RESTART_MAGIC_SLOTS = 0x7bb20002;
 
 // the IDs of all ranks together, sorted
@@ -127,6 +128,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   rolling = true;
   contacts = true;
   clamp = false;
+  handover = HANDOVER_PAPER;
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
   comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
@@ -183,11 +185,12 @@ void PairTBBM::settings(int narg, char **arg)
   beam_opt = BeamOptions();
   rolling = contacts = true;
   clamp = false;
+  handover = HANDOVER_PAPER;
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
 
   static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
-                                      "shear_factor", "dt_check"};
+                                      "handover", "shear_factor", "dt_check"};
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
@@ -201,7 +204,7 @@ void PairTBBM::settings(int narg, char **arg)
     if (!is_known)
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, dt_check)",
+                 "clamp, handover, shear_factor, dt_check)",
                  key);
     if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
@@ -222,6 +225,15 @@ void PairTBBM::settings(int narg, char **arg)
       contacts = yesno(key, val);
     } else if (key == "clamp") {
       clamp = yesno(key, val);
+    } else if (key == "handover") {
+      if (strcmp(val, "paper") == 0)
+        handover = HANDOVER_PAPER;
+      else if (strcmp(val, "parallel") == 0)
+        handover = HANDOVER_PARALLEL;
+      else if (strcmp(val, "continuous") == 0)
+        handover = HANDOVER_CONTINUOUS;
+      else
+        error->all(FLERR, "pair_style tbbm: keyword handover must be paper, parallel or continuous, got {}", val);
     } else if (key == "shear_factor") {
       shear_fac = utils::numeric(FLERR, val, false, lmp);
       if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
@@ -237,7 +249,7 @@ void PairTBBM::settings(int narg, char **arg)
     } else {
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, dt_check)",
+                 "clamp, handover, shear_factor, dt_check)",
                  key);
     }
     iarg += 2;
@@ -941,7 +953,9 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
     breaks_first++;    // nobody reads it: count it only
   else
     breaks.push_back(b);
-  if (contacts) {    // the pair is a contact candidate from now on (compute_contacts)
+  // the pair is a contact candidate from now on (compute_contacts); with contacts beside the
+  // bonds it is one already, if it can touch before the next neighbor build
+  if (contacts && handover != HANDOVER_PARALLEL) {
     cand_a.push_back(i);
     cand_b.push_back(j);
   }
@@ -956,20 +970,20 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
     for (int c = 0; c < 3; c++)
       half_work += fa[c] * (v[i][c] - v[j][c]) + ta[c] * w[i][c] + tb[c] * w[j][c];
     ledger->add_event(FixTBBMEnergy::RELEASED, beam_energy(s, beam_opt) + 0.5 * dt * half_work);
-    broke_now.emplace_back(i, atom->tag[j]);
   }
+  broke_now.emplace_back(i, atom->tag[j]);
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
   const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[slot::LPREV];
-  if (contacts && delta > 0.0) {
+  if (contacts && delta > 0.0 && handover == HANDOVER_PAPER) {
     const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
     const double hertz = l.normal_energy(Ra * Rb / (Ra + Rb), delta);
     const double gain = hertz - beam_energy(s, beam_opt);
     if (gain > 0.0) {
-      handover[0] += 1.0;
-      handover[1] += gain;
-      handover[2] = MAX(handover[2], gain);
+      handover_gain[0] += 1.0;
+      handover_gain[1] += gain;
+      handover_gain[2] = MAX(handover_gain[2], gain);
     }
   }
 }
@@ -981,16 +995,17 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
 
 void PairTBBM::finish()
 {
-  double sums[2] = {handover[0], handover[1]}, all_sums[2], largest;
+  double sums[2] = {handover_gain[0], handover_gain[1]}, all_sums[2], largest;
   MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
-  MPI_Allreduce(&handover[2], &largest, 1, MPI_DOUBLE, MPI_MAX, world);
-  handover[0] = handover[1] = handover[2] = 0.0;
+  MPI_Allreduce(&handover_gain[2], &largest, 1, MPI_DOUBLE, MPI_MAX, world);
+  handover_gain[0] = handover_gain[1] = handover_gain[2] = 0.0;
   if (all_sums[0] == 0.0 || comm->me != 0) return;
   error->warning(FLERR,
                  "pair_style tbbm: {} bonds broke while their particles overlapped; the Hertz contacts that "
                  "took over held {:.6g} J more elastic energy than the bonds (largest {:.6g} J). This is the "
-                 "model's hand-over (bond to Hertz contact), not an error; it is large when bonds fail in "
-                 "compression at large overlaps",
+                 "paper's hand-over (bond to Hertz contact), not an error; it is large when bonds fail in "
+                 "compression at large overlaps. pair_style tbbm handover continuous (or parallel) hands over "
+                 "without it",
                  (bigint) all_sums[0], all_sums[1], largest);
 }
 
@@ -1010,7 +1025,8 @@ void PairTBBM::build_candidates()
   cand_b.clear();
   cells.build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
     const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
-    if (a >= nlocal || tag[a] == tag[b] || intact_bond(a, tag[b])) return;
+    // with contacts beside the bonds, bonded pairs are candidates too
+    if (a >= nlocal || tag[a] == tag[b] || (handover != HANDOVER_PARALLEL && intact_bond(a, tag[b]))) return;
     cand_a.push_back(a);
     cand_b.push_back(b);
   });
@@ -1088,7 +1104,26 @@ void PairTBBM::compute_contacts(bool increment)
     ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
     ContactResult res;
     const ContactLaw &l = law[type[a] * ntp + type[b]];
-    const double delta = ContactLaw::overlap(r, Ra, Rb), Rstar = Ra * Rb / radsum;
+    double delta = ContactLaw::overlap(r, Ra, Rb);
+    const double Rstar = Ra * Rb / radsum;
+    if (handover == HANDOVER_CONTINUOUS) {
+      // a pair whose bond broke: its contact starts from the overlap at failure.  The broken
+      // bond's Lprev is the contact's reference length: the length at failure, growing as the
+      // pair opens (up to Ra + Rb, plain Hertz); the contact acts beyond it
+      const BondSlots bs = bonds_of(a);
+      const int k = bs.find(tag[b]);
+      if (k >= 0 && bs.state(k) != INTACT) {
+        // a contact that did not touch last step starts at plain Hertz unless its bond broke now
+        const bool broke = std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end();
+        const double lref = continued || broke ? MIN(MAX(bs.value(k, slot::LPREV), r), radsum) : radsum;
+        store->set_value(bs.record(k), slot::LPREV, lref);
+        delta = lref - r;
+        if (delta <= 0.0) {    // opened since: no force until pressed beyond the reference
+          hist[0] = hist[1] = hist[2] = 0.0;
+          continue;
+        }
+      }
+    }
     l.force(n, delta, Rstar, ma * mb / (ma + mb), ba, bb, dt, increment, hist, res);
     for (int c = 0; c < 3; c++) {
       fout[3 * a + c] += res.fa[c];
@@ -1149,8 +1184,8 @@ void PairTBBM::apply_rolling()
 void PairTBBM::write_restart(FILE *fp)
 {
   fwrite(&RESTART_MAGIC, sizeof(int), 1, fp);
-  int iset[6] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp};
-  fwrite(iset, sizeof(int), 6, fp);
+  int iset[7] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp, handover};
+  fwrite(iset, sizeof(int), 7, fp);
   fwrite(&dt_check, sizeof(int), 1, fp);
   fwrite(&shear_fac, sizeof(double), 1, fp);
   const int n = atom->ntypes;
@@ -1174,7 +1209,7 @@ void PairTBBM::read_restart(FILE *fp)
 {
   if (!allocated) allocate();
   const int me = comm->me;
-  int iset[6], magic = 0;
+  int iset[7] = {0, 0, 0, 0, 0, 0, HANDOVER_PAPER}, magic = 0;
   if (me == 0) utils::sfread(FLERR, &magic, sizeof(int), 1, fp, nullptr, error);
   MPI_Bcast(&magic, 1, MPI_INT, 0, world);
   if (magic == RESTART_MAGIC_SLOTS)
@@ -1182,17 +1217,18 @@ void PairTBBM::read_restart(FILE *fp)
                       "per-atom slots (fix property/atom); this version stores it in fix tbbm/store and cannot read "
                       "it. Carry the state over with write_tbbm_bonds (in the old version) and read_tbbm_bonds "
                       "(in this one), whose file format is unchanged, or rerun the input that wrote the restart");
-  if (magic != RESTART_MAGIC)
+  const int nset = magic == RESTART_MAGIC_NO_HANDOVER ? 6 : 7;
+  if (magic != RESTART_MAGIC && magic != RESTART_MAGIC_NO_HANDOVER)
     error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.1, before the energy-consistent "
                       "bond law; its per-bond state (end moments) cannot be read as end rotations. Regenerate "
                       "it by rerunning the input that wrote it with this version (or start from the data file "
                       "and create_tbbm_bonds)");
   if (me == 0) {
-    utils::sfread(FLERR, iset, sizeof(int), 6, fp, nullptr, error);
+    utils::sfread(FLERR, iset, sizeof(int), nset, fp, nullptr, error);
     utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
     utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
   }
-  MPI_Bcast(iset, 6, MPI_INT, 0, world);
+  MPI_Bcast(iset, 7, MPI_INT, 0, world);
   MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
   MPI_Bcast(&shear_fac, 1, MPI_DOUBLE, 0, world);
   beam_timoshenko = iset[0];
@@ -1201,6 +1237,7 @@ void PairTBBM::read_restart(FILE *fp)
   rolling = iset[3];
   contacts = iset[4];
   clamp = iset[5];
+  handover = iset[6];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     int set = 0;

@@ -81,6 +81,12 @@ class PairTBBM : public Pair {
     return coeffs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
   }
   bool rolling_enabled() const { return rolling; }
+  // what happens to a bonded pair's contact (pair_style tbbm handover): PAPER, contacts between
+  // unbonded pairs only, a broken bond's pair starts at its overlap; PARALLEL, contacts beside
+  // the bonds whenever the spheres overlap; CONTINUOUS, a broken bond's pair starts from the
+  // overlap it had at failure
+  enum Handover { HANDOVER_PAPER, HANDOVER_PARALLEL, HANDOVER_CONTINUOUS };
+  int handover_rule() const { return handover; }
   bool clamp_enabled() const { return clamp; }
   // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
   // the rest of the cap I |omega| / dt)
@@ -117,6 +123,7 @@ class PairTBBM : public Pair {
  protected:
   // settings
   bool beam_timoshenko, rolling, contacts, clamp;
+  int handover;    // Handover
   tbbm::BeamOptions beam_opt;
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
   double shear_fac;
@@ -126,7 +133,7 @@ class PairTBBM : public Pair {
   // first (fout, tout: 3 per local and ghost atom), and from there into f and torque
   class FixTBBMEnergy *ledger = nullptr;
   double *fout = nullptr, *tout = nullptr;
-  std::vector<std::pair<int, tagint>> broke_now;    // bonds broken this step: keeper, partner (ledger)
+  std::vector<std::pair<int, tagint>> broke_now;    // bonds broken this step: keeper, partner
 
   // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
   // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law
@@ -173,7 +180,7 @@ class PairTBBM : public Pair {
   // contacts' rolling resistance: per atom the sum of mu_r F_el over its contacts (local and
   // ghost, summed on the owner), and the magnitude of the capped torque applied
   std::vector<double> roll_sum, roll_applied;
-  double handover[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
+  double handover_gain[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations);
   void record_break(int i, int j, const double *s, int mode);
   std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...

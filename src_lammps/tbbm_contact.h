@@ -52,8 +52,8 @@ struct ContactResult {
   double ta[3] = {0.0, 0.0, 0.0};    // torque on a
   double tb[3] = {0.0, 0.0, 0.0};    // torque on b
   double fdamp_n[3] = {0.0, 0.0, 0.0};      // normal damping (and what the clamp removed)
-  double fspring_t[3] = {0.0, 0.0, 0.0};    // tangential spring, -St xi after the Coulomb cap
-  double fdamp_t[3] = {0.0, 0.0, 0.0};      // tangential damping, -ct u_t
+  double fspring_t[3] = {0.0, 0.0, 0.0};    // tangential spring, -St xi; all of the force while sliding
+  double fdamp_t[3] = {0.0, 0.0, 0.0};      // tangential damping, -ct u_t; none while sliding
   double arm_a = 0.0, arm_b = 0.0;          // lever arms of the tangential force
   double energy = 0.0;     // Hertz normal elastic energy
   double energy_t = 0.0;   // tangential spring energy St |xi|^2 / 2
@@ -168,10 +168,10 @@ inline void ContactLaw::force(const double *n, double delta, double Rstar, doubl
   const double ftmag = norm3(ft);
   // Coulomb: friction up to mu_s times the compressive normal force; none while the
   // contact pulls (damping can make the total normal force attractive as it opens).
-  // The capped force is again spring plus damping, with the spring shortened: the energy
-  // the cap takes from the spring is what sliding dissipates
+  // The spring is reset so that spring and damping make the capped force
   const double cap = mu_s * (fn > 0.0 ? fn : 0.0);
-  if (ftmag > cap) {
+  const bool sliding = ftmag > cap;
+  if (sliding) {
     const double sc = ftmag > 0.0 ? cap / ftmag : 0.0;
     for (int c = 0; c < 3; c++) {
       ft[c] *= sc;
@@ -187,8 +187,10 @@ inline void ContactLaw::force(const double *n, double delta, double Rstar, doubl
     r.ta[c] += arm_a * tt[c];
     r.tb[c] += arm_b * tt[c];
     r.fdamp_n[c] += (fel - fn) * n[c];
-    r.fdamp_t[c] += -ct * ut[c];
-    r.fspring_t[c] += ft[c] + ct * ut[c];
+    // the ledger's parts: while sliding the whole tangential force is friction (the spring's
+    // part), else spring and damping
+    r.fdamp_t[c] += sliding ? 0.0 : -ct * ut[c];
+    r.fspring_t[c] += sliding ? ft[c] : ft[c] + ct * ut[c];
   }
   r.arm_a = arm_a;
   r.arm_b = arm_b;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-only
 // Work of one force part over a run, by the trapezoidal rule of velocity Verlet
-// (docs/energy.md): W = sum over steps of (P^n + P^n+1)/2 . dx, dx = dt v^n+1/2.
+// (docs/compute_tbbm_energy.md): W = sum over steps of (P^n + P^n+1)/2 . dx, dx = dt v^n+1/2.
 // With v^n+1/2 = v^n + dt F^n / 2m = v^n+1 - dt F^n+1 / 2m (F the total force) the sum
 // regroups into terms of one step each:
 //   W(N) = dt sum_n=0..N P^n.v^n - [dt P^0.v^0 / 2 - dt^2 P^0.F^0 / 4m]

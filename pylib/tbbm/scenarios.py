@@ -100,12 +100,15 @@ class PairOptions:
     rolling: bool = True
     contacts: bool = True
     clamp: bool = False
+    handover: str = "paper"
     shear_factor: float = 4.0 / 3.0
     dt_check: str = "error"
 
     def __post_init__(self) -> None:
         if self.beam not in ("timoshenko", "euler"):
             raise ValueError(f"PairOptions: beam must be timoshenko or euler, got {self.beam!r}")
+        if self.handover not in ("paper", "parallel", "continuous"):
+            raise ValueError(f"PairOptions: handover must be paper, parallel or continuous, got {self.handover!r}")
         if self.dt_check not in ("error", "warn", "no"):
             raise ValueError(f"PairOptions: dt_check must be error, warn or no, got {self.dt_check!r}")
         for name in ("bending", "twisting", "rolling", "contacts", "clamp"):
