@@ -11,11 +11,13 @@
 #include "force.h"
 #include "group.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "update.h"
 
 #include "pair_tbbm.h"
 #include "tbbm_contact.h"
 
+#include <algorithm>
 #include <cstring>
 
 using namespace LAMMPS_NS;
@@ -30,49 +32,79 @@ FixTBBMEnergy::FixTBBMEnergy(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg,
   if (igroup != 0) error->all(FLERR, "fix tbbm/energy: the ledger covers group all, not {}", group->names[igroup]);
   nevery = 1;
   restart_global = 1;
-  comm_reverse = 6 + STRIDE;
+  comm_reverse = STRIDE;
   for (double &s : state) s = 0.0;
   for (double &e : event) e = 0.0;
   for (double &s : start_state) s = 0.0;
 }
 
-int FixTBBMEnergy::setmask() { return PRE_FORCE | POST_INTEGRATE | END_OF_STEP; }
+int FixTBBMEnergy::setmask() { return PRE_FORCE | POST_INTEGRATE | END_OF_STEP | POST_RUN; }
 
 void FixTBBMEnergy::init()
 {
   pair = PairTBBM::require(lmp, "compute tbbm/energy");
-  for (const Fix *f : modify->get_fix_list())
+  // loads from other fixes (fix addforce, setforce, viscous, tbbm/addtorque, ...) are found as
+  // the total force less the pair's and the walls' loads, which then must be kept apart
+  other_loads = false;
+  for (Fix *f : modify->get_fix_list()) {
+    const bool known = strcmp(f->style, "gravity") == 0 || strcmp(f->style, "tbbm/wall") == 0 ||
+        strcmp(f->style, "tbbm/energy") == 0 || strcmp(f->style, "tbbm/store") == 0;
+    if (!known && (modify->get_fix_mask(f) & (PRE_FORCE | PRE_REVERSE | POST_FORCE))) other_loads = true;
     if (f->time_integrate && strcmp(f->style, "nve/sphere") != 0 && comm->me == 0)
       error->warning(FLERR,
                      "compute tbbm/energy: fix {} (style {}) integrates atoms; the ledger assumes the velocity "
                      "Verlet steps of fix nve/sphere, so what fix {} does to the energy shows in the residual",
                      f->id, f->style, f->id);
+  }
+  comm_reverse = STRIDE + (other_loads ? 6 : 0);
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   a new step's arrays: the entries of the last step's atoms cleared (all of
+   them after a neighbor build, which renumbers atoms)
+------------------------------------------------------------------------- */
 
-void FixTBBMEnergy::size_arrays()
+void FixTBBMEnergy::clear_step()
 {
   const size_t nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  pf.assign(3 * nall, 0.0);
-  pt.assign(3 * nall, 0.0);
-  pp.assign(STRIDE * nall, 0.0);
-  wf.assign(3 * nlocal, 0.0);
-  wt.assign(3 * nlocal, 0.0);
-  wp.assign(STRIDE * nlocal, 0.0);
+  const bool renumbered = neighbor->ago == 0 || update->setupflag || pp_marked.size() != nall ||
+      wp_marked.size() != nlocal;
+  if (renumbered) {
+    pp.assign(STRIDE * nall, 0.0);
+    wp.assign(STRIDE * nlocal, 0.0);
+    pp_marked.assign(nall, 0);
+    wp_marked.assign(nlocal, 0);
+  } else {
+    for (const int i : pp_atoms) {
+      std::fill_n(&pp[STRIDE * (size_t) i], STRIDE, 0.0);
+      pp_marked[i] = 0;
+    }
+    for (const int i : wp_atoms) {
+      std::fill_n(&wp[STRIDE * (size_t) i], STRIDE, 0.0);
+      wp_marked[i] = 0;
+    }
+  }
+  pp_atoms.clear();
+  wp_atoms.clear();
+  if (other_loads) {
+    pf.assign(3 * nall, 0.0);
+    pt.assign(3 * nall, 0.0);
+    wf.assign(3 * nlocal, 0.0);
+    wt.assign(3 * nlocal, 0.0);
+  }
   for (double &s : state) s = 0.0;
 }
 
 void FixTBBMEnergy::setup_pre_force(int)
 {
-  size_arrays();
+  clear_step();
   segment_due = true;
 }
 
 // the pair's loads and parts are complete (the pair computed at setup); those on ghosts go home
 void FixTBBMEnergy::setup(int) { comm->reverse_comm(this); }
 
-void FixTBBMEnergy::pre_force(int) { size_arrays(); }
+void FixTBBMEnergy::pre_force(int) { clear_step(); }
 
 // the first step of a run: forces and half-step velocities give the full-step ones of its start
 void FixTBBMEnergy::post_integrate()
@@ -80,12 +112,16 @@ void FixTBBMEnergy::post_integrate()
   if (segment_due) open_segment(-0.5);
 }
 
+// the shadow term with the last step's forces: the next run's setup, if it has one, computes
+// others (damping sees the full-step velocities there); a run with 'pre no' just goes on
+void FixTBBMEnergy::post_run() { shadow_last = shadow_local(); }
+
 void FixTBBMEnergy::end_of_step()
 {
   if (summed_step == update->ntimestep) return;
   comm->reverse_comm(this);
   StepSums sums[NPART];
-  step_sums(sums, shadow, 0.0);
+  step_sums(sums, 0.0);
   const double dt = update->dt;
   for (int k = 0; k < NPART; k++) work[k].step(sums[k], dt);
   summed_step = update->ntimestep;
@@ -96,7 +132,7 @@ void FixTBBMEnergy::end_of_step()
 void FixTBBMEnergy::add_contact(int a, int b, const ContactResult &r, const double *n)
 {
   double ta[3], tb[3];
-  double *pa = &pp[STRIDE * a], *pb = &pp[STRIDE * b];
+  double *pa = pair_parts(a), *pb = pair_parts(b);
   for (int c = 0; c < 3; c++) {
     pa[DAMP_N + c] += r.fdamp_n[c];
     pb[DAMP_N + c] -= r.fdamp_n[c];
@@ -121,10 +157,12 @@ void FixTBBMEnergy::add_contact(int a, int b, const ContactResult &r, const doub
 
 void FixTBBMEnergy::add_wall_contact(int i, const ContactResult &r, const double *n, const double *roll)
 {
-  double *p = &wp[STRIDE * i], t[3];
-  add3(&wf[3 * i], r.fa);
-  add3(&wt[3 * i], r.ta);
-  add3(&wt[3 * i], roll);
+  double *p = wall_parts(i), t[3];
+  if (other_loads) {
+    add3(&wf[3 * (size_t) i], r.fa);
+    add3(&wt[3 * (size_t) i], r.ta);
+    add3(&wt[3 * (size_t) i], roll);
+  }
   add3(p + DAMP_N, r.fdamp_n);
   add3(p + DAMP_T_F, r.fdamp_t);
   add3(p + SPRING_T_F, r.fspring_t);
@@ -144,28 +182,31 @@ void FixTBBMEnergy::add_wall_contact(int i, const ContactResult &r, const double
    velocities of post_integrate back into those at the step's start
 ------------------------------------------------------------------------- */
 
-void FixTBBMEnergy::step_sums(StepSums *sums, double &shadow_local, double dv_scale)
+void FixTBBMEnergy::step_sums(StepSums *sums, double dv_scale)
 {
   double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
   double *rmass = atom->rmass, *radius = atom->radius;
-  const double dt = update->dt, dtf = dv_scale * dt * force->ftm2v;
+  const int nlocal = atom->nlocal;
+  const double dtf = dv_scale * update->dt * force->ftm2v;
   const double zero[3] = {0.0, 0.0, 0.0};
-  shadow_local = 0.0;
-  for (int i = 0; i < atom->nlocal; i++) {
-    const double inv_m = 1.0 / rmass[i], inv_I = inv_m / (0.4 * radius[i] * radius[i]);
-    double vi[3], wi[3], fo[3], to[3];
+  // full-step velocities and inverse inertias of atom i
+  auto velocities = [&](int i, double *vi, double *wi, double &inv_m, double &inv_I) {
+    inv_m = 1.0 / rmass[i];
+    inv_I = inv_m / (0.4 * radius[i] * radius[i]);
     for (int c = 0; c < 3; c++) {
       vi[c] = v[i][c] + dtf * inv_m * f[i][c];
       wi[c] = omega[i][c] + dtf * inv_I * torque[i][c];
-      fo[c] = f[i][c] - pf[3 * i + c] - wf[3 * i + c];
-      to[c] = torque[i][c] - pt[3 * i + c] - wt[3 * i + c];
     }
-    sums[OTHER].add_force(fo, vi, f[i], inv_m);
-    sums[OTHER].add_force(to, wi, torque[i], inv_I);
-    shadow_local += 0.125 * dt * dt * (dot3(f[i], f[i]) * inv_m + dot3(torque[i], torque[i]) * inv_I);
-    for (int side = 0; side < 2; side++) {
-      const double *p = side ? &wp[STRIDE * i] : &pp[STRIDE * i];
-      StepSums *s = side ? sums + W_DAMP_N : sums + PP_DAMP_N;    // the four parts of this side
+  };
+  for (int side = 0; side < 2; side++) {
+    const std::vector<int> &atoms = side ? wp_atoms : pp_atoms;
+    const std::vector<double> &parts = side ? wp : pp;
+    StepSums *s = side ? sums + W_DAMP_N : sums + PP_DAMP_N;    // the four parts of this side
+    for (const int i : atoms) {
+      if (i >= nlocal) continue;    // a ghost's parts went to its owner
+      double vi[3], wi[3], inv_m, inv_I;
+      velocities(i, vi, wi, inv_m, inv_I);
+      const double *p = &parts[STRIDE * (size_t) i];
       s[0].add_force(p + DAMP_N, vi, f[i], inv_m);
       s[1].add_force(p + DAMP_T_F, vi, f[i], inv_m);
       s[1].add_force(p + DAMP_T_T, wi, torque[i], inv_I);
@@ -175,6 +216,31 @@ void FixTBBMEnergy::step_sums(StepSums *sums, double &shadow_local, double dv_sc
       s[3].add_force(p + ROLL, wi, torque[i], inv_I);
     }
   }
+  if (!other_loads) return;
+  for (int i = 0; i < nlocal; i++) {
+    double vi[3], wi[3], inv_m, inv_I, fo[3], to[3];
+    velocities(i, vi, wi, inv_m, inv_I);
+    for (int c = 0; c < 3; c++) {
+      fo[c] = f[i][c] - pf[3 * i + c] - wf[3 * i + c];
+      to[c] = torque[i][c] - pt[3 * i + c] - wt[3 * i + c];
+    }
+    sums[OTHER].add_force(fo, vi, f[i], inv_m);
+    sums[OTHER].add_force(to, wi, torque[i], inv_I);
+  }
+}
+
+// this rank's part of velocity Verlet's shadow term, dt^2 |F|^2 / 8m and its rotational twin
+double FixTBBMEnergy::shadow_local()
+{
+  double **f = atom->f, **torque = atom->torque;
+  double *rmass = atom->rmass, *radius = atom->radius;
+  const double dt = update->dt;
+  double sh = 0.0;
+  for (int i = 0; i < atom->nlocal; i++) {
+    const double inv_m = 1.0 / rmass[i], inv_I = inv_m / (0.4 * radius[i] * radius[i]);
+    sh += 0.125 * dt * dt * (dot3(f[i], f[i]) * inv_m + dot3(torque[i], torque[i]) * inv_I);
+  }
+  return sh;
 }
 
 /* ----------------------------------------------------------------------
@@ -186,17 +252,18 @@ void FixTBBMEnergy::open_segment(double dv_scale)
 {
   segment_due = false;
   StepSums sums[NPART];
-  double sh = 0.0;
-  step_sums(sums, sh, dv_scale);
+  step_sums(sums, dv_scale);
   const double dt = update->dt;
   for (int k = 0; k < NPART; k++) work[k].start(sums[k], dt);
-  if (begun) shadow_closed += shadow - shadow_start;
-  shadow = shadow_start = sh;
+  // the shadow term of the last run closes with its last step's forces (post_run)
+  const double sh = shadow_local();
+  if (segment_open) shadow_closed += shadow_last - shadow_start;
+  shadow_start = sh;
+  segment_open = true;
   if (begun) return;
   begun = true;
-  double local[NSTATE + 2], all[NSTATE + 2];
+  double local[NSTATE + 1], all[NSTATE + 1];
   for (int s = 0; s < NSTATE; s++) local[s] = state[s];
-  double rot = 0.0;
   // kinetic energy at the step's start (v + dv_scale dt F / m, as in step_sums)
   double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
   double *rmass = atom->rmass, *radius = atom->radius;
@@ -206,13 +273,11 @@ void FixTBBMEnergy::open_segment(double dv_scale)
     const double m = rmass[i], I = 0.4 * m * radius[i] * radius[i];
     for (int c = 0; c < 3; c++) {
       const double vi = v[i][c] + dtf / m * f[i][c], wi = omega[i][c] + dtf / I * torque[i][c];
-      ke += 0.5 * m * vi * vi;
-      rot += 0.5 * I * wi * wi;
+      ke += 0.5 * m * vi * vi + 0.5 * I * wi * wi;
     }
   }
-  local[NSTATE] = ke + rot + pair->bond_energy_local();
-  local[NSTATE + 1] = 0.0;
-  MPI_Allreduce(local, all, NSTATE + 2, MPI_DOUBLE, MPI_SUM, world);
+  local[NSTATE] = ke + pair->bond_energy_local();
+  MPI_Allreduce(local, all, NSTATE + 1, MPI_DOUBLE, MPI_SUM, world);
   for (int s = 0; s < NSTATE; s++) start_state[s] = all[s];
   start_state[NSTATE] = gravity_energy();
   start_state[NSTATE + 1] = all[NSTATE] + all[U_N_PP] + all[U_T_PP] + all[U_N_W] + all[U_T_W];
@@ -257,7 +322,7 @@ void FixTBBMEnergy::ledger(double *values)
   local[L_KE] = kinetic(&local[L_ROT]);
   local[L_BOND] = pair->bond_energy_local();
   for (int s = 0; s < NSTATE; s++) local[L_BOND + 1 + s] = state[s];
-  local[L_SHADOW] = shadow_closed + shadow - shadow_start;
+  local[L_SHADOW] = shadow_closed + (segment_open ? shadow_local() - shadow_start : 0.0);
   for (int k = 0; k < NPART; k++) local[L_WORK + k] = work[k].work();
   for (int e = 0; e < NEVENT; e++) local[L_EVENT + e] = event[e];
   MPI_Allreduce(local, all, L_N, MPI_DOUBLE, MPI_SUM, world);
@@ -290,7 +355,8 @@ void FixTBBMEnergy::ledger(double *values)
   values[E_HANDOVER] = ev[HANDOVER];
   values[W_GRAVITY] = -(ugrav - start_state[NSTATE]);
   values[W_WALLS] = ev[WALL_WORK];
-  values[W_OTHER] = w[OTHER] - values[W_GRAVITY];
+  // other loads: without them, nothing; with them the sum includes gravity's work
+  values[W_OTHER] = other_loads ? w[OTHER] - values[W_GRAVITY] : 0.0;
   values[E_START] = start_state[NSTATE + 1];
   double total = 0.0;
   for (int t = KE_TRANS; t <= E_RELEASED; t++) total += values[t];
@@ -299,16 +365,18 @@ void FixTBBMEnergy::ledger(double *values)
 }
 
 /* ----------------------------------------------------------------------
-   reverse comm: the pair's loads and contact parts on ghosts, to their owners
+   reverse comm: the contact parts on ghosts (and the pair's loads, with other
+   loads), to their owners, which then have parts to sum
 ------------------------------------------------------------------------- */
 
 int FixTBBMEnergy::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++) {
+    for (int c = 0; c < STRIDE; c++) buf[m++] = pp[STRIDE * (size_t) i + c];
+    if (!other_loads) continue;
     for (int c = 0; c < 3; c++) buf[m++] = pf[3 * i + c];
     for (int c = 0; c < 3; c++) buf[m++] = pt[3 * i + c];
-    for (int c = 0; c < STRIDE; c++) buf[m++] = pp[STRIDE * i + c];
   }
   return m;
 }
@@ -318,9 +386,16 @@ void FixTBBMEnergy::unpack_reverse_comm(int n, int *list, double *buf)
   int m = 0;
   for (int k = 0; k < n; k++) {
     const int i = list[k];
+    bool any = false;
+    for (int c = 0; c < STRIDE; c++) any = any || buf[m + c] != 0.0;
+    if (any) {
+      double *p = pair_parts(i);
+      for (int c = 0; c < STRIDE; c++) p[c] += buf[m + c];
+    }
+    m += STRIDE;
+    if (!other_loads) continue;
     for (int c = 0; c < 3; c++) pf[3 * i + c] += buf[m++];
     for (int c = 0; c < 3; c++) pt[3 * i + c] += buf[m++];
-    for (int c = 0; c < STRIDE; c++) pp[STRIDE * i + c] += buf[m++];
   }
 }
 
@@ -341,7 +416,7 @@ void FixTBBMEnergy::write_restart(FILE *fp)
   for (int k = 0; k < NPART; k++) local[m++] = work[k].work();
   for (int e = 0; e < NEVENT; e++) local[m++] = event[e];
   for (int s = 0; s < NSTATE + 2; s++) local[m++] = 0.0;    // start values: global already
-  local[m++] = shadow_closed + shadow - shadow_start;
+  local[m++] = shadow_closed + (segment_open ? shadow_local() - shadow_start : 0.0);
   MPI_Allreduce(local, all, RESTART_SIZE, MPI_DOUBLE, MPI_SUM, world);
   all[0] = 1.0;
   all[1] = begun ? 1.0 : 0.0;
@@ -366,7 +441,7 @@ void FixTBBMEnergy::restart(char *buf)
   for (int e = 0; e < NEVENT; e++, m++) event[e] = carrier ? d[m] : 0.0;
   for (int s = 0; s < NSTATE + 2; s++) start_state[s] = d[m++];
   shadow_closed = carrier ? d[m] : 0.0;
-  shadow = shadow_start = 0.0;
+  segment_open = false;
 }
 
 double FixTBBMEnergy::memory_usage()

@@ -52,6 +52,7 @@ class FixTBBMEnergy : public Fix {
   void pre_force(int) override;
   void post_integrate() override;
   void end_of_step() override;
+  void post_run() override;
   int pack_reverse_comm(int, int, double *) override;
   void unpack_reverse_comm(int, int *, double *) override;
   void write_restart(FILE *) override;
@@ -59,13 +60,15 @@ class FixTBBMEnergy : public Fix {
   double memory_usage() override;
 
   // ---- for pair_style tbbm and fix tbbm/wall, during a step's force computation ----
-  // where the pair puts its loads (local and ghost atoms, 3 per atom); it adds them to f itself
-  double *pair_force() { return pf.data(); }
-  double *pair_torque() { return pt.data(); }
+  // with other loads than pair tbbm, its walls and gravity (fix addforce, ...), the ledger
+  // needs the pair's loads apart: the pair puts them here (local and ghost atoms, 3 per atom)
+  // and adds them to f itself; nullptr without such loads
+  double *pair_force() { return other_loads ? pf.data() : nullptr; }
+  double *pair_torque() { return other_loads ? pt.data() : nullptr; }
   // a particle contact's parts (a local, b local or ghost) and a wall contact's (i local);
   // the rolling torques separately, once each particle's is capped
   void add_contact(int a, int b, const tbbm::ContactResult &r, const double *n);
-  void add_rolling(int i, const double *t) { add3(&pp[STRIDE * i + ROLL], t); }
+  void add_rolling(int i, const double *t) { add3(pair_parts(i) + ROLL, t); }
   void add_wall_contact(int i, const tbbm::ContactResult &r, const double *n, const double *roll);
   void add_state(State s, double e) { state[s] += e; }
   void add_event(Event e, double v) { event[e] += v; }
@@ -74,17 +77,24 @@ class FixTBBMEnergy : public Fix {
   void ledger(double *values);
 
  private:
-  // per atom, for this step: the pair's loads (pf, pt: 3 each), its contacts' parts and the
-  // walls' (STRIDE each: normal damping force, tangential damping force and torque, spring
-  // force and torque, rolling torque), the walls' loads (wf, wt)
+  // per atom, for this step: the contact parts of the pair (pp, local and ghost atoms) and of
+  // the walls (wp, local), STRIDE each: normal damping force, tangential damping force and
+  // torque, spring force and torque, rolling torque; the atoms that have any are listed (most
+  // have none), and only those entries are cleared and summed.  With other loads also the
+  // pair's and the walls' loads of every atom (pf, pt; wf, wt).
   enum : int { DAMP_N = 0, DAMP_T_F = 3, DAMP_T_T = 6, SPRING_T_F = 9, SPRING_T_T = 12, ROLL = 15, STRIDE = 18 };
-  std::vector<double> pf, pt, pp, wf, wt, wp;
+  std::vector<double> pp, wp, pf, pt, wf, wt;
+  std::vector<int> pp_atoms, wp_atoms;    // local (and, for pp, ghost) atoms with parts
+  std::vector<char> pp_marked, wp_marked;
+  bool other_loads = false;    // fixes that add loads the ledger cannot name (init)
   tbbm::WorkSum work[NPART];
   double state[NSTATE], event[NEVENT];
   double start_state[NSTATE + 2];    // at the ledger's start: the contact states, gravity's, E_START
-  double shadow = 0.0, shadow_start = 0.0, shadow_closed = 0.0;    // dt^2 |F|^2 / 8m, summed
+  // dt^2 |F|^2 / 8m summed: at the open run's start, at the end of the last run, of closed runs
+  double shadow_start = 0.0, shadow_last = 0.0, shadow_closed = 0.0;
   bool begun = false;         // the ledger has its start values
   bool segment_due = false;   // a run set up: its first step opens a segment
+  bool segment_open = false;  // a run's sums are open (closed by the next run's setup)
   bigint summed_step = -1;    // the step whose sums were added
   class PairTBBM *pair = nullptr;
 
@@ -94,10 +104,27 @@ class FixTBBMEnergy : public Fix {
     to[1] += v[1];
     to[2] += v[2];
   }
-  void size_arrays();
-  // the step sums of every part, and the shadow term; velocities at full steps: v + dv_scale
-  // dt F / m gives them from the half-step ones (post_integrate) or as they are (0)
-  void step_sums(tbbm::StepSums *sums, double &shadow_local, double dv_scale);
+  double *pair_parts(int i)
+  {
+    if (!pp_marked[i]) {
+      pp_marked[i] = 1;
+      pp_atoms.push_back(i);
+    }
+    return &pp[STRIDE * (size_t) i];
+  }
+  double *wall_parts(int i)
+  {
+    if (!wp_marked[i]) {
+      wp_marked[i] = 1;
+      wp_atoms.push_back(i);
+    }
+    return &wp[STRIDE * (size_t) i];
+  }
+  void clear_step();
+  // the step sums of every part; velocities at full steps: v + dv_scale dt F / m gives them
+  // from the half-step ones (post_integrate) or as they are (0)
+  void step_sums(tbbm::StepSums *sums, double dv_scale);
+  double shadow_local();
   void open_segment(double dv_scale);
   double gravity_energy();    // sum of the fix gravity potentials (collective)
   double kinetic(double *rot);

@@ -156,7 +156,7 @@ void FixTBBMWall::warn_initial_overlap()
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double dx[3] = {x[i][0] - point[0], x[i][1] - point[1], x[i][2] - point[2]};
-    const double delta = radius[i] - dot3(dx, normal);
+    const double delta = ContactLaw::wall_overlap(radius[i], dot3(dx, normal));
     if (delta > 0.01 * radius[i]) {
       count += 1.0;
       worst[0] = MAX(worst[0], delta);
@@ -206,7 +206,7 @@ void FixTBBMWall::post_force(int /*vflag*/)
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     double dx[3] = {x[i][0] - point[0], x[i][1] - point[1], x[i][2] - point[2]};
-    const double delta = radius[i] - dot3(dx, normal);
+    const double delta = ContactLaw::wall_overlap(radius[i], dot3(dx, normal));
     if (delta <= 0.0) {
       history[i][0] = history[i][1] = history[i][2] = 0.0;
       continue;

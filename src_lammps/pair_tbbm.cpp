@@ -681,14 +681,16 @@ void PairTBBM::compute(int eflag, int vflag)
   last_step = step;
 
   broke_now.clear();
-  fout = ledger ? ledger->pair_force() : atom->f[0];
-  tout = ledger ? ledger->pair_torque() : atom->torque[0];
+  // with other loads than ours the ledger keeps the pair's apart (fix tbbm/energy)
+  double *lf = ledger ? ledger->pair_force() : nullptr;
+  fout = lf ? lf : atom->f[0];
+  tout = lf ? ledger->pair_torque() : atom->torque[0];
   compute_bonds(increment);
   if (contacts)
     compute_contacts(increment);
   else
     roll_applied.assign(atom->nlocal, 0.0);
-  if (ledger) {
+  if (lf) {
     double *f = atom->f[0], *t = atom->torque[0];
     for (int k = 0, n = 3 * (atom->nlocal + atom->nghost); k < n; k++) {
       f[k] += fout[k];
@@ -1137,7 +1139,7 @@ void PairTBBM::compute_contacts(bool increment)
       // elastic energy appears, with half the work of its elastic force over the step (as
       // for a failing bond)
       if (!continued && std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end()) {
-        const double fel = 4.0 / 3.0 * l.Estar * std::sqrt(Rstar * delta) * delta;
+        const double fel = l.normal_force(Rstar, delta);
         double dv[3] = {v[a][0] - v[b][0], v[a][1] - v[b][1], v[a][2] - v[b][2]};
         ledger->add_event(FixTBBMEnergy::HANDOVER, l.normal_energy(Rstar, delta) - 0.5 * dt * fel * dot3(n, dv));
       }
@@ -1172,6 +1174,7 @@ void PairTBBM::apply_rolling()
     const double R = radius[i];
     double t[3] = {0.0, 0.0, 0.0};
     roll_applied[i] = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
+    if (roll_applied[i] == 0.0) continue;    // no contact, or no spin: most atoms
     for (int c = 0; c < 3; c++) tout[3 * i + c] += t[c];
     if (ledger) ledger->add_rolling(i, t);
   }

@@ -73,10 +73,13 @@ struct ContactLaw {
   // touch test of two spheres with centres r apart (rsq = r^2) and the overlap once they do
   static bool touching(double rsq, double Ra, double Rb) { return rsq < (Ra + Rb) * (Ra + Rb); }
   static double overlap(double r, double Ra, double Rb) { return Ra + Rb - r; }
+  // overlap of a sphere of radius R whose centre is dist in front of a plane wall
+  static double wall_overlap(double R, double dist) { return R - dist; }
   // tangent stiffnesses at overlap delta > 0: normal dF/d(delta), tangential spring
   double normal_stiffness(double Rstar, double delta) const { return 2.0 * Estar * std::sqrt(Rstar * delta); }
   double tangential_stiffness(double Rstar, double delta) const { return 8.0 * Gstar * std::sqrt(Rstar * delta); }
-  // Hertz normal elastic energy, the integral of 4/3 E* sqrt(R*) delta^1.5
+  // Hertz normal elastic force 4/3 E* sqrt(R* delta) delta, and its energy (the integral)
+  double normal_force(double Rstar, double delta) const { return 4.0 / 3.0 * Estar * std::sqrt(Rstar * delta) * delta; }
   double normal_energy(double Rstar, double delta) const
   {
     return delta > 0.0 ? 8.0 / 15.0 * Estar * std::sqrt(Rstar * delta) * delta * delta : 0.0;
@@ -143,7 +146,7 @@ inline void ContactLaw::force(const double *n, double delta, double Rstar, doubl
   const double cn = damp * std::sqrt(Sn * mstar);
   const double ct = damp * std::sqrt(St * mstar);
 
-  const double fel = 4.0 / 3.0 * Estar * std::sqrt(Rstar * delta) * delta;
+  const double fel = normal_force(Rstar, delta);
   double fn = fel + cn * un;
   if (clamp && fn < 0.0) fn = 0.0;
   r.energy += 0.4 * fel * delta;
