@@ -115,6 +115,32 @@ timestep 1e-5
     assert abs(d["residual"]) < 1e-12 * d["start"]
 
 
+def test_other_loads_are_told_apart_from_gravity():
+    """fix addforce and fix tbbm/addtorque beside gravity: their work (w_other) is F . dx plus
+    the torque's share of the rotational energy gained, gravity's is m g dz, and together with
+    the kinetic energy the ledger closes to round-off."""
+    L = tbbm.new_lammps()
+    box(L)
+    spheres(L, [(0, 0, 0.01)], 2 * R, RHO)
+    pair(L, "dt_check no")
+    L.commands_string("""
+fix g all gravity 9.81 vector 0 0 -1
+fix push all addforce 2e-4 0 0
+fix spin all tbbm/addtorque 0 0 1e-9
+fix nve all nve/sphere
+compute e all tbbm/energy
+timestep 1e-5
+""")
+    x0 = np.array(L.numpy.extract_atom("x")[0])
+    L.command("run 2000")
+    d = ledger(L)
+    x1 = np.array(L.numpy.extract_atom("x")[0])
+    L.close()
+    assert d["w_gravity"] == pytest.approx(MASS * G * (x0[2] - x1[2]), rel=1e-10)
+    assert d["w_other"] == pytest.approx(2e-4 * (x1[0] - x0[0]) + d["ke_rot"], rel=1e-10)
+    assert abs(d["residual"]) < 1e-12 * (d["ke_trans"] + d["ke_rot"])
+
+
 def resting_sphere(L, mu_r: float, mu_s: float = 0.5):
     """A sphere at rest on the wall under gravity, at the equilibrium overlap of Hertz."""
     estar = 1 / ((1 - 0.2 ** 2) / E_GLASS + (1 - 0.3 ** 2) / 210.6e9)
