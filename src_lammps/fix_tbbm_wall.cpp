@@ -212,8 +212,10 @@ void FixTBBMWall::post_force(int /*vflag*/)
       error->one(FLERR,
                  "fix tbbm/wall: atom {} is {:.3g} of its radius inside the wall at step {}: the run is blowing up "
                  "(the time step {:.4g} s is too large for the stiffness the contact reached; the stability limit "
-                 "at setup was {:.4g} s, without walls) or the atom was placed inside the wall. Reduce the time step",
-                 atom->tag[i], delta / R, update->ntimestep, dt, pair->timestep_limits().stable);
+                 "of pair_style tbbm was {} at setup and {} at its stability guard's last estimate) or the atom "
+                 "was placed inside the wall. Reduce the time step",
+                 atom->tag[i], delta / R, update->ntimestep, dt, PairTBBM::limit_text(pair->timestep_limits().stable),
+                 PairTBBM::limit_text(pair->current_stable_step()));
     ContactBody a{v[i], omega[i], R, 0.4 * m * R * R};
     ContactBody b{vwall, zero, 0.0, 0.0};
     ContactResult res{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0};
@@ -227,6 +229,25 @@ void FixTBBMWall::post_force(int /*vflag*/)
     }
     wall_local[3] += dot3(res.fa, normal);
     wall_local[4] += 1.0;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixTBBMWall::stiffness_elements(std::vector<ContactElement> &out) const
+{
+  double **x = atom->x;
+  double *radius = atom->radius;
+  int *mask = atom->mask, *type = atom->type;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(mask[i] & groupbit)) continue;
+    const double dx[3] = {x[i][0] - point[0], x[i][1] - point[1], x[i][2] - point[2]};
+    const double delta = radius[i] - dot3(dx, normal);
+    if (delta <= 0.0) continue;
+    // the particle is side a, R* = R (as in post_force); the normal points into the wall
+    const ContactLaw &l = law[type[i]];
+    const HertzStiffness k = hertz_stiffness(l.Estar, l.Gstar, radius[i], delta);
+    out.push_back(ContactElement{i, -1, {-normal[0], -normal[1], -normal[2]}, radius[i], 0.0, k.Sn, k.St});
   }
 }
 

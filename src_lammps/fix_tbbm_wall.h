@@ -11,6 +11,7 @@
 
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
+#include "tbbm_timestep.h"
 
 #include <vector>
 
@@ -41,6 +42,10 @@ class FixTBBMWall : public Fix {
 
   // tangential spring of each local atom against this wall (write/read_tbbm_bonds)
   double **tangential_history() { return history; }
+  // the tangent stiffness of this wall's contacts now (pair_style tbbm's stability estimate),
+  // appended to out: the group's local atoms that overlap the wall where its last force call
+  // put it (a moving wall is one step behind)
+  void stiffness_elements(std::vector<tbbm::ContactElement> &out) const;
 
  private:
   double point[3], normal[3], vwall[3];

@@ -18,6 +18,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix.h"
+#include "fix_tbbm_wall.h"
 #include "force.h"
 #include "memory.h"
 #include "modify.h"
@@ -43,8 +44,10 @@ constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
 // (end rotations, section 2b, in fix tbbm/store); files of the incremental law
-// start with 0 or 1, those of the fixed slots in fix property/atom with ..02
-constexpr int RESTART_MAGIC = 0x7bb20003;
+// start with 0 or 1, those of the fixed slots in fix property/atom with ..02,
+// those from before the keyword guard_every with ..03 (read, guard_every 0)
+constexpr int RESTART_MAGIC = 0x7bb20004;
+constexpr int RESTART_MAGIC_NO_GUARD = 0x7bb20003;
 constexpr int RESTART_MAGIC_SLOTS = 0x7bb20002;
 
 // the IDs of all ranks together, sorted
@@ -128,6 +131,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   clamp = false;
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
+  guard_every = 0;
   comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
   comm_vec = nullptr;
   kernel = nullptr;
@@ -184,9 +188,10 @@ void PairTBBM::settings(int narg, char **arg)
   clamp = false;
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
+  guard_every = 0;
 
   static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
-                                      "shear_factor", "dt_check"};
+                                      "shear_factor", "dt_check", "guard_every"};
   int iarg = 0;
   while (iarg < narg) {
     const std::string key = arg[iarg];
@@ -200,7 +205,7 @@ void PairTBBM::settings(int narg, char **arg)
     if (!is_known)
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, dt_check)",
+                 "clamp, shear_factor, dt_check, guard_every)",
                  key);
     if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
@@ -231,12 +236,21 @@ void PairTBBM::settings(int narg, char **arg)
         dt_check = 1;
       else if (strcmp(val, "no") == 0)
         dt_check = 0;
+      else if (strcmp(val, "stability") == 0)
+        dt_check = 3;
       else
-        error->all(FLERR, "pair_style tbbm: keyword dt_check must be error, warn or no, got {}", val);
+        error->all(FLERR, "pair_style tbbm: keyword dt_check must be error, warn, stability or no, got {}", val);
+    } else if (key == "guard_every") {
+      if (!utils::is_integer(val) || utils::inumeric(FLERR, val, false, lmp) < 0)
+        error->all(FLERR,
+                   "pair_style tbbm: keyword guard_every must be an integer >= 0 (steps between the stability "
+                   "guard's checks besides those at neighbor builds; 0: at neighbor builds only), got {}",
+                   val);
+      guard_every = utils::inumeric(FLERR, val, false, lmp);
     } else {
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
-                 "clamp, shear_factor, dt_check)",
+                 "clamp, shear_factor, dt_check, guard_every)",
                  key);
     }
     iarg += 2;
@@ -452,6 +466,8 @@ void PairTBBM::init_style()
 
   choose_beam_kernel();
   ensure_storage();
+  walls.clear();
+  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) walls.push_back(static_cast<FixTBBMWall *>(fix));
   check_atom_ids();
   warn_translation_only_integrators();
   // no neighbor list: the contact candidates come from our own cell list (build_candidates),
@@ -597,7 +613,11 @@ void PairTBBM::check_timestep()
 
   // the real limit of velocity Verlet: 2 / omega_max of the bonds and contacts
   int iterations = 0;
-  const double omega2 = stability_omega2(iterations);
+  double bound = 0.0;
+  const double omega2 = stability_omega2(iterations, [&bound](double b) {
+    bound = b;
+    return true;
+  });
   const double omega = std::sqrt(omega2);
   const double stable = omega > 0.0 ? 2.0 / omega : 0.0;
 
@@ -610,6 +630,18 @@ void PairTBBM::check_timestep()
   dtlim.kb_max = kmax;
   dtlim.iterations = iterations;
   dtlim.valid = true;
+
+  // the stability guard's record of this run starts here; it re-estimates from the next
+  // neighbor build on (contacts that form later may well be stiffer than those of now)
+  guard.built_at = neighbor->lastcall;
+  guard.checked_at = update->ntimestep;
+  guard.limit = stable;
+  guard.omega = omega;
+  guard.open = false;
+  if (dt_check) {
+    guard_open_run();
+    guard.floor = bound > 0.0 ? 2.0 / std::sqrt(bound) : 0.0;
+  }
 
   const double dt = update->dt;
   if (crit == 0.0 && stable == 0.0) {
@@ -630,8 +662,9 @@ void PairTBBM::check_timestep()
                    pct(stable));
   }
   if (dt_check == 0) return;
+  guard_record(stable, omega, true);    // its first entry, and the warning above GUARD_SHARE of the limit
   if (crit > 0.0 && dt > crit) {
-    if (dt_check == 2)
+    if (dt_check == 2)    // dt_check stability: eqs 18-21 only warn
       error->all(FLERR,
                  "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s (use a timestep <= "
                  "{:#.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
@@ -642,7 +675,7 @@ void PairTBBM::check_timestep()
                    crit);
   }
   if (stable > 0.0 && dt > stable) {
-    if (dt_check == 2)
+    if (dt_check >= 2)
       error->all(FLERR,
                  "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
                  "(2/omega_max, omega_max = {:#.7g} rad/s from the stiffness of the bonds and contacts): the run "
@@ -671,6 +704,17 @@ void PairTBBM::compute(int eflag, int vflag)
     compute_contacts(increment);
   else
     roll_applied.assign(atom->nlocal, 0.0);
+
+  // the stability guard: a run continued with pre no has had no setup check, so its record
+  // starts from the latest estimate; then a check at each neighbor build (and every
+  // guard_every steps)
+  if (dt_check && !guard.open) {
+    guard_open_run();
+    guard_record(guard.limit, guard.omega, false);
+  }
+  if (dt_check && !update->setupflag &&
+      (neighbor->lastcall != guard.built_at || (guard_every > 0 && step - guard.checked_at >= guard_every)))
+    guard_check();
 }
 
 /* ----------------------------------------------------------------------
@@ -941,6 +985,7 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
 
 void PairTBBM::finish()
 {
+  guard_report();
   double sums[2] = {handover[0], handover[1]}, all_sums[2], largest;
   MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&handover[2], &largest, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -1028,9 +1073,10 @@ void PairTBBM::compute_contacts(bool increment)
       error->one(FLERR,
                  "pair_style tbbm: atoms {} and {} overlap by {:.3g} of the smaller radius at step {}: the run is "
                  "blowing up (the time step {:.4g} s is too large for the stiffness the contact reached; the "
-                 "stability limit at setup was {:.4g} s, and contacts stiffen as they compress) or the particles "
-                 "were placed inside each other. Reduce the time step",
-                 tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt, dtlim.stable);
+                 "stability limit was {} at setup and {} at the stability guard's last estimate, and contacts "
+                 "stiffen as they compress) or the particles were placed inside each other. Reduce the time step",
+                 tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt,
+                 limit_text(dtlim.stable), limit_text(guard.limit));
     double n[3];
     scale3(1.0 / r, d, n);
 
@@ -1097,6 +1143,7 @@ void PairTBBM::write_restart(FILE *fp)
   int iset[6] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp};
   fwrite(iset, sizeof(int), 6, fp);
   fwrite(&dt_check, sizeof(int), 1, fp);
+  fwrite(&guard_every, sizeof(int), 1, fp);
   fwrite(&shear_fac, sizeof(double), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
@@ -1127,7 +1174,7 @@ void PairTBBM::read_restart(FILE *fp)
                       "per-atom slots (fix property/atom); this version stores it in fix tbbm/store and cannot read "
                       "it. Carry the state over with write_tbbm_bonds (in the old version) and read_tbbm_bonds "
                       "(in this one), whose file format is unchanged, or rerun the input that wrote the restart");
-  if (magic != RESTART_MAGIC)
+  if (magic != RESTART_MAGIC && magic != RESTART_MAGIC_NO_GUARD)
     error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.1, before the energy-consistent "
                       "bond law; its per-bond state (end moments) cannot be read as end rotations. Regenerate "
                       "it by rerunning the input that wrote it with this version (or start from the data file "
@@ -1135,10 +1182,13 @@ void PairTBBM::read_restart(FILE *fp)
   if (me == 0) {
     utils::sfread(FLERR, iset, sizeof(int), 6, fp, nullptr, error);
     utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
+    guard_every = 0;    // files from before guard_every: the guard checked at neighbor builds only
+    if (magic == RESTART_MAGIC) utils::sfread(FLERR, &guard_every, sizeof(int), 1, fp, nullptr, error);
     utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
   }
   MPI_Bcast(iset, 6, MPI_INT, 0, world);
   MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
+  MPI_Bcast(&guard_every, 1, MPI_INT, 0, world);
   MPI_Bcast(&shear_fac, 1, MPI_DOUBLE, 0, world);
   beam_timoshenko = iset[0];
   beam_opt.bending = iset[1];

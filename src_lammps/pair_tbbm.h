@@ -18,6 +18,7 @@
 #include "tbbm_contact.h"
 #include "tbbm_kernel_targets.h"
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -110,6 +111,13 @@ class PairTBBM : public Pair {
     bool valid = false;
   };
   const TimestepLimits &timestep_limits() const { return dtlim; }
+  // the stability guard's latest 2/omega_max (setup or the last re-estimate in the run; 0 = none)
+  double current_stable_step() const { return guard.limit; }
+  // a limit for messages: "1.234e-07 s", or "none" where 0
+  static std::string limit_text(double limit)
+  {
+    return limit > 0.0 ? fmt::format("{:.4g} s", limit) : std::string("none");
+  }
 
  protected:
   // settings
@@ -117,7 +125,8 @@ class PairTBBM : public Pair {
   tbbm::BeamOptions beam_opt;
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
   double shear_fac;
-  int dt_check;    // 0 off, 1 warn, 2 error
+  int dt_check;       // 0 off, 1 warn, 2 error, 3 error at the stability limit only (eqs 18-21 warn)
+  int guard_every;    // the stability guard also checks every N steps (0: at neighbor builds only)
 
   // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
   // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law
@@ -165,7 +174,27 @@ class PairTBBM : public Pair {
   // ghost, summed on the owner), and the magnitude of the capped torque applied
   std::vector<double> roll_sum, roll_applied;
   double handover[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
-  double stability_omega2(int &iterations);
+  double stability_omega2(int &iterations, const std::function<bool(double)> &wanted);
+  std::vector<class FixTBBMWall *> walls;    // the walls' contacts enter the estimate
+  // the stability guard: 2/omega_max re-estimated at neighbor builds during a run, checked
+  // against the time step; per run, the smallest margin limit / dt and when it was seen
+  struct StabilityGuard {
+    double limit = 0.0, omega = 0.0;    // the latest estimate (0 = nothing to bound)
+    bigint built_at = -1;               // neighbor->lastcall of the last check
+    bigint checked_at = -1;             // step of the last check
+    bool open = false;                  // a run's record is being kept
+    double least = 0.0, least_limit = 0.0, least_time = 0.0;    // smallest limit / dt, its limit, time
+    bigint least_step = -1;    // -1: no limit seen yet in this run
+    bool warned_share = false, warned_over = false;
+    int checks = 0, estimates = 0;    // checks and Lanczos re-estimates in this run
+    int since = 0;                    // checks since the last Lanczos
+    double floor = 0.0;               // smallest limit by the element bound (0 = none yet)
+    double seconds = 0.0;
+  } guard;
+  void guard_open_run();
+  void guard_check();
+  void guard_record(double limit, double omega, bool at_setup);
+  void guard_report();
   void record_break(int i, int j, const double *s, int mode);
   std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...
   bigint breaks_first = 0;

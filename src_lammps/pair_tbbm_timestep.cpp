@@ -22,6 +22,10 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_tbbm_wall.h"
+#include "neighbor.h"
+#include "timer.h"
+#include "update.h"
 
 #include "tbbm_timestep.h"
 
@@ -34,32 +38,47 @@ using namespace tbbm;
 namespace {
 constexpr int MAXIT = 300;       // Lanczos iterations at most
 constexpr double TOL = 1e-6;     // relative residual of omega_max^2 at which it stops
+constexpr double GUARD_SHARE = 0.8;    // the guard warns once the timestep passes this share of the limit
+constexpr double GUARD_WATCH = 0.4;    // where the bound cannot show dt below this share: Lanczos at each check
+constexpr int GUARD_RECORD = 10;       // elsewhere Lanczos at every 10th check at most, for the run's record
 
-struct BondElem {    // the constants are read from the store, the axis from the positions
-  int i, j, r;         // keeper, partner (local or ghost), store record
-};
-struct ContactElem {
-  int i, j;
-  double n[3], Ra, Rb, Sn, St;
+struct BondElem {    // one intact bond, read once per estimate
+  int i, j;            // keeper, partner (local or ghost)
+  double x[3];         // axis from i to j (made a unit vector only where Lanczos runs)
+  double k[5];         // ka, kt, k4, k2 as the switches leave them, L0
 };
 }    // namespace
 
 /* ----------------------------------------------------------------------
    largest eigenvalue of M^-1/2 K M^-1/2 (0 if there are no bonds and no
-   contacts); iterations: Lanczos steps taken
+   contacts); iterations: Lanczos steps taken.  First the cheap upper bound
+   of it (the largest sum over an atom's elements of their own top
+   eigenvalues) goes to wanted(); where that says no, Lanczos is left out
+   and -1 returned.
 ------------------------------------------------------------------------- */
 
-double PairTBBM::stability_omega2(int &iterations)
+double PairTBBM::stability_omega2(int &iterations, const std::function<bool(double)> &wanted)
 {
   iterations = 0;
+  double bound = 0.0;
   double **x = atom->x;
   double *radius = atom->radius, *rmass = atom->rmass;
   tagint *tag = atom->tag;
   int *type = atom->type;
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
+  // per atom (local and ghost) 1/m and 1/I, I = 0.4 m R^2
+  std::vector<double> inv_m((size_t) nall), inv_i((size_t) nall);
+  for (int i = 0; i < nall; i++) {
+    inv_m[i] = 1.0 / rmass[i];
+    inv_i[i] = 2.5 * inv_m[i] / (radius[i] * radius[i]);
+  }
+  // the bound: each element's top eigenvalue added to its atoms (ghosts' sums to their owners)
+  std::vector<double> sums((size_t) nall, 0.0);
+
   // the elements: intact bonds of local keepers, as compute_bonds takes them
   std::vector<BondElem> bonds;
+  bonds.reserve(store->intact_end());
   for (int i = 0; i < nlocal; i++) {
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
@@ -67,45 +86,74 @@ double PairTBBM::stability_omega2(int &iterations)
       int j = find_atom(b.partner(k));
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
-      double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      if (!(L > 0.0) || !(b.value(k, slot::L0) > 0.0)) continue;    // degenerate: compute_bonds breaks it
-      BondElem e{i, j, b.record(k)};
+      const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, slot::L0) > 0.0))
+        continue;    // degenerate: compute_bonds breaks it
+      BondElem e{i, j, {d[0], d[1], d[2]},
+                 {b.value(k, slot::KA), beam_opt.twisting ? b.value(k, slot::KT) : 0.0,
+                  beam_opt.bending ? b.value(k, slot::K4) : 0.0, beam_opt.bending ? b.value(k, slot::K2) : 0.0,
+                  b.value(k, slot::L0)}};
+      const double top =
+          bond_element_top(e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
+      sums[i] += top;
+      sums[j] += top;
       bonds.push_back(e);
     }
   }
 
-  // unbonded overlapping pairs, as compute_contacts takes them (keeper = lower tag, local)
-  std::vector<ContactElem> conts;
-  if (contacts) {
-    const int ntp = atom->ntypes + 1;
+  // unbonded overlapping pairs, as compute_contacts takes them (keeper = lower tag, local):
+  // at a setup from the candidates rebuilt here, in a run from the candidates compute_contacts
+  // found touching at this step
+  std::vector<ContactElement> conts;
+  auto add_contact = [&](int m) {
+    const int a = cand_a[m], b = cand_b[m];
+    const double d[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
+    const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    const double radsum = radius[a] + radius[b];
+    if (rsq >= radsum * radsum) return;
+    const double r = std::sqrt(rsq);
+    if (!(r > 0.0)) return;
+    const ContactLaw &l = law[type[a] * (atom->ntypes + 1) + type[b]];
+    const double Ra = radius[a], Rb = radius[b];
+    const HertzStiffness k = hertz_stiffness(l.Estar, l.Gstar, Ra * Rb / radsum, radsum - r);
+    conts.push_back(ContactElement{a, b, {d[0] / r, d[1] / r, d[2] / r}, Ra, Rb, k.Sn, k.St});
+  };
+  if (contacts && update->setupflag) {
     build_candidates();
-    for (size_t m = 0; m < cand_a.size(); m++) {
-      const int a = cand_a[m], b = cand_b[m];
-      double d[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
-      const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      const double radsum = radius[a] + radius[b];
-      if (rsq >= radsum * radsum) continue;
-      const double r = std::sqrt(rsq);
-      if (!(r > 0.0)) continue;
-      const ContactLaw &l = law[type[a] * ntp + type[b]];
-      const double Ra = radius[a], Rb = radius[b];
-      const double root = std::sqrt(Ra * Rb / radsum * (radsum - r));
-      ContactElem e;
-      e.i = a;
-      e.j = b;
-      for (int c = 0; c < 3; c++) e.n[c] = d[c] / r;
-      e.Ra = Ra;
-      e.Rb = Rb;
-      e.Sn = 2.0 * l.Estar * root;
-      e.St = 8.0 * l.Gstar * root;
-      conts.push_back(e);
-    }
+    for (int m = 0; m < (int) cand_a.size(); m++) add_contact(m);
+  } else if (contacts) {
+    for (const int m : touching) add_contact(m);
+  }
+  // the walls' contacts (fix tbbm/wall acts with contacts no too): the wall is side b, fixed
+  for (FixTBBMWall *wall : walls) wall->stiffness_elements(conts);
+  for (const ContactElement &e : conts) {
+    const bool pair = e.j >= 0;
+    const double sm = inv_m[e.i] + (pair ? inv_m[e.j] : 0.0);
+    const double sr = e.Ra * e.Ra * inv_i[e.i] + (pair ? e.Rb * e.Rb * inv_i[e.j] : 0.0);
+    const double top = contact_element_top(e.Sn, e.St, sm, sr);
+    sums[e.i] += top;
+    if (pair) sums[e.j] += top;
   }
 
   double nelem_local = (double) (bonds.size() + conts.size()), nelem;
   MPI_Allreduce(&nelem_local, &nelem, 1, MPI_DOUBLE, MPI_SUM, world);
-  if (nelem == 0.0) return 0.0;
+  if (nelem == 0.0) {
+    wanted(0.0);
+    return 0.0;
+  }
+  comm_vec = sums.data();
+  comm_width = 1;
+  comm->reverse_comm(this);
+  comm_width = 6;
+  comm_vec = nullptr;
+  double local_max = 0.0;
+  for (int i = 0; i < nlocal; i++) local_max = std::fmax(local_max, sums[i]);
+  MPI_Allreduce(&local_max, &bound, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (!wanted(bound)) return -1.0;
+  for (BondElem &e : bonds) {
+    const double L = std::sqrt(e.x[0] * e.x[0] + e.x[1] * e.x[1] + e.x[2] * e.x[2]);
+    for (double &c : e.x) c /= L;
+  }
 
   // M^-1/2 of the local atoms: translation and rotation
   std::vector<double> hinv(2 * (size_t) nlocal);
@@ -123,6 +171,8 @@ double PairTBBM::stability_omega2(int &iterations)
     MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_SUM, world);
     return all;
   };
+  const double still[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // a wall's motion and rotation
+  double wall_load[6];                                         // what a wall takes (unused)
   // w = A v
   auto apply = [&]() {
     for (size_t k = 0; k < nl6; k++) z[k] = hinv[k / 3] * v[k];
@@ -131,19 +181,13 @@ double PairTBBM::stability_omega2(int &iterations)
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
-      double ex[3] = {x[e.j][0] - x[e.i][0], x[e.j][1] - x[e.i][1], x[e.j][2] - x[e.i][2]};
-      const double L = std::sqrt(ex[0] * ex[0] + ex[1] * ex[1] + ex[2] * ex[2]);
-      for (double &c : ex) c /= L;
-      const double kt = beam_opt.twisting ? store->value(e.r, slot::KT) : 0.0;
-      const double k4 = beam_opt.bending ? store->value(e.r, slot::K4) : 0.0;
-      const double k2 = beam_opt.bending ? store->value(e.r, slot::K2) : 0.0;
-      bond_stiffness_apply(ex, store->value(e.r, slot::KA), kt, k4, k2, store->value(e.r, slot::L0), za, za + 3, zb,
-                           zb + 3, &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
+      bond_stiffness_apply(e.x, e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], za, za + 3, zb, zb + 3,
+                           &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
     }
-    for (const ContactElem &e : conts) {
-      const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
-      contact_stiffness_apply(e.n, e.Ra, e.Rb, e.Sn, e.St, za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i],
-                              &y[6 * (size_t) e.j]);
+    for (const ContactElement &e : conts) {
+      const double *za = &z[6 * (size_t) e.i], *zb = e.j >= 0 ? &z[6 * (size_t) e.j] : still;
+      double *yb = e.j >= 0 ? &y[6 * (size_t) e.j] : wall_load;
+      contact_stiffness_apply(e.n, e.Ra, e.Rb, e.Sn, e.St, za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i], yb);
     }
     comm_vec = y.data();
     comm->reverse_comm(this);
@@ -179,6 +223,126 @@ double PairTBBM::stability_omega2(int &iterations)
     beta_prev = b;
   }
   return estimate;
+}
+
+/* ----------------------------------------------------------------------
+   the stability guard.  A run's record starts at its setup (check_timestep)
+   or, with run N pre no, at its first force call, from the latest estimate.
+------------------------------------------------------------------------- */
+
+void PairTBBM::guard_open_run()
+{
+  guard.open = true;
+  guard.least_step = -1;
+  guard.warned_share = guard.warned_over = false;
+  guard.checks = guard.estimates = guard.since = 0;
+  guard.seconds = guard.floor = 0.0;
+}
+
+// a check in a run, at a neighbor build (the contact candidates were rebuilt with the neighbor
+// lists in compute_contacts) or after guard_every steps: the bonds and contacts of now.  The
+// element bound, a lower bound of the limit, at every check; Lanczos where the bound leaves a
+// decision open (the warning share, then the limit itself), where it cannot show dt below
+// GUARD_WATCH of the limit and a new smallest margin is possible, and else, if a new smallest
+// margin is possible, at every GUARD_RECORD-th check.
+void PairTBBM::guard_check()
+{
+  guard.built_at = neighbor->lastcall;
+  guard.checked_at = update->ntimestep;
+  guard.checks++;
+  guard.since++;
+  const double start = MPI_Wtime(), dt = update->dt;
+  auto wanted = [&](double bound) {
+    if (!(bound > 0.0)) return false;    // nothing to bound
+    const double floor = 2.0 / std::sqrt(bound);
+    guard.floor = guard.floor > 0.0 ? std::fmin(guard.floor, floor) : floor;
+    const bool decides = !guard.warned_over && floor * (guard.warned_share ? 1.0 : GUARD_SHARE) < dt;
+    const bool lower = guard.least_step < 0 || floor < guard.least_limit;
+    return decides || (lower && (floor * GUARD_WATCH < dt || guard.since >= GUARD_RECORD));
+  };
+  int iterations = 0;
+  const double omega2 = stability_omega2(iterations, wanted);
+  guard.seconds += MPI_Wtime() - start;
+  if (omega2 < 0.0) return;    // the bound settled it
+  if (omega2 > 0.0) {
+    guard.since = 0;
+    guard.estimates++;
+  }
+  const double omega = std::sqrt(omega2);
+  guard_record(omega > 0.0 ? 2.0 / omega : 0.0, omega, false);
+}
+
+// the latest limit (0 = nothing to bound): the run's smallest margin, the warning at
+// GUARD_SHARE of it, and above it the error (dt_check error) or one warning (warn).  At a
+// setup, check_timestep has already said whether dt is above the limit.
+void PairTBBM::guard_record(double limit, double omega, bool at_setup)
+{
+  guard.limit = limit;
+  guard.omega = omega;
+  if (!(limit > 0.0)) return;
+  const double dt = update->dt, margin = limit / dt;
+  const bigint step = update->ntimestep;
+  if (guard.least_step < 0 || margin < guard.least) {
+    guard.least = margin;
+    guard.least_limit = limit;
+    guard.least_step = step;
+    guard.least_time = update->atime + (step - update->atimestep) * dt;
+  }
+  if (dt > limit) {
+    if (at_setup) {
+      guard.warned_over = true;
+      return;
+    }
+    if (dt_check >= 2)
+      error->all(FLERR,
+                 "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above the stability limit "
+                 "{:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} rad/s, walls included; "
+                 "contacts stiffen as they compress, and the run starts to diverge). Reduce the timestep below "
+                 "{:#.7g} s, or use pair_style tbbm dt_check warn to go on",
+                 step, dt, limit, omega, limit);
+    if (!guard.warned_over && comm->me == 0)
+      error->warning(FLERR,
+                     "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above the stability limit "
+                     "{:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} rad/s): the run "
+                     "will diverge (dt_check warn: going on; said once per run)",
+                     step, dt, limit, omega);
+    guard.warned_over = true;
+  } else if (dt > GUARD_SHARE * limit && !guard.warned_share) {
+    if (comm->me == 0)
+      error->warning(FLERR,
+                     "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above {:.0f}% of the "
+                     "stability limit {:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} "
+                     "rad/s); if contacts stiffen further the run will diverge: reduce the timestep (said once "
+                     "per run)",
+                     step, dt, 100.0 * GUARD_SHARE, limit, omega);
+    guard.warned_share = true;
+  }
+}
+
+// end of a run: the smallest margin seen, the bound's floor, and what the guard cost
+void PairTBBM::guard_report()
+{
+  if (!guard.open) return;
+  guard.open = false;
+  if (update->nsteps == 0) return;    // run 0: nothing ran
+  double secs[2] = {guard.seconds, timer->get_wall(Timer::TOTAL)}, all[2];
+  MPI_Allreduce(secs, all, 2, MPI_DOUBLE, MPI_MAX, world);
+  if (comm->me != 0) return;
+  const double dt = update->dt;
+  std::string text = "pair tbbm stability guard: ";
+  if (guard.least_step < 0)
+    text += "no bonds or contacts bounded the timestep in this run";
+  else
+    text += fmt::format("smallest margin {:.4g}x (limit {:#.7g} s, timestep {:.7g} s) at step {} (time {:.7g} s)",
+                        guard.least, guard.least_limit, dt, guard.least_step, guard.least_time);
+  if (guard.floor > 0.0)
+    text += fmt::format("; by the element bound at least {:.4g}x at every check", guard.floor / dt);
+  text += fmt::format("; {} checks ({}), {} Lanczos estimates, {:.3g} s", guard.checks,
+                      guard_every > 0 ? fmt::format("neighbor builds and every {} steps", guard_every)
+                                      : std::string("at neighbor builds"),
+                      guard.estimates, all[0]);
+  if (all[1] > 0.0) text += fmt::format(" ({:.2g}% of the loop)", 100.0 * all[0] / all[1]);
+  utils::logmesg(lmp, text + "\n");
 }
 
 /* ----------------------------------------------------------------------

@@ -7,8 +7,9 @@
 //   largest eigenvalue of M^-1/2 K M^-1/2 with K assembled from the intact bonds'
 //   12 x 12 Timoshenko element (section 3) and the contacts' Hertz-Mindlin tangent
 //   stiffness, M the lumped masses (m; 0.4 m R^2).  The products K v are applied
-//   element by element (bond_stiffness_apply, contact_stiffness_apply) and the
-//   largest eigenvalue is found by Lanczos (tridiagonal helpers below).
+//   element by element (bond_stiffness_apply, contact_stiffness_apply, the contacts'
+//   stiffness from hertz_stiffness) and the largest eigenvalue is found by Lanczos
+//   (tridiagonal helpers below).
 #ifndef TBBM_TIMESTEP_H
 #define TBBM_TIMESTEP_H
 
@@ -95,6 +96,51 @@ inline void contact_stiffness_apply(const double *n, double Ra, double Rb, doubl
     ya[3 + c] += St * Ra * nt[c];
     yb[3 + c] += St * Rb * nt[c];
   }
+}
+
+// The tangent stiffnesses of a Hertz-Mindlin contact at overlap delta > 0, the derivatives of
+// hertz_mindlin's (tbbm_contact.h) normal force 4/3 E* sqrt(R*) delta^1.5 and its tangential
+// spring: Sn = 2 E* sqrt(R* delta), St = 8 G* sqrt(R* delta).
+struct HertzStiffness {
+  double Sn, St;
+};
+
+inline HertzStiffness hertz_stiffness(double Estar, double Gstar, double Rstar, double delta)
+{
+  const double root = std::sqrt(Rstar * delta);
+  return {2.0 * Estar * root, 8.0 * Gstar * root};
+}
+
+// One contact of the estimate: local atom i is side a; j is the partner's local or ghost index,
+// or -1 for a wall (Rb = 0, ub = tb = 0); n the unit normal from a to b.
+struct ContactElement {
+  int i, j;
+  double n[3], Ra, Rb, Sn, St;
+};
+
+// The largest eigenvalue of one element's mass-scaled stiffness M_e^-1/2 K_e M_e^-1/2, which does
+// not depend on the element's direction.  An atom's elements' values summed bound omega_max^2
+// from above (v^T A v = sum_e v_e^T A_e v_e <= sum_e lambda_e |v_e|^2, and each atom's part of v
+// is in all its elements): the guard's cheap screen.
+// Bond (a, b; inverse masses im and inertias ii): axial ka (im_a + im_b), torsion kt (ii_a + ii_b),
+// and per bending plane, on (u_a, t_a, u_b, t_b), the rank-2 block (k4 + k2)/2 g g^T +
+// (k4 - k2)/2 h h^T with g = (2/L0, 1, -2/L0, 1), h = (0, 1, 0, -1) (k6 = (k4 + k2) / L0,
+// k12 = 2 k6 / L0), whose top eigenvalue is that of its 2 x 2 Gram form.
+inline double bond_element_top(double ka, double kt, double k4, double k2, double L0, double im_a, double ii_a,
+                               double im_b, double ii_b)
+{
+  const double sm = im_a + im_b, si = ii_a + ii_b, di = ii_a - ii_b;
+  const double al = 0.5 * (k4 + k2), be = 0.5 * (k4 - k2);
+  const double a = al * (4.0 / (L0 * L0) * sm + si), c = be * si, bb = al * be * di * di;
+  const double bend = 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + bb);
+  return std::fmax(std::fmax(ka * sm, kt * si), bend);
+}
+
+// Contact (contact_stiffness_apply): the normal row and the two tangential rows are orthogonal,
+// with |.|^2 = sm = 1/ma + 1/mb and sm + sr, sr = Ra^2/Ia + Rb^2/Ib (a wall adds 0 to both).
+inline double contact_element_top(double Sn, double St, double sm, double sr)
+{
+  return std::fmax(Sn * sm, St * (sm + sr));
 }
 
 // A deterministic number in [-1, 1) from (id, k): the Lanczos start vector depends on the

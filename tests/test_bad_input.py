@@ -612,11 +612,15 @@ def test_timestep_check_no(tmp_path):
 
 BAD_PAIR_STYLE = [
     ("foo 1", "pair_style tbbm: unknown keyword foo (allowed: beam, bending, twisting, rolling, contacts, clamp, "
-              "shear_factor, dt_check)"),
+              "shear_factor, dt_check, guard_every)"),
     ("shear_factor 0", "pair_style tbbm: keyword shear_factor must be > 0, got 0"),
     ("shear_factor -1.3", "pair_style tbbm: keyword shear_factor must be > 0, got -1.3"),
     ("beam foo", "pair_style tbbm: keyword beam must be timoshenko or euler, got foo"),
-    ("dt_check foo", "pair_style tbbm: keyword dt_check must be error, warn or no, got foo"),
+    ("dt_check foo", "pair_style tbbm: keyword dt_check must be error, warn, stability or no, got foo"),
+    ("guard_every -1", "pair_style tbbm: keyword guard_every must be an integer >= 0 (steps between the stability "
+                       "guard's checks besides those at neighbor builds; 0: at neighbor builds only), got -1"),
+    ("guard_every 2.5", "pair_style tbbm: keyword guard_every must be an integer >= 0"),
+    ("guard_every", "pair_style tbbm: keyword guard_every needs a value"),
     ("beam", "pair_style tbbm: keyword beam needs a value"),
 ]
 
@@ -631,7 +635,7 @@ def test_pair_style_bad_keywords(lmp, args, text):
 def test_pair_style_good_keywords(lmp):
     """Control: every keyword at a valid value."""
     two_spheres(lmp, "beam euler bending yes twisting yes rolling no contacts yes clamp no shear_factor 1 "
-                     "dt_check warn")
+                     "dt_check warn guard_every 5")
     lmp.command("run 0")
 
 
@@ -831,7 +835,7 @@ def test_restart_of_the_slot_layout_is_refused(tmp_path):
     A.command(f"write_restart {path}")
     A.close()
     raw = bytearray(path.read_bytes())
-    new, old = (0x7bb20003).to_bytes(4, "little"), (0x7bb20002).to_bytes(4, "little")
+    new, old = (0x7bb20004).to_bytes(4, "little"), (0x7bb20002).to_bytes(4, "little")
     assert raw.count(new) == 1
     path.write_bytes(bytes(raw.replace(new, old)))
     B = tbbm.new_lammps()
@@ -860,6 +864,41 @@ def test_bond_survives_restart(tmp_path, options):
         assert abs(B.get_thermo("pe")) < 1e-12
     finally:
         B.close()
+
+
+def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
+    """dt_check and guard_every are in the restart file (magic 0x7bb20004); a file of the layout
+    before guard_every (magic 0x7bb20003, no guard_every after dt_check) is still read, with
+    guard_every 0: the file is made by this version, its magic patched and guard_every cut out."""
+    A = tbbm.new_lammps()
+    two_spheres(A, "dt_check stability guard_every 7")
+    A.command("create_tbbm_bonds all")
+    path = tmp_path / "r.restart"
+    A.command(f"write_restart {path}")
+    A.close()
+
+    def guard_line(restart):
+        log = tmp_path / "log.lammps"
+        B = tbbm.new_lammps(["-log", str(log)])
+        try:
+            B.command(f"read_restart {restart}")
+            B.commands_string("fix integ all nve/sphere\ntimestep 1e-9\nrun 14\n")
+            assert list(scenes.bond_state(B)) == [(1, 2)]
+        finally:
+            B.close()
+        (line,) = [ln for ln in log.read_text().splitlines() if ln.startswith("pair tbbm stability guard:")]
+        return line
+
+    assert "; 2 checks (neighbor builds and every 7 steps)" in guard_line(path)
+    raw = bytearray(path.read_bytes())
+    new = (0x7bb20004).to_bytes(4, "little")
+    assert raw.count(new) == 1
+    at = raw.index(new)
+    # magic, 6 switches, dt_check (3: stability), then guard_every (7)
+    assert raw[at + 28:at + 36] == (3).to_bytes(4, "little") + (7).to_bytes(4, "little")
+    old = raw[:at] + (0x7bb20003).to_bytes(4, "little") + raw[at + 4:at + 32] + raw[at + 36:]
+    (tmp_path / "old.restart").write_bytes(bytes(old))
+    assert "; 0 checks (at neighbor builds)" in guard_line(tmp_path / "old.restart")
 
 
 @pytest.mark.parametrize("integrator,warned", [("nve", True), ("nvt temp 300 300 1e-6", True),
