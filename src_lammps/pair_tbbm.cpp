@@ -640,6 +640,8 @@ void PairTBBM::check_timestep()
   guard.open = false;
   if (dt_check) {
     guard_open_run();
+    guard.at_setup = true;
+    guard.estimates = iterations > 0;
     guard.floor = bound > 0.0 ? 2.0 / std::sqrt(bound) : 0.0;
   }
 

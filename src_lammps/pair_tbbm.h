@@ -186,8 +186,9 @@ class PairTBBM : public Pair {
     double least = 0.0, least_limit = 0.0, least_time = 0.0;    // smallest limit / dt, its limit, time
     bigint least_step = -1;    // -1: no limit seen yet in this run
     bool warned_share = false, warned_over = false;
-    int checks = 0, estimates = 0;    // checks and Lanczos re-estimates in this run
-    int since = 0;                    // checks since the last Lanczos
+    bool at_setup = false;                        // the record starts with the setup's estimate
+    int checks = 0, builds = 0, estimates = 0;    // checks in the run, those at neighbor builds, by Lanczos
+    int since = 0;                                // checks since the last Lanczos
     double floor = 0.0;               // smallest limit by the element bound (0 = none yet)
     double seconds = 0.0;
   } guard;

@@ -235,7 +235,8 @@ void PairTBBM::guard_open_run()
   guard.open = true;
   guard.least_step = -1;
   guard.warned_share = guard.warned_over = false;
-  guard.checks = guard.estimates = guard.since = 0;
+  guard.at_setup = false;
+  guard.checks = guard.builds = guard.estimates = guard.since = 0;
   guard.seconds = guard.floor = 0.0;
 }
 
@@ -247,6 +248,7 @@ void PairTBBM::guard_open_run()
 // margin is possible, at every GUARD_RECORD-th check.
 void PairTBBM::guard_check()
 {
+  if (neighbor->lastcall != guard.built_at) guard.builds++;
   guard.built_at = neighbor->lastcall;
   guard.checked_at = update->ntimestep;
   guard.checks++;
@@ -304,7 +306,7 @@ void PairTBBM::guard_record(double limit, double omega, bool at_setup)
       error->warning(FLERR,
                      "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above the stability limit "
                      "{:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} rad/s): the run "
-                     "will diverge (dt_check warn: going on; said once per run)",
+                     "will diverge (dt_check warn: going on; once per run)",
                      step, dt, limit, omega);
     guard.warned_over = true;
   } else if (dt > GUARD_SHARE * limit && !guard.warned_share) {
@@ -312,8 +314,8 @@ void PairTBBM::guard_record(double limit, double omega, bool at_setup)
       error->warning(FLERR,
                      "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above {:.0f}% of the "
                      "stability limit {:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} "
-                     "rad/s); if contacts stiffen further the run will diverge: reduce the timestep (said once "
-                     "per run)",
+                     "rad/s); if contacts stiffen further the run will diverge: reduce the timestep (once per "
+                     "run)",
                      step, dt, 100.0 * GUARD_SHARE, limit, omega);
     guard.warned_share = true;
   }
@@ -335,12 +337,13 @@ void PairTBBM::guard_report()
   else
     text += fmt::format("smallest margin {:.4g}x (limit {:#.7g} s, timestep {:.7g} s) at step {} (time {:.7g} s)",
                         guard.least, guard.least_limit, dt, guard.least_step, guard.least_time);
-  if (guard.floor > 0.0)
-    text += fmt::format("; by the element bound at least {:.4g}x at every check", guard.floor / dt);
-  text += fmt::format("; {} checks ({}), {} Lanczos estimates, {:.3g} s", guard.checks,
-                      guard_every > 0 ? fmt::format("neighbor builds and every {} steps", guard_every)
-                                      : std::string("at neighbor builds"),
-                      guard.estimates, all[0]);
+  std::string where = fmt::format("{} neighbor builds", guard.builds);
+  if (guard_every > 0)
+    where += fmt::format(" and {} more steps (guard_every {})", guard.checks - guard.builds, guard_every);
+  text += fmt::format("; checked at {}{}: Lanczos at {}", guard.at_setup ? "the setup and " : "", where,
+                      guard.estimates);
+  if (guard.floor > 0.0) text += fmt::format(", the element bound at least {:.4g}x at all", guard.floor / dt);
+  text += fmt::format("; {:.3g} s", all[0]);
   if (all[1] > 0.0) text += fmt::format(" ({:.2g}% of the loop)", 100.0 * all[0] / all[1]);
   utils::logmesg(lmp, text + "\n");
 }

@@ -889,7 +889,7 @@ def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
         (line,) = [ln for ln in log.read_text().splitlines() if ln.startswith("pair tbbm stability guard:")]
         return line
 
-    assert "; 2 checks (neighbor builds and every 7 steps)" in guard_line(path)
+    assert "; checked at the setup and 0 neighbor builds and 2 more steps (guard_every 7): " in guard_line(path)
     raw = bytearray(path.read_bytes())
     new = (0x7bb20004).to_bytes(4, "little")
     assert raw.count(new) == 1
@@ -898,7 +898,7 @@ def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
     assert raw[at + 28:at + 36] == (3).to_bytes(4, "little") + (7).to_bytes(4, "little")
     old = raw[:at] + (0x7bb20003).to_bytes(4, "little") + raw[at + 4:at + 32] + raw[at + 36:]
     (tmp_path / "old.restart").write_bytes(bytes(old))
-    assert "; 0 checks (at neighbor builds)" in guard_line(tmp_path / "old.restart")
+    assert "; checked at the setup and 0 neighbor builds: " in guard_line(tmp_path / "old.restart")
 
 
 @pytest.mark.parametrize("integrator,warned", [("nve", True), ("nvt temp 300 300 1e-6", True),

@@ -124,15 +124,24 @@ def test_example_is_what_the_scenario_renders(tmp_path):
 
 @needs_mpi
 def test_example_runs_the_same_on_1_and_2_ranks(tmp_path):
+    """300 steps of the paper's case on 1 and 2 ranks: the same thermo output, and the same line
+    of the stability guard at the end (here checking every 10 steps, as no neighbor build comes
+    in 300 steps: Lanczos at every 10th check)."""
     text = "variable steps index 300\n" + (EXAMPLE / "in.impact").read_text()
-    tables = []
+    assert text.count("\npair_style  tbbm\n") == 1
+    text = text.replace("\npair_style  tbbm\n", "\npair_style  tbbm guard_every 10\n")
+    tables, guards = [], []
     for n in (1, 2):
         work = tmp_path / f"np{n}"
         work.mkdir()
         shutil.copyfile(EXAMPLE / "agglomerate.data", work / "agglomerate.data")
-        mpi_run(n, work, text, timeout=300)
+        log = mpi_run(n, work, text, timeout=300)
         tables.append(thermo(work / "log.lammps"))
+        (line,) = re.findall(r"^pair tbbm stability guard: (.*); \S+ s \(\S+% of the loop\)$", log, re.M)
+        guards.append(line)
     a, b = tables
     assert a["Step"][-1] == 300 and a["c_bonds[2]"][-1] > 0    # bonds broke: the impact happened
     for key in a:
         np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12, err_msg=key)
+    assert "; checked at the setup and 0 neighbor builds and 30 more steps (guard_every 10): Lanczos at 4, " in guards[0]
+    assert guards[1] == guards[0]

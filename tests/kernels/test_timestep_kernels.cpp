@@ -3,6 +3,7 @@
 //   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_timestep_kernels.cpp
 // Prints one line per failed check and "N passed, N failed" at the end.
 #include "tbbm_beam.h"
+#include "tbbm_contact.h"
 #include "tbbm_timestep.h"
 
 #include <cmath>
@@ -74,6 +75,57 @@ static double max_abs(const Mat &K)
   for (auto &row : K)
     for (double v : row) m = std::fmax(m, std::fabs(v));
   return m;
+}
+
+// the largest eigenvalue of a symmetric matrix (cyclic Jacobi rotations)
+static double top_eigenvalue(Mat A)
+{
+  const int n = (int) A.size();
+  for (int sweep = 0; sweep < 100; sweep++) {
+    double off = 0.0, diag = 0.0;
+    for (int p = 0; p < n; p++) {
+      diag += A[p][p] * A[p][p];
+      for (int q = p + 1; q < n; q++) off += A[p][q] * A[p][q];
+    }
+    if (off <= 1e-30 * diag) break;
+    for (int p = 0; p < n; p++)
+      for (int q = p + 1; q < n; q++) {
+        if (A[p][q] == 0.0) continue;
+        const double theta = 0.5 * (A[q][q] - A[p][p]) / A[p][q];
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+        const double c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+        for (int k = 0; k < n; k++) {    // A <- A J, then J^T A
+          const double akp = A[k][p], akq = A[k][q];
+          A[k][p] = c * akp - sn * akq;
+          A[k][q] = sn * akp + c * akq;
+        }
+        for (int k = 0; k < n; k++) {
+          const double apk = A[p][k], aqk = A[q][k];
+          A[p][k] = c * apk - sn * aqk;
+          A[q][k] = sn * apk + c * aqk;
+        }
+      }
+  }
+  double top = A[0][0];
+  for (int p = 1; p < n; p++) top = std::fmax(top, A[p][p]);
+  return top;
+}
+
+// H K H with H = diag(h): the mass-scaled matrix
+static Mat scaled(const Mat &K, const std::vector<double> &h)
+{
+  Mat A = K;
+  for (size_t r = 0; r < K.size(); r++)
+    for (size_t c = 0; c < K.size(); c++) A[r][c] = h[r] * K[r][c] * h[c];
+  return A;
+}
+
+// M^-1/2 of two particles (m, I per particle; translations then rotations)
+static std::vector<double> two_particles(double ma, double Ia, double mb, double Ib)
+{
+  std::vector<double> h;
+  for (double v : {ma, ma, ma, Ia, Ia, Ia, mb, mb, mb, Ib, Ib, Ib}) h.push_back(1.0 / std::sqrt(v));
+  return h;
 }
 
 int main()
@@ -176,6 +228,108 @@ int main()
     double m = 0.0;
     for (int r = 0; r < 6; r++) m = std::fmax(m, std::fabs(sa[r]));
     close(m, 0.0, 0.0, "spin about the normal is free", 1e-9);
+  }
+
+  // --- the element tops: the largest eigenvalue of the mass-scaled 12 x 12 element ---
+  {
+    const double rho = 2650.0, Ra = 0.6e-3, Rb = 0.9e-3;
+    const double ma = rho * 4.0 / 3.0 * PI * Ra * Ra * Ra, mb = rho * 4.0 / 3.0 * PI * Rb * Rb * Rb;
+    const double Ia = 0.4 * ma * Ra * Ra, Ib = 0.4 * mb * Rb * Rb;
+    const std::vector<double> h = two_particles(ma, Ia, mb, Ib);
+    double x[3] = {-0.2, 0.7, 0.4};
+    const double nx = norm3(x);
+    for (double &c : x) c /= nx;
+    for (bool timoshenko : {true, false}) {
+      const double L0 = Ra + Rb;
+      BeamStiffness k = beam_stiffness(3e9, 0.4, 0.45 * Ra, L0, timoshenko);
+      // all terms (the axial one is the top here), without twisting, without bending (the pair
+      // style's switches), and bending alone and twisting alone, so that each term is the top once
+      const double kas[5] = {k.ka, k.ka, k.ka, 0.0, 0.0}, kts[5] = {k.kt, 0.0, k.kt, 0.0, k.kt};
+      const double k4s[5] = {k.k4, k.k4, 0.0, k.k4, 0.0}, k2s[5] = {k.k2, k.k2, 0.0, k.k2, 0.0};
+      for (int v = 0; v < 5; v++) {
+        const double want = top_eigenvalue(scaled(applied_bond(x, kas[v], kts[v], k4s[v], k2s[v], L0), h));
+        close(bond_element_top(kas[v], kts[v], k4s[v], k2s[v], L0, 1.0 / ma, 1.0 / Ia, 1.0 / mb, 1.0 / Ib), want,
+              1e-10, timoshenko ? "bond_element_top (Timoshenko)" : "bond_element_top (Euler)");
+      }
+    }
+    double n[3] = {0.48, 0.6, 0.64};
+    const double Sn = 2.1e6, St = 1.8e6;
+    const double want = top_eigenvalue(scaled(applied_contact(n, Ra, Rb, Sn, St), h));
+    close(contact_element_top(Sn, St, 1.0 / ma + 1.0 / mb, Ra * Ra / Ia + Rb * Rb / Ib), want, 1e-10,
+          "contact_element_top (two particles)");
+    // a wall: side b fixed, the 6 x 6 block of a
+    Mat K = applied_contact(n, Ra, 0.0, Sn, St), Ka(6, std::vector<double>(6));
+    for (int r = 0; r < 6; r++)
+      for (int c = 0; c < 6; c++) Ka[r][c] = K[r][c] / std::sqrt((r < 3 ? ma : Ia) * (c < 3 ? ma : Ia));
+    close(contact_element_top(Sn, St, 1.0 / ma, Ra * Ra / Ia), top_eigenvalue(Ka), 1e-10, "contact_element_top (wall)");
+    close(contact_element_top(Sn, St, 1.0 / ma, Ra * Ra / Ia), std::fmax(Sn, 3.5 * St) / ma, 1e-14,
+          "contact_element_top (wall) = max(Sn, 3.5 St) / m");
+  }
+
+  // --- the bound: three particles in a bent chain, two bonds, a contact between the ends and a
+  //     wall under the first; omega_max^2 is at most the largest sum of an atom's element tops ---
+  {
+    const double rho = 2650.0, R[3] = {0.7e-3, 0.5e-3, 0.6e-3};
+    double m[3], I[3];
+    for (int a = 0; a < 3; a++) {
+      m[a] = rho * 4.0 / 3.0 * PI * R[a] * R[a] * R[a];
+      I[a] = 0.4 * m[a] * R[a] * R[a];
+    }
+    Mat K(18, std::vector<double>(18, 0.0));
+    double sums[3] = {0.0, 0.0, 0.0};
+    auto add = [&](int a, int b, const Mat &Ke) {    // Ke on (a, b); b < 0: a wall, the a block only
+      for (int r = 0; r < 12; r++)
+        for (int c = 0; c < 12; c++) {
+          if (b < 0 && (r >= 6 || c >= 6)) continue;
+          const int gr = (r < 6 ? 6 * a : 6 * b) + r % 6, gc = (c < 6 ? 6 * a : 6 * b) + c % 6;
+          K[gr][gc] += Ke[r][c];
+        }
+    };
+    const double xs[2][3] = {{1.0, 0.0, 0.0}, {0.6, 0.8, 0.0}};
+    for (int e = 0; e < 2; e++) {
+      const int a = e, b = e + 1;
+      const double L0 = R[a] + R[b];
+      BeamStiffness k = beam_stiffness(3e9, 0.4, 0.45 * std::fmin(R[a], R[b]), L0, true);
+      add(a, b, applied_bond(xs[e], k.ka, k.kt, k.k4, k.k2, L0));
+      const double top = bond_element_top(k.ka, k.kt, k.k4, k.k2, L0, 1 / m[a], 1 / I[a], 1 / m[b], 1 / I[b]);
+      sums[a] += top;
+      sums[b] += top;
+    }
+    const double nc[3] = {0.0, 1.0, 0.0}, nw[3] = {0.0, 0.0, -1.0};
+    const HertzStiffness hc = hertz_stiffness(3.2e10, 7.2e9, R[0] * R[2] / (R[0] + R[2]), 2e-6);
+    const HertzStiffness hw = hertz_stiffness(5.1e10, 1.1e10, R[0], 3e-6);
+    add(0, 2, applied_contact(nc, R[0], R[2], hc.Sn, hc.St));
+    add(0, -1, applied_contact(nw, R[0], 0.0, hw.Sn, hw.St));
+    const double ct = contact_element_top(hc.Sn, hc.St, 1 / m[0] + 1 / m[2], R[0] * R[0] / I[0] + R[2] * R[2] / I[2]);
+    sums[0] += ct + contact_element_top(hw.Sn, hw.St, 1 / m[0], R[0] * R[0] / I[0]);
+    sums[2] += ct;
+    std::vector<double> h;
+    for (int a = 0; a < 3; a++)
+      for (int c = 0; c < 6; c++) h.push_back(1.0 / std::sqrt(c < 3 ? m[a] : I[a]));
+    const double top = top_eigenvalue(scaled(K, h)), bound = std::fmax(sums[0], std::fmax(sums[1], sums[2]));
+    check(top <= bound * (1 + 1e-12), "the element bound is above omega_max^2", top, bound);
+    check(top >= 0.5 * bound, "the element bound is within 2x here", top, bound);
+  }
+
+  // --- hertz_stiffness: the derivatives of hertz_mindlin's normal force and tangential spring ---
+  {
+    const ContactLaw law = contact_law(62.4e9, 0.2, 210.6e9, 0.3, 1.0, 0.5, 0.0, false, false);
+    const double n[3] = {0.0, 0.0, -1.0}, zero[3] = {0.0, 0.0, 0.0}, R = 0.75e-3, m = 4.7e-6, delta = 3e-6;
+    auto normal_force = [&](double d) {
+      double xi[3] = {0.0, 0.0, 0.0};
+      ContactResult r{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0, 0.0};
+      hertz_mindlin(law, n, d, R, m, ContactBody{zero, zero, R, 0.4 * m * R * R}, ContactBody{zero, zero, 0.0, 0.0},
+                    1e-8, false, xi, r);
+      return -dot3(r.fa, n);
+    };
+    const double eps = 1e-4 * delta;
+    const HertzStiffness k = hertz_stiffness(law.Estar, law.Gstar, R, delta);
+    close(k.Sn, (normal_force(delta + eps) - normal_force(delta - eps)) / (2 * eps), 1e-7, "hertz_stiffness Sn");
+    double xi[3] = {1e-9, 0.0, 0.0};
+    ContactResult r{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0.0, 0.0};
+    hertz_mindlin(law, n, delta, R, m, ContactBody{zero, zero, R, 0.4 * m * R * R}, ContactBody{zero, zero, 0.0, 0.0},
+                  1e-8, false, xi, r);
+    close(-r.fa[0] / 1e-9, k.St, 1e-12, "hertz_stiffness St");
   }
 
   // --- tridiag_top: the (-1, 2, -1) matrix, eigenvalues 2 - 2 cos(k pi / (m + 1)) ---
