@@ -64,13 +64,27 @@ def test_bad_material_and_bond_values():
 
 def test_dt_fraction_above_one_needs_dt_check_warn():
     """Stability studies run above the critical step only when the pair style is told to warn."""
-    with pytest.raises(ValueError, match=r"up to 10 with pair\.dt_check=warn"):
+    with pytest.raises(ValueError, match=r"up to 10 with pair\.dt_check=warn, stability or no"):
         ImpactScenario(dt_fraction=1.5)
     from tbbm.scenarios import PairOptions
 
     assert ImpactScenario(dt_fraction=2.0, pair=PairOptions(dt_check="warn")).dt_fraction == 2.0
+    assert ImpactScenario(dt_fraction=2.0, pair=PairOptions(dt_check="stability")).dt_fraction == 2.0
     with pytest.raises(ValueError, match=r"dt_fraction must be in \(0, 1\]"):
         ImpactScenario(dt_fraction=11.0, pair=PairOptions(dt_check="no"))
+
+
+def test_pair_options_of_the_stability_guard():
+    """dt_check stability and guard_every N reach the pair_style line; bad values are refused."""
+    from tbbm.scenarios import PairOptions
+
+    assert PairOptions(dt_check="stability", guard_every=3).keywords() == "dt_check stability guard_every 3"
+    assert PairOptions().keywords() == ""
+    with pytest.raises(ValueError, match=r"dt_check must be error, warn, stability or no, got 'often'"):
+        PairOptions(dt_check="often")
+    for bad in (-1, 2.5, True):
+        with pytest.raises(ValueError, match=r"guard_every must be an integer >= 0"):
+            PairOptions(guard_every=bad)
 
 
 def test_spin_is_a_rigid_rotation_about_the_centre_of_mass(tmp_path, lmp):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -88,6 +89,22 @@ def test_ranks_give_the_same_breaks(quick):
     assert r1["survived"] and r2["survived"]
     assert r1["broken_bonds"] == r2["broken_bonds"] and r1["broken_tension"] == r2["broken_tension"]
     assert r1["particle_damage"] == pytest.approx(r2["particle_damage"], rel=1e-12)
+
+
+def test_the_stability_guard_stops_the_hard_dt_cases(quick):
+    """The hard cases at 0.5 and 0.9 of the setup's stability limit run with dt_check stability
+    guard_every 1: the stability guard stops them (before, the overlap check stopped the blow-up),
+    with a limit below the step, and the report's row says so with the step."""
+    out, data, _ = quick
+    text = (out / "validation.md").read_text()
+    hard = data["numbers"]["hard_cases"]
+    for share in ("0.5", "0.9"):
+        n = hard[f"hard_dt={share}limit"]
+        assert n["guard_step"] > 0 and n["guard_limit"] > 0 and not n["survived"]
+        row = re.search(rf"^\| dt={share}limit \| stopped by the stability guard at step (\d+) \(limit (\S+) s "
+                        r"below the step (\S+) s\) \|", text, re.M)
+        assert row and int(row.group(1)) == n["guard_step"], text[-3000:]
+        assert float(row.group(2)) < float(row.group(3))
 
 
 def test_paired_study_differences(quick):

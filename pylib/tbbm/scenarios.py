@@ -102,12 +102,16 @@ class PairOptions:
     clamp: bool = False
     shear_factor: float = 4.0 / 3.0
     dt_check: str = "error"
+    guard_every: int = 0
 
     def __post_init__(self) -> None:
         if self.beam not in ("timoshenko", "euler"):
             raise ValueError(f"PairOptions: beam must be timoshenko or euler, got {self.beam!r}")
-        if self.dt_check not in ("error", "warn", "no"):
-            raise ValueError(f"PairOptions: dt_check must be error, warn or no, got {self.dt_check!r}")
+        if self.dt_check not in ("error", "warn", "stability", "no"):
+            raise ValueError(f"PairOptions: dt_check must be error, warn, stability or no, got {self.dt_check!r}")
+        if isinstance(self.guard_every, bool) or not isinstance(self.guard_every, int) or self.guard_every < 0:
+            raise ValueError(f"PairOptions: guard_every must be an integer >= 0 (steps between the stability "
+                             f"guard's checks besides those at neighbor builds), got {self.guard_every!r}")
         for name in ("bending", "twisting", "rolling", "contacts", "clamp"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"PairOptions: {name} must be yes or no (a bool), got {getattr(self, name)!r}")
@@ -181,7 +185,8 @@ def critical_step(packing: Packing, density: float, particle: ContactMaterial, b
 
 #: impact speeds above this are refused (see ImpactScenario)
 VELOCITY_MAX = 100.0
-#: the largest dt_fraction (of the eqs 18-21 step) accepted, with pair.dt_check warn or no (stability studies)
+#: the largest dt_fraction (of the eqs 18-21 step) accepted, with pair.dt_check warn, stability or no (stability
+#: studies)
 DT_FRACTION_MAX = 10.0
 #: the run stops at the next multiple of this many steps once STOP_FILE exists (each check makes
 #: LAMMPS compute energies and virials that step: every 10 steps cost 5 % of the loop)
@@ -253,8 +258,8 @@ class ImpactScenario:
         limit = 1.0 if self.pair.dt_check == "error" else DT_FRACTION_MAX
         if not 0 < self.dt_fraction <= limit:
             raise ValueError(f"ImpactScenario: dt_fraction must be in (0, 1], got {self.dt_fraction}"
-                             + (f" (up to {DT_FRACTION_MAX:g} with pair.dt_check=warn or no: above the critical "
-                                "step pair_style tbbm stops the run unless told to warn)"
+                             + (f" (up to {DT_FRACTION_MAX:g} with pair.dt_check=warn, stability or no: above the "
+                                "critical step pair_style tbbm stops the run unless told to warn)"
                                 if self.dt_fraction > 1 and limit == 1 else ""))
         if not abs(self.spin) < math.inf:
             raise ValueError(f"ImpactScenario: spin must be finite (rad/s), got {self.spin}")

@@ -946,7 +946,9 @@ def hard_cases(ctx: Context) -> None:
     if math.isfinite(ratio):
         for share in (0.5, 0.9):
             f = share * ratio
-            more.append(Spec(f"hard_dt={share:g}limit", {**base, "dt_fraction": f"{f:.6g}", "dt_check": "warn"}))
+            # the critical step only warns; the stability guard checks every step and stops the run
+            more.append(Spec(f"hard_dt={share:g}limit", {**base, "dt_fraction": f"{f:.6g}", "dt_check": "stability",
+                                                          "guard_every": "1"}))
     # a 2.5 mm sphere among 0.5 mm ones keeps dozens of bonds (the store grows per atom)
     more.append(Spec("hard_sizes=1to5", {**base, "d_min": "0.5e-3", "d_max": "2.5e-3", "d_sd": "0.5e-3"}))
     done.update(run_specs(ctx, more))
@@ -955,6 +957,12 @@ def hard_cases(ctx: Context) -> None:
     rows, nums = [], {}
     for s in specs + more + ranks:
         if s.name not in done:
+            stop = _guard_stop(ctx.work / "logs" / f"{s.name}.log")
+            if stop:
+                rows.append(f"| {s.name[5:]} | stopped by the stability guard at step {stop[0]} (limit {stop[2]:.4g} s "
+                            f"below the step {stop[1]:.4g} s) | | | | | | | |")
+                nums[s.name] = {"survived": False, "guard_step": stop[0], "guard_limit": stop[2]}
+                continue
             why = _failure(ctx.work / "logs" / f"{s.name}.log")
             rows.append(f"| {s.name[5:]} | FAILS: {why} | | | | | | | |")
             nums[s.name] = {"survived": False}
@@ -987,12 +995,23 @@ The paper's agglomerate, {plan.hard_duration * 1e3:g} ms after first contact unl
 Survives: no NaN in the thermo output, no atom lost, and the kinetic energy (translational +
 rotational) never more than 5 % above its start (gravity adds well under that here). The
 setup's stability limit is {ratio:.3f} of the eqs 18-21 step; the dt cases run at that share of it
-with `dt_check warn`.
+with `dt_check stability guard_every 1`: the critical step only warns, and the stability guard
+re-checks 2/omega_max of the bonds and contacts of the moment every step and stops the run once it
+falls below the step (contacts that form in the impact are stiffer than any at setup).
 
 | case | result | finite | atoms | max KE / start | bond damage / fragments | largest fragment | mean vz at the end (m/s) | core-s |
 |---|---|---|---|---:|---|---:|---:|---:|
 {chr(10).join(rows)}
 """)
+
+
+def _guard_stop(log: Path) -> Optional[Tuple[int, float, float]]:
+    """(step, timestep, limit) where the stability guard of pair_style tbbm stopped the run of
+    this log, or None."""
+    text = log.read_text() if log.exists() else ""
+    m = re.search(r"ERROR(?: on proc \d+)?: pair_style tbbm: stability guard at step (\d+): timestep (\S+) s is above "
+                  r"the stability limit (\S+) s", text)
+    return (int(m.group(1)), float(m.group(2)), float(m.group(3))) if m else None
 
 
 def _failure(log: Path) -> str:
