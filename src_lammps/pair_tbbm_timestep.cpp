@@ -1,12 +1,18 @@
 // SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
-   tbbm: pair_style tbbm, the stability part of the time-step check.
+   tbbm: pair_style tbbm, the stability part of the time-step check, and
+   the stability guard that repeats it during a run.
 
    omega_max^2 is the largest eigenvalue of A = M^-1/2 K M^-1/2, K the tangent
    stiffness of the intact bonds (12 x 12 Timoshenko element, tbbm-model.md
    section 3) and of the Hertz-Mindlin contacts at their current overlap
-   (section 6), M the lumped masses (m for translations, 0.4 m R^2 for
-   rotations).  velocity Verlet (nve/sphere) is stable for dt < 2 / omega_max.
+   (section 6), those with the walls of fix tbbm/wall included, M the lumped
+   masses (m for translations, 0.4 m R^2 for rotations).  velocity Verlet
+   (nve/sphere) is stable for dt < 2 / omega_max.
+
+   Before Lanczos, one pass over the elements gives an upper bound of
+   omega_max^2 (bond_element_top, contact_element_top); the guard runs
+   Lanczos only where that bound leaves its decision or its record open.
 
    A is never stored: Lanczos (no reorthogonalisation; only the largest
    eigenvalue is wanted) applies it element by element, like a force call,
