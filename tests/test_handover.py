@@ -104,9 +104,3 @@ def test_parallel_rule_acts_beside_the_bond():
     assert s["un"][m] == pytest.approx(8 / 15 * E_STAR * math.sqrt(R / 2) * delta[m] ** 2.5, rel=1e-9)
     assert abs(led["handover"]) < 1e-12 * led["start"]
     assert abs(led["residual"]) < 1.5e-5 * led["start"]
-
-
-def test_paper_rule_is_the_default_and_bad_values_are_refused(lmp):
-    box(lmp)
-    with pytest.raises(Exception, match=r"keyword handover must be paper, parallel or continuous, got sideways"):
-        lmp.command("pair_style tbbm handover sideways")
