@@ -32,3 +32,14 @@ def _doc_rows(page: str) -> int:
 def test_columns_match_the_doc_pages():
     assert _doc_rows("compute_tbbm_bond_local.md") == len(BOND_COLUMNS) == 24
     assert _doc_rows("compute_tbbm_breaks.md") == len(BREAK_COLUMNS)
+
+
+def test_energy_terms_match_the_header():
+    from tbbm.layout import ENERGY_TERMS
+
+    text = (ROOT / "src_lammps" / "fix_tbbm_energy.h").read_text()
+    body = re.search(r"enum Term \{(.*?)\};", text, re.S).group(1)
+    names = re.findall(r"\b([A-Z][A-Z0-9_]*)\b", body)
+    assert names.pop() == "NTERM"
+    assert names == list(ENERGY_TERMS.values())
+    assert _doc_rows("compute_tbbm_energy.md") == len(ENERGY_TERMS) == 22

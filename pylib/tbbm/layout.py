@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: GPL-2.0-only
 """The layouts shared with the C++ styles, in one place for Python: a bond's stored doubles
-(``tbbm::slot`` in src_lammps/tbbm_beam.h; the values of a ``write_tbbm_bonds`` record) and the
-columns of ``compute tbbm/bond/local`` and ``compute tbbm/breaks``.  tests/test_layout.py
-checks SLOT against the header.
+(``tbbm::slot`` in src_lammps/tbbm_beam.h; the values of a ``write_tbbm_bonds`` record), the
+columns of ``compute tbbm/bond/local`` and ``compute tbbm/breaks``, and the terms of
+``compute tbbm/energy``.  tests/test_layout.py checks SLOT and ENERGY_TERMS against the headers.
 """
 
 from __future__ import annotations
@@ -19,3 +19,14 @@ BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_
                 "ma_x", "ma_y", "ma_z", "mb_x", "mb_y", "mb_z", "energy")
 #: columns of compute tbbm/breaks (docs/compute_tbbm_breaks.md), in order
 BREAK_COLUMNS = ("step", "time", "id_a", "id_b", "x", "y", "z", "mode", "sigma_t", "sigma_s", "sigma_c")
+#: the terms of compute tbbm/energy (docs/compute_tbbm_energy.md), in order, each with its name in
+#: the ``FixTBBMEnergy::Term`` enum of src_lammps/fix_tbbm_energy.h
+ENERGY_TERMS = {"ke_trans": "KE_TRANS", "ke_rot": "KE_ROT", "bond_elastic": "U_BOND",
+                "contact_normal_elastic": "U_CONTACT_N", "contact_tangential_elastic": "U_CONTACT_T",
+                "wall_normal_elastic": "U_WALL_N", "wall_tangential_elastic": "U_WALL_T",
+                "damping_normal": "D_DAMP_N", "damping_tangential": "D_DAMP_T", "sliding": "D_SLIDE",
+                "rolling": "D_ROLL", "wall_damping_normal": "D_WALL_DAMP_N",
+                "wall_damping_tangential": "D_WALL_DAMP_T", "wall_sliding": "D_WALL_SLIDE",
+                "wall_rolling": "D_WALL_ROLL", "released_at_failure": "E_RELEASED",
+                "appeared_at_handover": "E_HANDOVER", "work_gravity": "W_GRAVITY", "work_walls": "W_WALLS",
+                "work_other": "W_OTHER", "start_energy": "E_START", "residual": "RESIDUAL"}
