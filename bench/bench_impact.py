@@ -21,7 +21,7 @@ What it does:
    the pairs |xi - xj| <= 1.2 (Ri + Rj) through the data file), bond
    constants the means over those bonds.
 3. Runs the same impact with ``pair_style tbbm``: the input ``tbbm impact`` renders
-   (``tbbm.scenarios.ImpactScenario``, without dumps), if LAMMPS knows that style;
+   (``tbbm.scenarios.ImpactScenario``, without dumps and energy ledger), if LAMMPS knows that style;
    otherwise says so and skips it.
 4. Both: the agglomerate 10 um above the plane wall z = 0, all
    particles at -4 m/s, gravity 9.81 m/s^2, time step 7.72e-8 s (10 % of
@@ -90,11 +90,11 @@ KROLL = 1e7          # stiff SDS rolling spring approximating a constant torque
 
 def tbbm_scenario(args, thermo: int, switch: str = "") -> ImpactScenario:
     """The tbbm side: the driver's impact scenario (the paper's parameters, the input `tbbm
-    impact` runs) without dumps, with the bench's thermo interval, contact-radius multiplier
-    and a pair_style switch ("rolling no", ...)."""
+    impact` runs) without dumps and the energy ledger (both cost time), with the bench's thermo
+    interval, contact-radius multiplier and a pair_style switch ("rolling no", ...)."""
     words = switch.split()
     options = {k: (v == "yes" if v in ("yes", "no") else v) for k, v in zip(words[::2], words[1::2])}
-    return ImpactScenario(dumps=False, thermo_every=thermo, velocity=-VZ, gap=GAP, gravity=GRAVITY,
+    return ImpactScenario(dumps=False, energy=False, thermo_every=thermo, velocity=-VZ, gap=GAP, gravity=GRAVITY,
                           bonds=BondParams(multiplier=args.multiplier), pair=PairOptions(**options))
 
 

@@ -173,7 +173,7 @@ def part_large(args, work: Path, rows: list, figures: dict) -> None:
     pk = pack(PackingParams(n_particles=100_000))
     t_pack = time.time() - t
     # the fastest of --repeat runs, as for the 4,104-particle figure it is compared with
-    r = min((run_tbbm(work / "large", "large", ImpactScenario(dumps=False, thermo_every=args.large_steps), pk,
+    r = min((run_tbbm(work / "large", "large", ImpactScenario(dumps=False, energy=False, thermo_every=args.large_steps), pk,
                       args.large_steps) for _ in range(args.repeat)), key=lambda x: x["loop_s"])
     figures["large"] = {"pack_s": t_pack, **r}
     base = figures.get("ns_per_bond_4k")
@@ -186,7 +186,7 @@ def part_large(args, work: Path, rows: list, figures: dict) -> None:
 
 def part_memory(args, work: Path, rows: list, figures: dict) -> None:
     pk = pack(PackingParams(n_particles=50_000))
-    sc = ImpactScenario(dumps=False, thermo_every=100)
+    sc = ImpactScenario(dumps=False, energy=False, thermo_every=100)
     full = run_tbbm(work / "memory", "full", sc, pk, 100, timed=True)
     base = run_tbbm(work / "memory", "base", sc, pk, 100, stop_after_read=True, timed=True)
     per_bond = (full["max_rss_kib"] - base["max_rss_kib"]) * 1024 / full["bonds"]
@@ -200,7 +200,7 @@ def part_shatter(args, work: Path, rows: list, figures: dict) -> None:
     pk = pack(PackingParams())
     res = {}
     for spin in (1e3, 1e4):
-        sc = ImpactScenario(dumps=False, spin=spin, duration=args.shatter_time, thermo_every=1000)
+        sc = ImpactScenario(dumps=False, energy=False, spin=spin, duration=args.shatter_time, thermo_every=1000)
         dt = sc.timestep(pk)
         res[spin] = run_tbbm(work / "shatter", f"spin{spin:g}", sc, pk, sc.steps(dt))
     per = {s: r["loop_s"] / r["steps"] for s, r in res.items()}

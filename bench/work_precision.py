@@ -183,7 +183,8 @@ def impact_run(fraction: float, workdir: Path) -> tuple[float, float, float]:
     from tbbm.scenarios import ImpactScenario
     # the quick impact of `tbbm impact --quick`, one packing for every time step
     packing = pk.pack(pk.PackingParams(n_particles=400, porosity=0.45, seed=12345))
-    scenario = ImpactScenario(duration=0.2e-3, dt_fraction=fraction, dump_every=0.2e-3, bond_dump_every=0.2e-3)
+    scenario = ImpactScenario(duration=0.2e-3, dt_fraction=fraction, dump_every=0.2e-3, bond_dump_every=0.2e-3,
+                              energy=False)
     out = workdir / f"impact-{fraction:g}"
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()

@@ -40,6 +40,23 @@ def test_paper_time_step():
     assert n % s.dump_steps(dt) == 0 and 0 <= n * dt - (10e-6 / 4 + 4e-3) < s.dump_steps(dt) * dt
 
 
+def test_energy_ledger_in_the_input():
+    """energy (default yes) defines the ledger and puts its 22 terms into the thermo output, in a
+    new run and in a continuation; energy no leaves both out (its cost is per step)."""
+    import re
+
+    s = ImpactScenario()
+    for text in (s.render("a.data", 1e-8), s.render_continue("restart.100.tbbm", 1e-8, 100)):
+        assert text.count("compute energy all tbbm/energy\n") == 1
+        assert re.search(r"^thermo_style custom step .* c_energy\[\*\]$", text, re.M)
+    off = s.with_overrides({"energy": "no"})
+    assert off.energy is False
+    text = off.render("a.data", 1e-8)
+    assert "tbbm/energy" not in text and "c_energy" not in text
+    with pytest.raises(ValueError, match="ImpactScenario: energy must be yes or no"):
+        ImpactScenario(energy="no")
+
+
 @pytest.mark.parametrize("kwargs,text", [
     (dict(velocity=0), "velocity must be > 0"),
     (dict(angle=90), "angle must be in [0, 90)"),

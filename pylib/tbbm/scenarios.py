@@ -206,6 +206,10 @@ class ImpactScenario:
     least one atom-dump interval ``dump_every``, so the run holds a frame after first contact.
     The rendered input stops cleanly (``fix halt ... error soft``, checked every STOP_CHECK_EVERY
     steps) once a file STOP_FILE appears next to it, then still writes ``final.bonds``.
+
+    With ``energy`` the thermo output also carries the energy ledger (``compute energy all
+    tbbm/energy``, its 22 terms as columns ``c_energy[1]`` ... ``c_energy[22]``, ENERGY_TERMS of
+    tbbm.analysis), every ``thermo_every`` steps and at the first and last step of each run.
     """
 
     velocity: float = 4.0
@@ -225,6 +229,7 @@ class ImpactScenario:
     restart_every: float = 1e-3     # simulated seconds between restart files (rounded to atom dumps; 0: none)
     impacts: int = 1                # repeated impacts (fatigue): relaunched from `gap` above the plane
     dumps: bool = True              # atom, bond and break dumps and restart files (off: timing runs)
+    energy: bool = True             # the energy ledger (compute tbbm/energy) in the thermo output
     pair: PairOptions = field(default_factory=PairOptions)
     packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
 
@@ -258,6 +263,8 @@ class ImpactScenario:
                                 if self.dt_fraction > 1 and limit == 1 else ""))
         if not abs(self.spin) < math.inf:
             raise ValueError(f"ImpactScenario: spin must be finite (rad/s), got {self.spin}")
+        if not isinstance(self.energy, bool):
+            raise ValueError(f"ImpactScenario: energy must be yes or no (a bool), got {self.energy!r}")
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -397,6 +404,9 @@ write_tbbm_bonds final.bonds
         bond_steps = dump_steps * max(1, int(round(self.bond_dump_every / self.dump_every)))
         more = "" if continue_after is None else f" append yes delay {continue_after + 1}"
         restart = self.restart_steps(dt)
+        energy = ("# the energy ledger (docs/energy.md): summed every step, read at thermo steps\n"
+                  "compute energy all tbbm/energy\n") if self.energy else ""
+        energy_columns = " c_energy[*]" if self.energy else ""
         dumps = f"""compute breaks all tbbm/breaks
 compute stress all stress/atom NULL virial
 dump atoms all custom {dump_steps} atoms.dump id type radius x y z vx vy vz omegax omegay omegaz c_dmg[1] c_dmg[2] c_dmg[3] &
@@ -418,7 +428,7 @@ fix integ all nve/sphere
 compute bonds all tbbm/bonds
 compute dmg all tbbm/atom
 compute rot all erotate/sphere
-# on several ranks, the cut planes follow the work as the fragments spread (on one, nothing):
+{energy}# on several ranks, the cut planes follow the work as the fragments spread (on one, nothing):
 # every 1000 steps, to equal sums of 1 + intact bonds per atom
 variable tbbm_work atom 1+c_dmg[3]
 fix tbbm_balance all balance 1000 1.05 shift xyz 10 1.05 weight var tbbm_work
@@ -426,7 +436,7 @@ variable t equal time-{t0:.17g}
 
 timestep {dt:.17g}
 
-thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]
+thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]{energy_columns}
 thermo_modify norm no format float %.10g flush yes
 thermo {self.thermo_every}
 
