@@ -81,6 +81,16 @@ def test_continue_from_the_last_restart(reference, tmp_path):
     assert (~run.final_bonds().intact).sum() == len(b)
     x, y = list(run.frames()), list(ref.frames())
     assert max(float(np.abs(p[1] - q[1]).max()) for p, q in zip(x, y)) < 1e-6
+    # the energy ledger goes on from the restart file: one ledger with the uncut run's rows (and the
+    # continuation's first, at the restart step), its start the uncut run's, its terms too to 1e-5
+    # of the kinetic energy (1.7e-6 measured, in the tangential damping and sliding sums: the motion
+    # differs by the setup's round-off), closed
+    (led,), (ref_led,) = run.energy(), ref.energy()
+    assert sorted(set(ref_led.step) | {status["continued_from"]}) == led.step.tolist()
+    same = np.isin(led.step, ref_led.step)
+    assert led["start_energy"][-1] == ref_led["start_energy"][-1]
+    np.testing.assert_allclose(led.values[same], ref_led.values, rtol=0, atol=1e-5 * ref_led.initial_kinetic)
+    assert abs(led.closure).max() < 1e-3
 
 
 def test_continue_refusals(reference, tmp_path):

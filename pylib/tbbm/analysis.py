@@ -20,27 +20,21 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .errors import UserError
-from .layout import BOND_COLUMNS, BREAK_COLUMNS, NVALUES  # noqa: F401  (BOND_COLUMNS: re-exported)
+from .layout import BOND_COLUMNS, BREAK_COLUMNS, ENERGY_TERMS, NVALUES  # noqa: F401  (BOND_COLUMNS: re-exported)
 
 BOND_FILE_VERSION = 2    # write_tbbm_bonds layout: end rotations (tbbm-model.md section 2b)
 MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
 
-def thermo(log: str | Path) -> dict[str, np.ndarray]:
-    """All thermo rows of a LAMMPS log, column by column (runs concatenated; the columns of the
-    first thermo header).  Where a later run starts at or before the last step so far (a run
-    continued from a restart file, or the setup row of the next impact), its rows replace the
-    earlier ones from that step on."""
+def _thermo_blocks(log: str | Path) -> list[tuple[list[str], list[list[float]]]]:
+    """(columns, rows) of each thermo table of a LAMMPS log (one per run), in the log's order."""
+    blocks: list[tuple[list[str], list[list[float]]]] = []
     cols: list[str] | None = None
-    header: list[str] | None = None
-    rows: list[list[float]] = []
-    fresh = False
     for line in Path(log).read_text(errors="replace").splitlines():
         words = line.split()
         if words[:1] == ["Step"]:
             cols = words
-            header = header or words
-            fresh = True
+            blocks.append((cols, []))
             continue
         if cols is None:
             continue
@@ -52,14 +46,140 @@ def thermo(log: str | Path) -> dict[str, np.ndarray]:
         except ValueError:
             continue
         if len(vals) == len(cols):
-            if fresh:    # a run continued from a restart repeats steps: its rows replace the earlier ones
-                rows = [r for r in rows if r[0] < vals[0]]
-                fresh = False
-            rows.append(vals)
+            blocks[-1][1].append(vals)
+    return blocks
+
+
+def thermo(log: str | Path) -> dict[str, np.ndarray]:
+    """All thermo rows of a LAMMPS log, column by column (runs concatenated; the columns of the
+    first thermo header).  Where a later run starts at or before the last step so far (a run
+    continued from a restart file, or the setup row of the next impact), its rows replace the
+    earlier ones from that step on."""
+    blocks = _thermo_blocks(log)
+    rows: list[list[float]] = []
+    for _, block in blocks:    # a run continued from a restart repeats steps: its rows replace the earlier ones
+        if block:
+            rows = [r for r in rows if r[0] < block[0][0]] + block
     if not rows:
         raise ValueError(f"thermo: no thermo rows in {log}")
     a = np.array(rows)
-    return {name: a[:, k] for k, name in enumerate(header)}
+    return {name: a[:, k] for k, name in enumerate(blocks[0][0])}
+
+
+#: the energy ledger's terms by what they are (names: ENERGY_TERMS); kinetic and elastic are the
+#: state at the row, the others sums since the ledger's start (start_energy: a constant)
+KINETIC = ("ke_trans", "ke_rot")
+ELASTIC = ("bond_elastic", "contact_normal_elastic", "contact_tangential_elastic", "wall_normal_elastic",
+           "wall_tangential_elastic")
+DAMPING = ("damping_normal", "damping_tangential", "wall_damping_normal", "wall_damping_tangential")
+FRICTION = ("sliding", "rolling", "wall_sliding", "wall_rolling")
+WORK = ("work_gravity", "work_walls", "work_other")
+CUMULATIVE = DAMPING + FRICTION + ("released_at_failure", "appeared_at_handover") + WORK + ("residual",)
+_COLUMN = {name: k for k, name in enumerate(ENERGY_TERMS)}
+
+
+@dataclass
+class EnergyPartition:
+    """Where the energy of an impact is at its end (J): what is left as kinetic and elastic
+    energy, dissipated by damping and by friction (sliding and rolling), released by failing
+    bonds; against what came in: the initial kinetic energy, the energy that appeared at
+    hand-over and the external work.  The rest is the residual (integration error)."""
+
+    initial_kinetic: float
+    kinetic: float
+    elastic: float
+    damping: float
+    friction: float
+    released: float
+    appeared: float
+    work: float
+    residual: float
+
+    def percent(self) -> dict[str, float]:
+        """Every field as % of the initial kinetic energy."""
+        return {f: 100.0 * getattr(self, f) / self.initial_kinetic for f in self.__dataclass_fields__}
+
+    def __add__(self, other: "EnergyPartition") -> "EnergyPartition":
+        """The partition of two impacts together (each impact's energy counted once)."""
+        return EnergyPartition(**{f: getattr(self, f) + getattr(other, f) for f in self.__dataclass_fields__})
+
+
+@dataclass
+class EnergyLedger:
+    """compute tbbm/energy at each thermo row: `values[:, k]` is term k of ENERGY_TERMS (J),
+    ``ledger["sliding"]`` a term by name.  The balance, at every row:
+    kinetic + elastic + damping + friction + released = start_energy + appeared + work + residual."""
+
+    step: np.ndarray
+    values: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[:, _COLUMN[name]]
+
+    def __len__(self) -> int:
+        return len(self.step)
+
+    def sum(self, names: tuple[str, ...]) -> np.ndarray:
+        return self.values[:, [_COLUMN[n] for n in names]].sum(axis=1)
+
+    @property
+    def initial_kinetic(self) -> float:
+        return float(self.sum(KINETIC)[0])
+
+    @property
+    def closure(self) -> np.ndarray:
+        """The residual over the start energy, at each row (the ledger's own check)."""
+        return self["residual"] / self["start_energy"]
+
+    def rows(self, keep: np.ndarray) -> "EnergyLedger":
+        return EnergyLedger(self.step[keep], self.values[keep])
+
+    def since(self, k: int) -> "EnergyLedger":
+        """The ledger from row k on as if it had started there: the sums counted from row k, the
+        start energy the kinetic and elastic energy of row k."""
+        v = self.values[k:].copy()
+        cum = [_COLUMN[n] for n in CUMULATIVE]
+        v[:, cum] -= self.values[k, cum]
+        v[:, _COLUMN["start_energy"]] = self.sum(KINETIC + ELASTIC)[k]
+        return EnergyLedger(self.step[k:], v)
+
+    def impacts(self) -> list["EnergyLedger"]:
+        """One ledger per impact: a run relaunched between runs (ImpactScenario.impacts) has two
+        rows at each relaunch step, the last of one impact and the first of the next.  Each later
+        impact starts its own ledger there (`since`): the relaunch sets velocities and lifts the
+        particles, energy that no term counts."""
+        cuts = [0] + [int(k) + 1 for k in np.flatnonzero(self.step[1:] == self.step[:-1])] + [len(self)]
+        parts = [self.rows(slice(a, b)) for a, b in zip(cuts, cuts[1:])]
+        return parts[:1] + [p.since(0) for p in parts[1:]]
+
+    def partition(self, k: int = -1) -> EnergyPartition:
+        """The partition at row k (default: the last)."""
+        return EnergyPartition(
+            initial_kinetic=self.initial_kinetic, kinetic=float(self.sum(KINETIC)[k]),
+            elastic=float(self.sum(ELASTIC)[k]), damping=float(self.sum(DAMPING)[k]),
+            friction=float(self.sum(FRICTION)[k]), released=float(self["released_at_failure"][k]),
+            appeared=float(self["appeared_at_handover"][k]), work=float(self.sum(WORK)[k]),
+            residual=float(self["residual"][k]))
+
+
+def energy_ledger(log: str | Path) -> EnergyLedger | None:
+    """The energy ledger in a LAMMPS log's thermo output (columns ``c_energy[1]`` ...
+    ``c_energy[22]``, as ImpactScenario renders them), None if it has none.  As in `thermo`, a run
+    continued from a restart replaces the rows from its first step on; a run that starts at the
+    last step so far (the next impact) keeps the row before it (see EnergyLedger.impacts)."""
+    names = [f"c_energy[{k}]" for k in range(1, len(ENERGY_TERMS) + 1)]
+    rows: list[list[float]] = []
+    for cols, block in _thermo_blocks(log):
+        if not block or names[-1] not in cols:
+            continue
+        take = [cols.index("Step")] + [cols.index(n) for n in names]
+        if rows and block[0][0] < rows[-1][0]:
+            rows = [r for r in rows if r[0] < block[0][0]]
+        rows += [[r[k] for k in take] for r in block]
+    if not rows:
+        return None
+    a = np.array(rows)
+    return EnergyLedger(a[:, 0], a[:, 1:])
 
 
 def dump_frames(path: str | Path) -> list[tuple[int, int]]:
@@ -380,6 +500,21 @@ class Run:
             keep = th["Step"] <= self.last_frame_step
             th = {k: v[keep] for k, v in th.items()}
         return th
+
+    def energy(self) -> list[EnergyLedger]:
+        """The energy ledger of each impact (EnergyLedger.impacts), up to the last complete frame
+        of a partial run; [] for a run without one (``energy`` off, or made before the ledger)."""
+        return self._cached("energy", self._energy)
+
+    def _energy(self) -> list[EnergyLedger]:
+        led = energy_ledger(self.path / "log.lammps")
+        if led is None:
+            return []
+        if self.partial:
+            led = led.rows(led.step <= self.last_frame_step)
+        if self.params["scenario"]["impacts"] == 1:    # a continuation from the last row repeats it
+            led = led.rows(np.append(led.step[1:] != led.step[:-1], True))
+        return led.impacts()
 
     def breaks(self) -> np.ndarray:
         return self._cached("breaks", self._breaks)
