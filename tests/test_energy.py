@@ -162,3 +162,37 @@ def test_repeated_impacts_get_a_ledger_each(tmp_path):
         assert np.abs(led.closure).max() < CLOSURE_TOL
     # the relaunch sets the velocities of the start again (spins are kept)
     assert impacts[1]["ke_trans"][0] == pytest.approx(impacts[0]["ke_trans"][0], rel=1e-9)
+
+
+def test_report_has_the_energy_section(short_runs, tmp_path):
+    """tbbm report: the energy section, its figure and the 22 terms at the end (J: the ledger's
+    last row; % of the initial kinetic energy) with the closure; the partition in the run's
+    numbers (analysis.json, sweeps).  A run without the ledger has none of them."""
+    import re
+
+    from tbbm.report import ENERGY_LABELS, ENERGY_NUMBERS, numbers, write_report
+
+    run = short_runs[0.1]
+    text = write_report(run.path).read_text()
+    (led,) = run.energy()
+    k0 = led.initial_kinetic
+    section = text[text.index("\n## Energy\n"):]
+    assert "![energy](energy.png)" in section
+    for name, label in ENERGY_LABELS.items():
+        v = led[name][-1]
+        assert re.search(rf"^\| [a-z ]+: {re.escape(label)} \| {v:.6g} \| {100 * v / k0:.3f} \|$", section, re.M), name
+    assert f"| initial kinetic energy | {k0:.6g} | 100 |" in section
+    assert (f"| closure: residual / start energy, at the end (largest over the run) | {led.closure[-1]:.3g} "
+            f"({np.abs(led.closure).max():.3g}) |") in section
+    sliding = led["sliding"][-1] + led["wall_sliding"][-1]
+    assert ("Sliding is booked negative" in section) == (sliding < -0.01 * k0)
+    png = (run.path / "report" / "energy.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
+    nums, pct = numbers(run), led.partition().percent()
+    for key in ENERGY_NUMBERS:
+        assert nums[key] == pytest.approx(pct[key.split("_")[1]], rel=1e-12), key
+
+    off = short_impact(tmp_path / "off", energy=False)
+    assert off.energy() == []
+    assert "## Energy" not in write_report(off.path).read_text()
+    assert not (off.path / "report" / "energy.png").exists() and not set(ENERGY_NUMBERS) & set(numbers(off))

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-only
 """Figures and a Markdown report from a finished run folder (the paper's
-Figs 13, 17 and 18 so far), written into ``<run>/report/``."""
+Figs 13, 17 and 18 so far, and where the energy went: the ledger of compute tbbm/energy),
+written into ``<run>/report/``."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import Run
+from .analysis import ENERGY_TERMS, EnergyLedger, EnergyPartition, Run
 
 
 def _plt():
@@ -69,6 +70,8 @@ def figures(run: Run, outdir: Path, rose_time: float | None = None) -> dict[str,
     fig.savefig(made["bonds"], dpi=120)
     plt.close(fig)
 
+    if run.energy():
+        made["energy"] = energy_figure(run, outdir / "energy.png")
     made["fields"] = fields_figure(run, outdir / "fields.png")
     made["force_rose"] = force_rose_figure(run, outdir / "force_rose.png", rose_time)
     made["fragments"] = fragment_figure(run, outdir / "fragments.png")
@@ -171,6 +174,137 @@ def fields_figure(run: Run, path: Path, t_stress: float = 0.26e-3) -> Path:
     return path
 
 
+#: the ledger's terms as the report names them
+ENERGY_LABELS = {
+    "ke_trans": "translational kinetic", "ke_rot": "rotational kinetic", "bond_elastic": "bonds, elastic",
+    "contact_normal_elastic": "contacts, normal elastic", "contact_tangential_elastic": "contacts, tangential elastic",
+    "wall_normal_elastic": "wall, normal elastic", "wall_tangential_elastic": "wall, tangential elastic",
+    "damping_normal": "contacts, normal damping", "damping_tangential": "contacts, tangential damping",
+    "sliding": "contacts, sliding", "rolling": "contacts, rolling friction",
+    "wall_damping_normal": "wall, normal damping", "wall_damping_tangential": "wall, tangential damping",
+    "wall_sliding": "wall, sliding", "wall_rolling": "wall, rolling friction",
+    "released_at_failure": "released by failing bonds", "appeared_at_handover": "appeared at hand-over",
+    "work_gravity": "work of gravity", "work_walls": "work of moving walls", "work_other": "work of other loads",
+    "start_energy": "start energy (kinetic + elastic)", "residual": "residual (integration error)",
+}
+#: the bands of the energy figure, bottom up: (label, terms, tab20 colour); kinetic blue, elastic
+#: green, damping orange and red, friction purple and pink, released brown
+ENERGY_BANDS = (
+    ("translational kinetic", ("ke_trans",), 0), ("rotational kinetic", ("ke_rot",), 1),
+    ("bonds, elastic", ("bond_elastic",), 4),
+    ("contacts, elastic", ("contact_normal_elastic", "contact_tangential_elastic"), 5),
+    ("wall, elastic", ("wall_normal_elastic", "wall_tangential_elastic"), 16),
+    ("contacts, normal damping", ("damping_normal",), 2), ("contacts, tangential damping", ("damping_tangential",), 3),
+    ("wall, normal damping", ("wall_damping_normal",), 6), ("wall, tangential damping", ("wall_damping_tangential",), 7),
+    ("contacts, sliding", ("sliding",), 8), ("contacts, rolling", ("rolling",), 9),
+    ("wall, sliding", ("wall_sliding",), 12), ("wall, rolling", ("wall_rolling",), 13),
+    ("released by failing bonds", ("released_at_failure",), 10),
+)
+#: the inputs, drawn as a line over the bands
+ENERGY_INPUTS = ("start_energy", "appeared_at_handover", "work_gravity", "work_walls", "work_other")
+
+
+def energy_figure(run: Run, path: Path) -> Path:
+    """Where the energy goes (mJ against the time after first contact): the ledger's terms as
+    stacked bands (a term below zero, sliding that the ledger books negative, is stacked downward
+    from zero, hatched), the inputs (start energy + appeared at hand-over + external work) as a
+    dashed line; beside it the residual as % of the initial kinetic energy.  With several impacts
+    each has its own ledger from its relaunch (dotted lines)."""
+    plt = _plt()
+    colours = plt.get_cmap("tab20").colors
+    impacts = run.energy()
+
+    def joined(names: tuple[str, ...]) -> np.ndarray:    # mJ, the impacts one after the other
+        return np.concatenate([led.sum(names) for led in impacts]) * 1e3
+
+    t = np.concatenate([led.step * run.dt - run.t0 for led in impacts]) * 1e3
+    fig, (ax, ax_r) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [2.3, 1]})
+    bands = [joined(names) for _, names, _ in ENERGY_BANDS]
+    cols = [colours[c] for _, _, c in ENERGY_BANDS]
+    ax.stackplot(t, [np.maximum(b, 0.0) for b in bands], colors=cols, labels=[b[0] for b in ENERGY_BANDS])
+    ax.stackplot(t, [np.minimum(b, 0.0) for b in bands], colors=cols, hatch="//", edgecolor="white", lw=0)
+    ax.plot(t, joined(ENERGY_INPUTS), "k--", lw=1.2, label="in: start + appeared at hand-over + work")
+    notes = []    # the inputs of each impact, under the figure
+    for k, led in enumerate(impacts):
+        if k:
+            ax.axvline(t[sum(len(x) for x in impacts[:k])], color="k", ls=":", lw=0.8)
+        p = led.partition()
+        notes.append((f"impact {k + 1}: " if len(impacts) > 1 else "")
+                     + f"start {led['start_energy'][0] * 1e3:.4g} mJ (kinetic {p.initial_kinetic * 1e3:.4g}); "
+                     f"work {p.work * 1e3:.3g} mJ (gravity {led['work_gravity'][-1] * 1e3:.3g}, walls "
+                     f"{led['work_walls'][-1] * 1e3:.3g}, other {led['work_other'][-1] * 1e3:.3g}); "
+                     f"appeared at hand-over {p.appeared * 1e3:.4g} mJ")
+    fig.text(0.01, 0.01, "\n".join(notes), va="bottom", fontsize=7.5)
+    ax.set(xlabel="time after first contact (ms)", ylabel="energy (mJ)", title="where the energy goes")
+    ax.legend(fontsize=6.5, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    for k, led in enumerate(impacts):
+        tk = (led.step * run.dt - run.t0) * 1e3
+        ax_r.plot(tk, 100 * led["residual"] / led.initial_kinetic, color="k", lw=1,
+                  label="residual" if k == 0 else None)
+    ax_r.axhline(0, color="0.6", lw=0.5)
+    ax_r.set(xlabel="time after first contact (ms)", ylabel="% of the initial kinetic energy",
+             title="residual (integration error)")
+    fig.tight_layout(rect=(0, 0.035 * len(notes), 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def energy_partition(run: Run) -> EnergyPartition | None:
+    """The run's energy partition at the end, summed over its impacts (None without a ledger)."""
+    impacts = run.energy()
+    return sum((led.partition() for led in impacts[1:]), impacts[0].partition()) if impacts else None
+
+
+def sliding_note(led: EnergyLedger) -> str:
+    """A sentence on sliding booked negative by more than 1 % of the initial kinetic energy ("" if
+    not): while a contact slides, the ledger books the whole viscous term as tangential damping,
+    more than the Coulomb-capped force dissipates, and sliding takes the difference."""
+    k0 = led.initial_kinetic
+    sliding = led.sum(("sliding", "wall_sliding"))[-1]
+    if sliding >= -0.01 * k0:
+        return ""
+    tangential = led.sum(("damping_tangential", "sliding", "wall_damping_tangential", "wall_sliding"))[-1]
+    return (f"Sliding is booked negative ({100 * sliding / k0:.1f} % of the initial kinetic energy): while a "
+            "contact slides, the ledger counts the whole viscous term -c_t u_t as tangential damping, more than "
+            "the Coulomb-capped force dissipates. Tangential damping and sliding together, "
+            f"{100 * tangential / k0:.1f} %, are what the tangential forces dissipated.")
+
+
+def energy_lines(run: Run) -> list[str]:
+    """The report's energy section: the figure and the ledger at the end of each impact, J and %
+    of the impact's initial kinetic energy (lines of Markdown; [] for a run without a ledger)."""
+    impacts = run.energy()
+    if not impacts:
+        return []
+    several = len(impacts) > 1
+    head = "| term | " + " | ".join(f"{'impact ' + str(k + 1) + ': ' if several else ''}J | %"
+                                     for k in range(len(impacts))) + " |"
+    lines = ["## Energy", "",
+             "The ledger of `compute tbbm/energy` (docs/compute_tbbm_energy.md): kinetic and elastic energy "
+             "now, energy dissipated and released since the start, against the start energy, the energy "
+             "that appeared at hand-over and the external work; the residual is what the integration does not "
+             "keep. In the table, % of the impact's initial kinetic energy"
+             + (" (each impact from its relaunch)" if several else "") + ".", "",
+             "![energy](energy.png)", "", head, "|---|" + "---:|---:|" * len(impacts)]
+    terms = tuple(ENERGY_TERMS)
+    groups = (("at the start", ("start_energy",)), ("now", terms[:7]), ("dissipated", terms[7:15]),
+              ("released and appeared", terms[15:17]), ("external work", terms[17:20]), ("balance", ("residual",)))
+    for group, names in groups:
+        for name in names:
+            cells = [f"{led[name][-1]:.6g} | {100 * led[name][-1] / led.initial_kinetic:.3f}" for led in impacts]
+            lines.append(f"| {group}: {ENERGY_LABELS[name]} | " + " | ".join(cells) + " |")
+    parts = [led.partition() for led in impacts]
+    lines.append("| initial kinetic energy | " + " | ".join(f"{p.initial_kinetic:.6g} | 100" for p in parts) + " |")
+    lines.append("| closure: residual / start energy, at the end (largest over the run) | "
+                 + " | ".join(f"{led.closure[-1]:.3g} ({np.abs(led.closure).max():.3g}) |" for led in impacts) + " |")
+    for k, led in enumerate(impacts):
+        note = sliding_note(led)
+        if note:
+            lines += ["", (f"Impact {k + 1}: " if several else "") + note]
+    return lines + [""]
+
+
 def _peak(t: np.ndarray, v: np.ndarray, fmt: str, scale: float = 1.0, absolute: bool = False, unit: str = "") -> str:
     """'<peak> <unit> at t = <time> ms' of a series (the largest |v| with `absolute`)."""
     if not len(v):
@@ -269,6 +403,16 @@ NUMBERS = {
     "t10": "t10 (mass fraction below 1/10 of the parent size)",
     "ke_end_mJ": "translational kinetic energy at the end (mJ)",
 }
+#: the energy partition at the end (EnergyPartition, summed over impacts), in `numbers` of a run
+#: with a ledger: each as % of the initial kinetic energy
+ENERGY_NUMBERS = {
+    "energy_damping_pct": "dissipated by damping",
+    "energy_friction_pct": "dissipated by friction (sliding, rolling)",
+    "energy_released_pct": "released by failing bonds",
+    "energy_kinetic_pct": "kinetic energy left",
+    "energy_appeared_pct": "appeared at hand-over",
+    "energy_residual_pct": "residual",
+}
 
 
 def numbers(run: Run) -> dict[str, float]:
@@ -298,6 +442,10 @@ def numbers(run: Run) -> dict[str, float]:
         "t10": fr.t10(),
         "ke_end_mJ": float(th["KinEng"][-1] * 1e3),
     }
+    part = energy_partition(run)
+    if part is not None:
+        pct = part.percent()
+        out.update({key: pct[key.split("_")[1]] for key in ENERGY_NUMBERS})
     return out
 
 
@@ -345,9 +493,10 @@ def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | N
                       "start, not from first contact); rerun with smaller ones "
                       "(e.g. `--set dump_every=2e-5 --set bond_dump_every=2e-5`) "
                       "for a rose closer to it.")
-    lines += [f"![{name}]({p.name})" for name, p in figs.items()]
+    lines += [f"![{name}]({p.name})" for name, p in figs.items() if name != "energy"]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "
               "OVITO.", ""]
+    lines += energy_lines(run)
     report = outdir / "report.md"
     report.write_text("\n".join(lines))
     np.savetxt(outdir / "fragment_masses.txt", fr.masses, header="fragment masses (kg), largest first")
