@@ -43,6 +43,7 @@ def test_sweep_runs_resumes_and_compares(tmp_path):
     md = (out / "comparison.md").read_text()
     assert "| 5e6 | 2 |" in md and "±" in md and "broken / created bonds" in md
     assert (out / "outcome.png").stat().st_size > 1000 and (out / "series.png").stat().st_size > 1000
+    _energy_columns(out, rows, numbers, md)
 
     # cut off: one run lost its status (killed mid-run); the others are kept as they are
     cut = out / "runs" / names[2]
@@ -57,6 +58,40 @@ def test_sweep_runs_resumes_and_compares(tmp_path):
     # another plan in the same folder is refused
     proc = run_cli("sweep", *TINY, "--vary", "sigma_s=1e6", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2 and "holds another sweep" in proc.stderr and "\n" not in proc.stderr.strip()
+
+
+def _energy_columns(out, rows, numbers, md):
+    """The energy partition at the end per grid point: mean and spread over the seeds of each run's
+    numbers, in the CSV and in a table of comparison.md; runs without a ledger (made before it,
+    or with energy=no) are left out of it, and with none the columns are gone."""
+    from tbbm.report import ENERGY_NUMBERS
+    from tbbm.sweep import comparison
+
+    text = md[md.index("Energy at the end"):]
+    assert "| sigma_s | runs | " + " | ".join(ENERGY_NUMBERS.values()) + " |" in text
+    for r in rows:
+        for key in ENERGY_NUMBERS:
+            vals = [numbers[n][key] for n in numbers if n.startswith(f"sigma_s={r['sigma_s']}_")]
+            assert float(r[f"{key}_mean"]) == pytest.approx(np.mean(vals), rel=1e-5, abs=1e-9), key
+            assert float(r[f"{key}_std"]) == pytest.approx(np.std(vals, ddof=1), rel=1e-5, abs=1e-9), key
+        assert f"| {r['sigma_s']} | 2 | {float(r['energy_damping_pct_mean']):.4g} ± " in text
+    # one run without a ledger: its grid point's partition is the other run's
+    names = sorted(numbers)
+    older = out / "runs" / names[0] / "analysis.json"
+    data = json.loads(older.read_text())
+    data["numbers"] = {k: v for k, v in data["numbers"].items() if k not in ENERGY_NUMBERS}
+    older.write_text(json.dumps(data))
+    comparison(out)
+    row = next(r for r in csv.DictReader(open(out / "comparison.csv")) if names[0].startswith(f"sigma_s={r['sigma_s']}_"))
+    assert float(row["energy_residual_pct_mean"]) == pytest.approx(numbers[names[1]]["energy_residual_pct"], rel=1e-5)
+    for n in names:
+        path = out / "runs" / n / "analysis.json"
+        data = json.loads(path.read_text())
+        data["numbers"] = {k: v for k, v in data["numbers"].items() if k not in ENERGY_NUMBERS}
+        path.write_text(json.dumps(data))
+    comparison(out)
+    assert "energy_" not in (out / "comparison.csv").read_text()
+    assert "Energy at the end" not in (out / "comparison.md").read_text()
 
 
 @pytest.mark.parametrize("args,text", [

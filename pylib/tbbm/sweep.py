@@ -12,8 +12,9 @@ one ``tbbm impact`` run in ``<sweep>/runs/<name>``, run one after another or ``-
 last restart file (``tbbm continue``) where they have one, else started again from scratch; a
 different plan for the same folder is refused.  At the end the comparison is written:
 ``comparison.csv`` and ``comparison.md`` (mean and spread over the seeds of the outcome numbers,
-``tbbm.report.NUMBERS``, for each grid point), ``outcome.png`` (outcomes against the first
-varied parameter) and ``series.png`` (the time series of every run overlaid).
+``tbbm.report.NUMBERS``, and where the runs have an energy ledger of the energy partition at the
+end, ``tbbm.report.ENERGY_NUMBERS``, for each grid point), ``outcome.png`` (outcomes against the
+first varied parameter) and ``series.png`` (the time series of every run overlaid).
 """
 
 from __future__ import annotations
@@ -185,29 +186,32 @@ def collect(sweep_dir: Path) -> Tuple[List[str], List[dict]]:
 
 def comparison(sweep_dir: Path) -> Dict[str, Path]:
     """comparison.csv, comparison.md, outcome.png and series.png of the analysed runs."""
-    from .report import NUMBERS  # noqa: PLC0415
+    from .report import ENERGY_NUMBERS, NUMBERS  # noqa: PLC0415
 
     keys, rows = collect(sweep_dir)
     groups: Dict[Tuple[str, ...], List[dict]] = {}
     for r in rows:
         groups.setdefault(tuple(r["values"][k] for k in keys), []).append(r)
     order = sorted(groups, key=lambda g: [(_num(v) if isinstance(_num(v), float) else math.inf, v) for v in g])
+    # the energy partition of the runs that have a ledger (runs made without one count as missing)
+    energy = [n for n in ENERGY_NUMBERS if any(n in r["numbers"] for r in rows)]
+    names = list(NUMBERS) + energy
     stats: Dict[Tuple[str, ...], Dict[str, Tuple[float, float]]] = {}
     for g in order:
         stats[g] = {}
-        for n in NUMBERS:
-            a = np.array([r["numbers"][n] for r in groups[g]], dtype=float)
+        for n in names:
+            a = np.array([r["numbers"].get(n, math.nan) for r in groups[g]], dtype=float)
             a = a[np.isfinite(a)]
             mean = float(a.mean()) if len(a) else float("nan")
             std = float(a.std(ddof=1)) if len(a) > 1 else 0.0 if len(a) else float("nan")
             stats[g][n] = (mean, std)
     out: Dict[str, Path] = {}
     csv = sweep_dir / "comparison.csv"
-    head = keys + ["runs"] + [f"{n}_{s}" for n in NUMBERS for s in ("mean", "std")]
+    head = keys + ["runs"] + [f"{n}_{s}" for n in names for s in ("mean", "std")]
     lines = [",".join(head)]
     for g in order:
         lines.append(",".join(list(g) + [str(len(groups[g]))]
-                              + [f"{v:.6g}" for n in NUMBERS for v in stats[g][n]]))
+                              + [f"{v:.6g}" for n in names for v in stats[g][n]]))
     csv.write_text("\n".join(lines) + "\n")
     out["csv"] = csv
     md = sweep_dir / "comparison.md"
@@ -219,6 +223,13 @@ def comparison(sweep_dir: Path) -> Dict[str, Path]:
     for g in order:
         text.append("| " + " | ".join(list(g) + [str(len(groups[g]))]
                                       + [f"{stats[g][n][0]:.4g} ± {stats[g][n][1]:.2g}" for n in shown]) + " |")
+    if energy:
+        text += ["", "Energy at the end (the ledger of compute tbbm/energy), % of the initial kinetic energy:", "",
+                 "| " + " | ".join(keys + ["runs"] + [ENERGY_NUMBERS[n] for n in energy]) + " |",
+                 "|" + "---|" * (len(keys) + 1 + len(energy))]
+        for g in order:
+            text.append("| " + " | ".join(list(g) + [str(len(groups[g]))]
+                                          + [f"{stats[g][n][0]:.4g} ± {stats[g][n][1]:.2g}" for n in energy]) + " |")
     text += ["", "All numbers: `comparison.csv`. ![outcome](outcome.png) ![series](series.png)", ""]
     md.write_text("\n".join(text))
     out["md"] = md
