@@ -44,6 +44,40 @@ def test_report_has_every_part_and_a_verdict_per_claim(quick):
     assert text.count("| **") == len(data["claims"])
 
 
+def test_energy_of_the_papers_run(quick):
+    """Section 2.2: the partition of the paper's run at its end from its own ledger, its residual
+    against the 0.1 % target, the hand-over rule of its input; the other runs go without the
+    ledger (it costs every step: their loop times stay comparable)."""
+    from tbbm.analysis import Run
+    from tbbm.validate import RESIDUAL_TARGET_PCT
+
+    out, data, _ = quick
+    text = (out / "validation.md").read_text()
+    section = text[text.index("### 2.2 Energy"):]
+    e = data["numbers"]["paper"]["energy_ledger"]
+    (led,) = Run.open(out / "work" / "runs" / "paper").energy()
+    pct = led.partition().percent()
+    assert e["percent"] == pytest.approx(pct, rel=1e-12)
+    assert f"| dissipated by damping (normal, tangential; contacts and wall) | {led.partition().damping * 1e3:.4g} | " \
+        f"{pct['damping']:.3f} |" in section
+    largest = float(np.abs(led["residual"]).max() / led.initial_kinetic * 100)
+    assert e["residual_largest_pct"] == pytest.approx(largest) and largest <= RESIDUAL_TARGET_PCT
+    assert f"at\nmost {largest:.3g} % in magnitude over the run: within the target of 0.1 %" in section
+    assert "Hand-over rule: paper (" in section and e["handover"] == "paper"
+    assert (out / "validation" / "paper_energy.png").stat().st_size > 20000
+    params = json.loads((out / "work" / "runs" / "hard_ranks=1" / "params.json").read_text())
+    assert params["scenario"]["energy"] is False
+
+
+def test_handover_rule_read_from_the_input(tmp_path):
+    from tbbm.validate import handover_rule
+
+    (tmp_path / "a.in").write_text("pair_style  tbbm\npair_coeff * * G 1\n")
+    (tmp_path / "b.in").write_text("pair_style  tbbm beam euler handover overlap rolling no\n")
+    (tmp_path / "c.in").write_text("# pair_style tbbm handover x\npair_style tbbm\n")
+    assert [handover_rule(tmp_path / f"{k}.in") for k in "abc"] == ["paper", "overlap", "paper"]
+
+
 def test_calibration_against_theory(quick):
     """Figs 5-6: E_B = 3 GPa to 1e-9; the pull-off at 23 MPa (the step overshoots by < 1e-3)."""
     cal = quick[1]["numbers"]["calibration"]

@@ -32,6 +32,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import claims
+from .analysis import Run
 from .errors import UserError
 
 PAPER_SEED = 12345
@@ -123,7 +124,9 @@ class Spec:
 
 
 def _base_values(ctx: Context, duration: float) -> Dict[str, str]:
-    return {**ctx.plan.packing, "duration": repr(duration)}
+    # the energy ledger costs every step (docs/energy.md): only the paper's run keeps it, so the
+    # loop times of the other parts stay comparable with earlier reports
+    return {**ctx.plan.packing, "duration": repr(duration), "energy": "no"}
 
 
 def run_specs(ctx: Context, specs: Sequence[Spec], jobs: Optional[int] = None) -> Dict[str, Path]:
@@ -318,7 +321,8 @@ def paper(ctx: Context) -> Optional[Path]:
 
     plan = ctx.plan
     ctx.say("the paper's case (Figs 9-20)")
-    values = {**_base_values(ctx, plan.paper_duration), "dump_every": "5e-05", "bond_dump_every": "0.00025"}
+    values = {**_base_values(ctx, plan.paper_duration), "dump_every": "5e-05", "bond_dump_every": "0.00025",
+              "energy": "yes"}
     runs = run_specs(ctx, [Spec("paper", values, ranks=plan.paper_ranks)])
     if "paper" not in runs:
         ctx.sections.append("## 2. The paper's case\n\nThe run failed; see the logs in the work folder.\n")
@@ -479,6 +483,7 @@ def paper(ctx: Context) -> Optional[Path]:
     force_rose_figure(run, p_rose, rose_time=0.26e-3)
     p_fields, md_fields = _fig(ctx, "fields")
     fields_figure(run, p_fields, t_stress=0.26e-3)
+    md_energy = energy_section(ctx, run)
 
     o = nums["outcome"]
     ctx.sections.append(f"""## 2. The paper's case (Figs 9-20)
@@ -512,8 +517,66 @@ their own strength) peaks at {coarse['peak_t'] * 1e3:.3f} ms in the thermo outpu
 
 The packing's part is in section 3: the time of the peak over {plan.strength_seeds} strength seeds
 x {plan.packing_seeds} packings.
-""")
+
+{md_energy}""")
     return runs["paper"]
+
+
+#: the validation's target for the energy ledger's residual, % of the initial kinetic energy
+RESIDUAL_TARGET_PCT = 0.1
+
+
+def handover_rule(infile: Path) -> str:
+    """The hand-over rule of a run's input: the ``handover`` keyword of ``pair_style tbbm`` if it
+    has one, else "paper" (the only rule so far: contacts only between unbonded pairs)."""
+    m = re.search(r"^pair_style\s+tbbm\b(.*)$", infile.read_text(), re.M)
+    words = m.group(1).split() if m else []
+    return words[words.index("handover") + 1] if "handover" in words[:-1] else "paper"
+
+
+def energy_section(ctx: Context, run: Run) -> str:
+    """Section 2.2: the energy partition of the paper's run at its end and its residual against
+    RESIDUAL_TARGET_PCT (Markdown); the numbers go to ctx.numbers["paper"]["energy_ledger"]."""
+    from .report import energy_figure, sliding_note  # noqa: PLC0415
+
+    rule = handover_rule(run.path / "in.impact")
+    rule_text = (f"Hand-over rule: {rule}" + (" (a bond that fails hands its pair to a Hertz contact with fresh "
+                                              "history at the overlap it has: contacts only between unbonded "
+                                              "pairs)" if rule == "paper" else "") + ".")
+    if not run.energy():
+        return ("### 2.2 Energy\n\nThe run has no energy ledger (made before `energy` was a scenario parameter, or "
+                f"with it off): delete its folder in the work folder to run it again. {rule_text}\n")
+    led = run.energy()[0]
+    p = led.partition()
+    pct = p.percent()
+    largest = float(np.abs(led["residual"]).max() / p.initial_kinetic * 100)
+    ok = largest <= RESIDUAL_TARGET_PCT
+    ctx.numbers["paper"]["energy_ledger"] = {"handover": rule, "partition_J": asdict(p), "percent": pct,
+                                             "residual_largest_pct": largest, "closure_end": float(led.closure[-1]),
+                                             "within_target": ok}
+    path, md = _fig(ctx, "paper_energy")
+    energy_figure(run, path)
+    rows = (("kinetic energy left", "kinetic"), ("elastic energy left (bonds, contacts, wall)", "elastic"),
+            ("dissipated by damping (normal, tangential; contacts and wall)", "damping"),
+            ("dissipated by friction (sliding, rolling; contacts and wall)", "friction"),
+            ("released by failing bonds", "released"), ("appeared at hand-over", "appeared"),
+            ("external work (gravity, walls, other)", "work"), ("residual", "residual"))
+    table = "\n".join(f"| {label} | {getattr(p, key) * 1e3:.4g} | {pct[key]:.3f} |" for label, key in rows)
+    return f"""### 2.2 Energy
+
+Where the impact's energy is at the end of the run: the ledger of `compute tbbm/energy`
+([energy.md](energy.md)), as % of the initial kinetic energy {p.initial_kinetic * 1e3:.4g} mJ. {rule_text}
+
+| where | mJ | % |
+|---|---:|---:|
+{table}
+
+The residual (integration error) is {pct['residual']:.3g} % of the initial kinetic energy at the end and at
+most {largest:.3g} % in magnitude over the run: {'within' if ok else 'over'} the target of {RESIDUAL_TARGET_PCT:g} %.
+{sliding_note(led)}
+
+{md}
+"""
 
 
 def near80_verdict(coarse: dict, fine: dict, sub: dict, readings: dict, soft: dict, paper_t: float = 0.26e-3,
