@@ -70,7 +70,8 @@ def test_partition_of_a_hand_made_log(tmp_path):
     assert p.residual == pytest.approx(2.5 + 1.6 + 4.8 - 0.8 + 2.0 - 10.0 - 0.1 - 0.08)
     assert p.percent()["damping"] == pytest.approx(48.0) and p.percent()["friction"] == pytest.approx(-8.0)
     np.testing.assert_allclose(led.closure, led["residual"] / 10.0)
-    assert len(led.impacts()) == 1 and led.impacts()[0] is not None
+    (only,) = led.impacts()    # no step repeats: one impact, as written
+    np.testing.assert_array_equal(only.values, led.values)
 
 
 def test_relaunch_starts_a_ledger_and_a_continuation_replaces_rows(tmp_path):

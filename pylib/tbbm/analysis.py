@@ -107,7 +107,8 @@ class EnergyPartition:
 @dataclass
 class EnergyLedger:
     """compute tbbm/energy at each thermo row: `values[:, k]` is term k of ENERGY_TERMS (J),
-    ``ledger["sliding"]`` a term by name.  The balance, at every row:
+    ``ledger["sliding"]`` a term by name.  The balance, at every row (to velocity Verlet's own
+    term dt^2 |F|^2 / 8m, which the ledger leaves out: docs/energy.md):
     kinetic + elastic + damping + friction + released = start_energy + appeared + work + residual."""
 
     step: np.ndarray
@@ -131,7 +132,8 @@ class EnergyLedger:
         """The residual over the start energy, at each row (the ledger's own check)."""
         return self["residual"] / self["start_energy"]
 
-    def rows(self, keep: np.ndarray) -> "EnergyLedger":
+    def rows(self, keep: np.ndarray | slice) -> "EnergyLedger":
+        """The rows `keep` selects (a mask or a slice)."""
         return EnergyLedger(self.step[keep], self.values[keep])
 
     def since(self, k: int) -> "EnergyLedger":
