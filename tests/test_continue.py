@@ -8,6 +8,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+from tbbm.layout import ENERGY_TERMS
 import pytest
 
 from tbbm import packing as pk
@@ -81,6 +82,28 @@ def test_continue_from_the_last_restart(reference, tmp_path):
     assert (~run.final_bonds().intact).sum() == len(b)
     x, y = list(run.frames()), list(ref.frames())
     assert max(float(np.abs(p[1] - q[1]).max()) for p, q in zip(x, y)) < 1e-6
+    # the energy ledger goes on from the restart file: one ledger with the uncut run's rows (and the
+    # continuation's first, at the restart step), its start the uncut run's, its terms too to 1e-5
+    # of the kinetic energy (the motion differs by the setup's round-off), closed.  Tangential
+    # damping and sliding are compared as their sum: a contact at the Coulomb cap books its
+    # tangential force to one or the other, and the setup's round-off can tip it (2.8e-7 J
+    # between the two, 6e-5 of the kinetic energy, measured; the sum agrees to 1e-9 of it)
+    (led,), (ref_led,) = run.energy(), ref.energy()
+    assert sorted(set(ref_led.step) | {status["continued_from"]}) == led.step.tolist()
+    same = np.isin(led.step, ref_led.step)
+    assert led["start_energy"][-1] == ref_led["start_energy"][-1]
+
+    def merged(ledger, rows):
+        v = ledger.values[rows].copy()
+        names = list(ENERGY_TERMS)
+        for damp, slide in (("damping_tangential", "sliding"), ("wall_damping_tangential", "wall_sliding")):
+            v[:, names.index(damp)] += v[:, names.index(slide)]
+            v[:, names.index(slide)] = 0.0
+        return v
+
+    np.testing.assert_allclose(merged(led, same), merged(ref_led, slice(None)), rtol=0,
+                               atol=1e-5 * ref_led.initial_kinetic)
+    assert abs(led.closure).max() < 1e-3
 
 
 def test_continue_refusals(reference, tmp_path):

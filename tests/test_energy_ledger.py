@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 import tbbm
+from tbbm.layout import ENERGY_TERMS
 from mpi_runner import mpi_run, needs_mpi
 from scenes import PAPER_COEFFS, STEEL_WALL, box, fcc_ball, pair, spheres, write_spheres_data
 
-NAMES = ("ke_trans ke_rot bond contact_n contact_t wall_n wall_t damp_n damp_t slide roll wall_damp_n "
-         "wall_damp_t wall_slide wall_roll released handover w_gravity w_walls w_other start residual").split()
+NAMES = list(ENERGY_TERMS)    # the vector's terms, in order (tbbm.layout; tests/test_layout.py)
 R = 1e-3
 RHO = 2650.0
 MASS = RHO * 4 / 3 * math.pi * R ** 3
@@ -69,11 +69,12 @@ def test_wall_impact_loses_one_minus_e_squared_to_damping(e):
     kinetic energy left is e^2 K0.  Residual measured 3.2e-6 (e = 0.9) and 1.0e-5 (e = 0.6) of K0
     at this step: the Hertz force's quadrature error, larger where damping shortens the contact."""
     d = wall_impact(e, 2e-8)
-    k0 = d["start"]
+    k0 = d["start_energy"]
     assert k0 == pytest.approx(0.5 * MASS * 1.0, rel=1e-12)
-    assert d["wall_damp_n"] / k0 == pytest.approx(1 - e * e, abs=3e-4)
+    assert d["wall_damping_normal"] / k0 == pytest.approx(1 - e * e, abs=3e-4)
     assert d["ke_trans"] / k0 == pytest.approx(e * e, abs=3e-4)
-    for other in ("wall_damp_t", "wall_slide", "wall_roll", "damp_n", "w_gravity", "w_other", "released"):
+    for other in ("wall_damping_tangential", "wall_sliding", "wall_rolling", "damping_normal", "work_gravity", "work_other",
+                  "released_at_failure"):
         assert abs(d[other]) < 1e-12 * k0, other
     assert abs(d["residual"]) < 3e-5 * k0
 
@@ -107,12 +108,12 @@ timestep 1e-5
     d = ledger(L)
     z1 = float(L.numpy.extract_atom("x")[0, 2])
     L.close()
-    gain = d["ke_trans"] - d["start"]
+    gain = d["ke_trans"] - d["start_energy"]
     assert gain > 0
-    assert d["w_gravity"] == pytest.approx(gain, rel=1e-10)
-    assert d["w_gravity"] == pytest.approx(MASS * G * (z0 - z1), rel=1e-10)
-    assert abs(d["w_other"]) < 1e-12 * d["start"]
-    assert abs(d["residual"]) < 1e-12 * d["start"]
+    assert d["work_gravity"] == pytest.approx(gain, rel=1e-10)
+    assert d["work_gravity"] == pytest.approx(MASS * G * (z0 - z1), rel=1e-10)
+    assert abs(d["work_other"]) < 1e-12 * d["start_energy"]
+    assert abs(d["residual"]) < 1e-12 * d["start_energy"]
 
 
 def test_other_loads_are_told_apart_from_gravity():
@@ -136,8 +137,8 @@ timestep 1e-5
     d = ledger(L)
     x1 = np.array(L.numpy.extract_atom("x")[0])
     L.close()
-    assert d["w_gravity"] == pytest.approx(MASS * G * (x0[2] - x1[2]), rel=1e-10)
-    assert d["w_other"] == pytest.approx(2e-4 * (x1[0] - x0[0]) + d["ke_rot"], rel=1e-10)
+    assert d["work_gravity"] == pytest.approx(MASS * G * (x0[2] - x1[2]), rel=1e-10)
+    assert d["work_other"] == pytest.approx(2e-4 * (x1[0] - x0[0]) + d["ke_rot"], rel=1e-10)
     assert abs(d["residual"]) < 1e-12 * (d["ke_trans"] + d["ke_rot"])
 
 
@@ -169,7 +170,7 @@ def test_sliding_sphere_loses_the_coulomb_work():
     v0 = 0.05
     L.command(f"velocity all set {v0} 0 0")
     L.command("run 0")
-    spring0 = ledger(L)["wall_t"]
+    spring0 = ledger(L)["wall_tangential_elastic"]
     L.command(f"run {int(1.5 * v0 / (3.5 * 0.5 * G) / 1e-7)}")
     d = ledger(L)
     w = L.numpy.extract_atom("omega")[0]
@@ -178,9 +179,9 @@ def test_sliding_sphere_loses_the_coulomb_work():
     assert v[0] == pytest.approx(w[1] * R, rel=1e-3), "not rolling at the end"
     k0 = 0.5 * MASS * v0 ** 2
     assert d["ke_trans"] + d["ke_rot"] == pytest.approx(5 / 7 * k0, rel=1e-3)
-    lost = d["wall_slide"] + d["wall_damp_t"]
-    assert lost == pytest.approx(MASS * v0 ** 2 / 7 + spring0 - d["wall_t"], rel=1e-3)
-    assert d["wall_slide"] > 0.9 * lost
+    lost = d["wall_sliding"] + d["wall_damping_tangential"]
+    assert lost == pytest.approx(MASS * v0 ** 2 / 7 + spring0 - d["wall_tangential_elastic"], rel=1e-3)
+    assert d["wall_sliding"] > 0.9 * lost
     assert abs(d["residual"]) < 1e-6 * lost
 
 
@@ -197,8 +198,8 @@ def test_rolling_sphere_loses_the_rolling_torque_times_its_turn():
     d = ledger(L)
     x1 = float(L.numpy.extract_atom("x")[0, 0])
     L.close()
-    assert d["wall_roll"] == pytest.approx(0.045 * MASS * G * (x1 - x0), rel=1e-2)
-    assert abs(d["residual"]) < 1e-3 * d["wall_roll"]
+    assert d["wall_rolling"] == pytest.approx(0.045 * MASS * G * (x1 - x0), rel=1e-2)
+    assert abs(d["residual"]) < 1e-3 * d["wall_rolling"]
 
 
 def test_head_on_particle_impact():
@@ -219,8 +220,8 @@ run 500
 """)
     d = ledger(L)
     L.close()
-    assert d["damp_n"] / d["start"] == pytest.approx(1 - 0.36, abs=3e-4)
-    assert abs(d["residual"]) < 3e-5 * d["start"]
+    assert d["damping_normal"] / d["start_energy"] == pytest.approx(1 - 0.36, abs=3e-4)
+    assert abs(d["residual"]) < 3e-5 * d["start_energy"]
 
 
 def pulled_doublet(v: float, dt: float = 1e-8):
@@ -250,15 +251,15 @@ def test_failing_bond_takes_its_elastic_energy():
     d = ledger(L)
     br = L.numpy.extract_compute("br", 2, 2)
     L.close()
-    assert br.shape[0] == 1 and d["bond"] == 0.0
+    assert br.shape[0] == 1 and d["bond_elastic"] == 0.0
     rb = 0.45 * R
     area = math.pi * rb ** 2
     e_b = 3e9
     ka = e_b * area / (2 * R)
     sigma = br[0][8]
     n = sigma * area
-    assert d["released"] == pytest.approx(n * n / (2 * ka), rel=1e-2)
-    assert abs(d["residual"]) < 1e-12 * d["start"]
+    assert d["released_at_failure"] == pytest.approx(n * n / (2 * ka), rel=1e-2)
+    assert abs(d["residual"]) < 1e-12 * d["start_energy"]
 
 
 def test_undamped_bonded_cluster_closes_to_1e6():
@@ -287,9 +288,9 @@ timestep 5e-8
         L.command("run 100 pre no post no")
         res.append(ledger(L)["residual"])
     d = ledger(L)
-    e0 = d["start"]
+    e0 = d["start_energy"]
     L.close()
-    assert d["bond"] > 0.1 * e0, "the bonds must hold energy for this test"
+    assert d["bond_elastic"] > 0.1 * e0, "the bonds must hold energy for this test"
     res = np.abs(np.array(res)) / e0
     assert res.max() < 1e-6
     assert res[100:].max() < 2 * res[:100].max() + 1e-12
@@ -351,11 +352,11 @@ def test_same_ledger_on_two_ranks_and_through_a_restart(tmp_path):
     paper's 10 % of critical, at five times its speed), 4.9e-5 and 1.2e-5 at a half and a quarter
     of it (second order: the Hertz and bond quadrature)."""
     ref = cluster_ledger(tmp_path / "np1", 1, ((400, 400),))
-    assert ref["released"] > 0 and ref["wall_damp_n"] > 0 and ref["damp_n"] > 0, ref
-    assert abs(ref["residual"]) < 5e-4 * ref["start"]
+    assert ref["released_at_failure"] > 0 and ref["wall_damping_normal"] > 0 and ref["damping_normal"] > 0, ref
+    assert abs(ref["residual"]) < 5e-4 * ref["start_energy"]
     for name, got in (("2 ranks", cluster_ledger(tmp_path / "np2", 2, ((400, 400),))),
                       ("restart", cluster_ledger(tmp_path / "restart", 1, ((400,), (400,))))):
-        worst = max(abs(got[k] - ref[k]) for k in NAMES) / ref["start"]
+        worst = max(abs(got[k] - ref[k]) for k in NAMES) / ref["start_energy"]
         assert worst < 1e-9, f"{name}: the ledger differs by {worst:.3g} of the start energy"
     one = cluster_ledger(tmp_path / "one", 1, ((800,),))
     assert one["residual"] == pytest.approx(ref["residual"], rel=1e-3)

@@ -73,9 +73,9 @@ def test_paper_rule_creates_the_hertz_energy_of_the_overlap():
     hertz = 8 / 15 * E_STAR * math.sqrt(R / 2) * delta ** 2.5
     # the half-step term: minus half the elastic force's work over the step, |F| * 2 v dt / 2
     fel = 4 / 3 * E_STAR * math.sqrt(R / 2) * delta ** 1.5
-    assert led["handover"] == pytest.approx(hertz, abs=fel * 2 * V0 * 8e-8)
-    assert led["handover"] > 0.5 * hertz
-    assert abs(led["residual"]) < 5e-4 * led["start"]
+    assert led["appeared_at_handover"] == pytest.approx(hertz, abs=fel * 2 * V0 * 8e-8)
+    assert led["appeared_at_handover"] > 0.5 * hertz
+    assert abs(led["residual"]) < 5e-4 * led["start_energy"]
 
 
 def test_continuous_rule_starts_the_contact_from_the_overlap_at_failure():
@@ -86,9 +86,9 @@ def test_continuous_rule_starts_the_contact_from_the_overlap_at_failure():
     k = failing_step(s)
     assert s["fx1"][k] == 0.0
     assert s["un"][k] == 0.0 and s["un"][k + 5] > 0.0, "the contact must build up after the failure"
-    assert led["handover"] == 0.0
+    assert led["appeared_at_handover"] == 0.0
     assert np.all(s["ho"] == 0.0)
-    assert abs(led["residual"]) < 6e-5 * led["start"]
+    assert abs(led["residual"]) < 6e-5 * led["start_energy"]
     assert s["vx1"][-1] < -0.5 * V0, "the pair must rebound"
 
 
@@ -102,5 +102,5 @@ def test_parallel_rule_acts_beside_the_bond():
     assert len(before) >= 5
     m = before[-1]
     assert s["un"][m] == pytest.approx(8 / 15 * E_STAR * math.sqrt(R / 2) * delta[m] ** 2.5, rel=1e-9)
-    assert abs(led["handover"]) < 1e-12 * led["start"]
-    assert abs(led["residual"]) < 1.5e-5 * led["start"]
+    assert abs(led["appeared_at_handover"]) < 1e-12 * led["start_energy"]
+    assert abs(led["residual"]) < 1.5e-5 * led["start_energy"]
