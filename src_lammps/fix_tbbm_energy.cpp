@@ -102,7 +102,17 @@ void FixTBBMEnergy::setup_pre_force(int)
 }
 
 // the pair's loads and parts are complete (the pair computed at setup); those on ghosts go home
-void FixTBBMEnergy::setup(int) { comm->reverse_comm(this); }
+void FixTBBMEnergy::setup(int) { gather_ghost_parts(); }
+
+// the parts on ghosts to their owners; most steps no rank has any (few contacts cross the
+// ranks' boundaries), and then one flag replaces the communication
+void FixTBBMEnergy::gather_ghost_parts()
+{
+  int mine = other_loads ? 1 : 0, any = 0;
+  for (size_t k = 0; k < pp_atoms.size() && !mine; k++) mine = pp_atoms[k] >= atom->nlocal;
+  MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, world);
+  if (any) comm->reverse_comm(this);
+}
 
 void FixTBBMEnergy::pre_force(int) { clear_step(); }
 
@@ -119,7 +129,7 @@ void FixTBBMEnergy::post_run() { shadow_last = shadow_local(); }
 void FixTBBMEnergy::end_of_step()
 {
   if (summed_step == update->ntimestep) return;
-  comm->reverse_comm(this);
+  gather_ghost_parts();
   StepSums sums[NPART];
   step_sums(sums, 0.0);
   const double dt = update->dt;

@@ -121,6 +121,7 @@ class FixTBBMEnergy : public Fix {
     return &wp[STRIDE * (size_t) i];
   }
   void clear_step();
+  void gather_ghost_parts();
   // the step sums of every part; velocities at full steps: v + dv_scale dt F / m gives them
   // from the half-step ones (post_integrate) or as they are (0)
   void step_sums(tbbm::StepSums *sums, double dv_scale);
