@@ -298,8 +298,8 @@ timestep 5e-8
 
 # ------------------------------------------------------------ ranks and restart files
 
-CLUSTER, CLUSTER_RADII = fcc_ball(1.7e-3, 3.2 * 1.7e-3, 0.03e-3, 3, radii=(0.70e-3, 0.85e-3))
-Z_WALL = float(CLUSTER[:, 2].min() - 0.851e-3)
+# the cluster of tests/test_store.py, which breaks bonds against the wall
+from test_store import CENTRES as CLUSTER, RADII as CLUSTER_RADII, Z_WALL  # noqa: E402
 PRINT = "print \"" + " ".join(f"$(c_e[{k}]:%.17g)" for k in range(1, 23)) + "\" file ledger.txt screen no"
 
 
