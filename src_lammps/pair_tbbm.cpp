@@ -130,7 +130,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   rolling = true;
   contacts = true;
   clamp = false;
-  handover = HANDOVER_PAPER;
+  handover = HANDOVER_CONTINUOUS;
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
   guard_every = 0;
@@ -188,7 +188,7 @@ void PairTBBM::settings(int narg, char **arg)
   beam_opt = BeamOptions();
   rolling = contacts = true;
   clamp = false;
-  handover = HANDOVER_PAPER;
+  handover = HANDOVER_CONTINUOUS;    // the default: bench/results/handover-rules.md
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
   guard_every = 0;

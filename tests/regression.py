@@ -82,8 +82,8 @@ bonded doublet tumbles at 6000 rad/s (3e-4 rad per step, a fast-turning frame).
 Every sphere gets a deterministic velocity and spin, all move down onto the
 wall; 100 steps of nve/sphere at 5e-8 s build the preload: bonds stretched,
 compressed, bent and twisted, the 5 weak bonds broken (one pair becomes a
-contact), sliding and rolling contacts and wall contacts with tangential
-history.  init = run 0 after that; run = 10 more steps."""
+contact, by the default hand-over rule, continuous), sliding and rolling contacts and
+wall contacts with tangential history.  init = run 0 after that; run = 10 more steps."""
 
 
 # --------------------------------------------------------------------------- scene

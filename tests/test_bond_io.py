@@ -70,9 +70,11 @@ def test_bond_state_round_trip(tmp_path):
     B.command("run 500")
     xa, xb = scenes.by_id(A, "x"), scenes.by_id(B, "x")
     np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-15)
+    # to round-off: the read contacts are summed in the file's order (1.7e-16 absolute measured, in a
+    # rotation of 1e-4 rad, with the default continuous hand-over); a lost value differs by far more
     sa, sb = scenes.bond_state(A), scenes.bond_state(B)
     for key in sa:
-        np.testing.assert_allclose(sb[key], sa[key], rtol=1e-12, atol=1e-18)
+        np.testing.assert_allclose(sb[key], sa[key], rtol=1e-12, atol=1e-15)
     A.close()
     B.close()
 

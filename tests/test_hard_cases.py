@@ -359,7 +359,7 @@ compute zmin all reduce min z
 
 def test_bond_broken_under_overlap_hands_over_to_hertz():
     """Head-on approach of a touching bonded pair (e = 1, so no damping; sigma_c =
-    1 MPa): the bond fails in compression while the spheres overlap, and on that
+    1 MPa), with the paper's hand-over rule: the bond fails in compression while the spheres overlap, and on that
     very step the force on the particles is exactly the Hertz force of the
     overlap (no bond load left, no double counting); the pair then rebounds
     elastically with no more energy than it had."""
@@ -368,7 +368,7 @@ def test_bond_broken_under_overlap_hands_over_to_hertz():
     try:
         box(L, -0.01, 0.01)
         spheres(L, [(-R, 0, 0), (R, 0, 0)], 2 * R)
-        pair(L, "", PAPER_COEFFS.replace("e 0.6", "e 1").replace("sigma_c 300e6", "sigma_c 1e6"))
+        pair(L, "handover paper", PAPER_COEFFS.replace("e 0.6", "e 1").replace("sigma_c 300e6", "sigma_c 1e6"))
         L.commands_string(f"""create_tbbm_bonds all multiplier 1.2
 set atom 1 vx {v0}
 set atom 2 vx {-v0}
@@ -651,15 +651,15 @@ velocity all set 0 0 -50
 def test_compression_failure_hands_energy_to_hertz(tmp_path):
     """A bonded pair driven together until the bond fails in compression (sigma_C = 300 MPa at
     0.2 mm overlap, 10 % of a radius): the Hertz contact that takes over is 14x stiffer there
-    and holds 0.2 J more than the bond did.  That is the paper's model; the run ends with a
-    warning that gives the energy, equal to 8/15 E* sqrt(R*) delta^2.5 - N^2 / 2 k_a at the
+    and holds 0.2 J more than the bond did.  That is the paper's model (handover paper); the run
+    ends with a warning that gives the energy, equal to 8/15 E* sqrt(R*) delta^2.5 - N^2 / 2 k_a at the
     break (to 1e-4)."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:
         box(L, -0.01, 0.01)
         spheres(L, [(0, 0, 0), (2e-3, 0, 0)], 2e-3)
-        pair(L, "rolling no", PAPER_COEFFS)
+        pair(L, "rolling no handover paper", PAPER_COEFFS)
         L.commands_string("""create_tbbm_bonds all
 group b id 2
 fix push b move linear -1 0 0

@@ -100,7 +100,7 @@ class PairOptions:
     rolling: bool = True
     contacts: bool = True
     clamp: bool = False
-    handover: str = "paper"
+    handover: str = "continuous"
     shear_factor: float = 4.0 / 3.0
     dt_check: str = "error"
     guard_every: int = 0
