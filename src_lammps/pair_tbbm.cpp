@@ -1168,7 +1168,7 @@ void PairTBBM::compute_contacts(bool increment)
         const double lref = continued || broke ? MIN(MAX(bs.value(k, slot::LPREV), r), radsum) : radsum;
         store->set_value(bs.record(k), slot::LPREV, lref);
         delta = lref - r;
-        if (delta <= 0.0) {    // opened since: no force until pressed beyond the reference
+        if (delta <= CONTINUOUS_ROUNDOFF * radsum) {    // at or off its reference: no force until pressed beyond
           hist[0] = hist[1] = hist[2] = 0.0;
           continue;
         }

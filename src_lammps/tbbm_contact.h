@@ -16,6 +16,11 @@ namespace tbbm {
 // means the run is blowing up (a time step too large for the stiffness the contact reached) or
 // the particles were placed inside each other; the styles stop there with an error
 constexpr double OVERLAP_LIMIT = 0.5;
+// A contact that starts from a reference length (pair_style tbbm handover continuous) has the
+// overlap L_ref - r, a difference of two lengths near R_a + R_b: below this fraction of R_a + R_b
+// it is their round-off, and it acts as none (else damping, which grows as overlap^(1/4), would
+// turn the round-off of a pair resting at its reference into forces)
+constexpr double CONTINUOUS_ROUNDOFF = 1e-10;
 
 // Effective moduli of two materials (E, nu) (G from E and nu).
 inline double effective_young(double Ea, double nua, double Eb, double nub)
