@@ -141,6 +141,22 @@ def test_cli_layers_in_order(tmp_path):
     assert (s.packing.seed, s.bonds.seed) == (3, 8)
 
 
+@pytest.mark.parametrize("first,last", [("porosity", "packing.porosity"), ("packing.porosity", "porosity"),
+                                        ("n_particles", "packing.n_particles")])
+def test_the_last_spelling_of_a_key_wins(first, last):
+    """--quick sets packing.porosity and packing.n_particles; a later --set of the same
+    parameter wins in either spelling, in the order given (the dotted key used to keep the place
+    --quick gave it, so the flat one won whatever the order)."""
+    from tbbm.cli import build_parser, scenario_of
+
+    values = (0.55, 0.6) if "porosity" in first else (500, 600)
+    args = build_parser().parse_args(["impact", "--quick", "--set", f"{first}={values[0]}",
+                                      "--set", f"{last}={values[1]}"])
+    s = scenario_of(args)
+    got = s.packing.porosity if "porosity" in first else s.packing.n_particles
+    assert got == values[1]
+
+
 def test_pair_switches_reach_lammps(tmp_path):
     """The pair switches set by name are in the input LAMMPS runs (it accepts them and runs)."""
     from tbbm.run import run_impact

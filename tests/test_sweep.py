@@ -98,6 +98,8 @@ def _energy_columns(out, rows, numbers, md):
     (["--vary", "sigma=1,2"], "--vary: unknown parameter 'sigma'; closest: sigma_t, sigma_s"),
     (["--vary", "cov=0.1,2"], "--vary: BondParams: cov must be in [0, 1]"),
     (["--vary", "cov"], "--vary: expected KEY=V1,V2,..., got 'cov'"),
+    (["--vary", "sigma_s=10e6,10e6"], "--vary: sigma_s lists the value 10e6 twice (10e6 and 10e6)"),
+    (["--vary", "sigma_s=10e6,1e7"], "--vary: sigma_s lists the value 1e7 twice (10e6 and 1e7)"),
     (["--seeds", "0"], "--seeds must be >= 1"),
     (["--jobs", "0"], "--jobs must be >= 1"),
 ])

@@ -281,11 +281,11 @@ def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = N
     merged: Dict[str, object] = {}
     where: Dict[str, str] = {} if sources is None else sources
     if args.quick:
-        merged.update(QUICK)
+        layer(merged, QUICK)
         where.update({k: "--quick" for k in QUICK})
     if args.scenario:
         doc = read_toml(args.scenario)
-        merged.update(doc)
+        layer(merged, doc)
         where.update({k: f"--scenario {args.scenario}" for k in doc})
     for flag, key in (("velocity", "velocity"), ("angle", "angle"), ("duration", "duration"),
                       ("impacts", "impacts"), ("seed", "seed"), ("packing_seed", "packing_seed"),
@@ -294,12 +294,20 @@ def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = N
         if value is not None:
             if flag.endswith("seed"):
                 _check_seed(value, "--" + flag.replace("_", "-"))
-            merged[key] = value
+            layer(merged, {key: value})
             where[key] = "--" + flag.replace("_", "-")
     sets = parse_assignments(args.overrides)
-    merged.update(sets)
+    layer(merged, sets)
     where.update({k: "--set" for k in sets})
     return merged
+
+
+def layer(merged: Dict[str, object], values: Dict[str, object]) -> None:
+    """Lay `values` over `merged`, each key moved to the end: overrides are applied in order, so
+    the later of two spellings of one parameter (porosity, packing.porosity) wins."""
+    for k, v in values.items():
+        merged.pop(k, None)
+        merged[k] = v
 
 
 def scenario_of(args: argparse.Namespace, extra: Optional[Dict[str, object]] = None):
@@ -308,7 +316,7 @@ def scenario_of(args: argparse.Namespace, extra: Optional[Dict[str, object]] = N
 
     sources: Dict[str, str] = {}
     merged = overrides_of(args, sources)
-    merged.update(extra or {})
+    layer(merged, dict(extra or {}))
     sources.update({k: "--vary" for k in (extra or {})})
     return ImpactScenario().with_overrides(merged, source=sources)
 

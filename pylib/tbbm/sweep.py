@@ -61,6 +61,16 @@ def parse_vary(items: Sequence[str]) -> List[Tuple[str, List[str]]]:
             raise UserError(f"--vary: expected KEY=V1,V2,..., got {item!r}")
         if key.strip() in [k for k, _ in out]:
             raise UserError(f"--vary: {key.strip()} is given twice")
+        seen: Dict[object, str] = {}
+        for v in vals:    # one run folder per value: a value twice would be counted as two runs
+            try:
+                same = float(v)
+            except ValueError:
+                same = v
+            if same in seen:
+                raise UserError(f"--vary: {key.strip()} lists the value {v} twice ({seen[same]} and {v}); "
+                                "give each value once (use --seeds for repeats)")
+            seen[same] = v
         out.append((key.strip(), vals))
     return out
 
