@@ -168,3 +168,27 @@ def test_pair_switches_reach_lammps(tmp_path):
     log = (tmp_path / "r" / "log.lammps").read_text()
     assert "pair_style  tbbm beam euler rolling no shear_factor 1" in log and "Loop time" in log
     assert json.loads((tmp_path / "r" / "status.json").read_text())["finished"] is True
+
+
+def test_more_user_errors_are_one_line(tmp_path):
+    """Each was a traceback: a density of 0 (ZeroDivisionError in the step count), a binary TOML
+    file (UnicodeDecodeError), an empty sweep.json on resume (JSONDecodeError); gravity nan
+    passed the driver."""
+    err = one_line_error(run_cli("impact", "--quick", "--set", "density=0", "--out", "r", cwd=tmp_path))
+    assert "density must be finite and > 0 kg/m^3, got 0" in err, err
+    err = one_line_error(run_cli("impact", "--quick", "--set", "gravity=nan", "--out", "r", cwd=tmp_path))
+    assert "gravity must be finite" in err, err
+    (tmp_path / "bin.toml").write_bytes(b"\x00\x01\xff\xfe")
+    err = one_line_error(run_cli("impact", "--quick", "--scenario", "bin.toml", "--out", "r", cwd=tmp_path))
+    assert "--scenario bin.toml: not a text file" in err, err
+    (tmp_path / "sw").mkdir()
+    (tmp_path / "sw" / "sweep.json").write_text("")
+    err = one_line_error(run_cli("sweep", "--quick", "--vary", "sigma_s=1e6", "--out", "sw", cwd=tmp_path))
+    assert "sweep.json is empty or not a sweep's plan" in err, err
+
+
+def test_example_that_cannot_be_packed_says_why_in_one_line(tmp_path):
+    proc = run_cli("example", "x", "--quick", "--set", "porosity=0.3", cwd=tmp_path)
+    err = proc.stderr.strip()
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr and "\n" not in err, proc.stderr
+    assert err.startswith("tbbm example: pack: could not relax the overlaps") and "raise the porosity" in err

@@ -169,7 +169,11 @@ def _example(args: argparse.Namespace) -> int:
     scenario = scenario_of(args)
     if scenario.impacts != 1:
         raise UserError("only a scenario of one impact (impacts = 1) can be written as an example")
-    infile, data = write_example(args.folder, scenario)
+    try:
+        infile, data = write_example(args.folder, scenario)
+    except (ValueError, RuntimeError) as exc:    # the packing cannot be made (as tbbm pack says)
+        print(f"tbbm example: {exc}", file=sys.stderr)
+        return 1
     print(f"tbbm example: wrote {infile} and {data}; run with: cd {args.folder} && lmp -in in.impact")
     return 0
 

@@ -166,6 +166,8 @@ def read_toml(path) -> Dict[str, Any]:
         raise UserError(f"--scenario {path}: cannot read it ({exc.strerror or exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"--scenario {path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise UserError(f"--scenario {path}: not a text file (TOML is UTF-8 text)") from None
     return flatten(doc)
 
 

@@ -252,6 +252,10 @@ class ImpactScenario:
                              f"lasts under ~20 steps), got {self.velocity}")
         if not 0 <= self.angle < 90:
             raise ValueError(f"ImpactScenario: angle must be in [0, 90) degrees, got {self.angle}")
+        if not 0 < self.density < math.inf:
+            raise ValueError(f"ImpactScenario: density must be finite and > 0 kg/m^3, got {self.density}")
+        if not abs(self.gravity) < math.inf:
+            raise ValueError(f"ImpactScenario: gravity must be finite (m/s^2), got {self.gravity}")
         if not 0 < self.dump_every < math.inf or not 0 < self.bond_dump_every < math.inf:
             raise ValueError(f"ImpactScenario: dump_every and bond_dump_every must be finite and > 0 s, got "
                              f"{self.dump_every}, {self.bond_dump_every}")

@@ -152,8 +152,12 @@ def run_sweep(sweep_dir: Path, points: List[Point], base_args: List[str], jobs: 
     (sweep_dir / "logs").mkdir(exist_ok=True)
     mf = sweep_dir / "sweep.json"
     if mf.exists():
-        old = json.loads(mf.read_text())
-        if old.get("plan") != manifest["plan"]:
+        try:
+            old = json.loads(mf.read_text())
+        except (ValueError, UnicodeDecodeError):
+            raise UserError(f"{mf} is empty or not a sweep's plan (JSON); it cannot be resumed: delete the folder "
+                            "or choose another --out") from None
+        if not isinstance(old, dict) or old.get("plan") != manifest["plan"]:
             raise UserError(f"{sweep_dir} holds another sweep (its sweep.json has another plan); choose another "
                             "--out, or repeat that sweep's options to resume it")
     else:
