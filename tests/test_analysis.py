@@ -267,3 +267,21 @@ def test_report_reads_each_file_once(quick_run, monkeypatch):
     monkeypatch.setattr(analysis.Run, "open", classmethod(lambda cls, *a, **k: r))
     rep.write_report(r.path)
     assert calls == {"thermo": 1, "read_local_dump": 2, "read_bonds": 1, "read_data": 1, "read_atom_dump": 1}, calls    # read_local_dump: bonds.dump and breaks.dump
+
+
+@pytest.mark.parametrize("name,keep", [("atoms.dump", 0.5), ("atoms.dump", 0.0), ("log.lammps", 0.0)])
+def test_a_cut_file_of_a_finished_run_is_refused(quick_run, tmp_path, name, keep):
+    """A finished run's status.json holds the sizes its dumps and log had: a file cut since
+    (half the last frames gone, emptied) stops tbbm analyze with one line, where it reported a
+    wrong 'damage at the end' or raised IndexError/ValueError."""
+    import shutil
+
+    from cli_runner import one_line_error, run_cli
+
+    folder = tmp_path / "cut"
+    shutil.copytree(quick_run.path, folder)
+    data = (folder / name).read_bytes()
+    (folder / name).write_bytes(data[:int(keep * len(data))])
+    err = one_line_error(run_cli("analyze", str(folder), cwd=tmp_path))
+    assert f"{name} is shorter than the run left it" in err and "rerun it" in err, err
+    assert run_cli("analyze", str(quick_run.path), cwd=tmp_path).returncode == 0

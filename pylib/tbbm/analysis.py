@@ -443,6 +443,13 @@ class Run:
                 raise UserError(f"{path} is not a finished run ({why})")
             if frame["frames"] < 2:
                 raise UserError(f"{path} is not a finished run ({why}: nothing after the start to report)")
+        # the files as the run left them (runs that recorded their sizes): a shorter file was cut
+        recorded = {**status.get("dump_bytes", {}), **({"log.lammps": status["log_bytes"]} if "log_bytes" in status else {})}
+        for name, size in recorded.items():
+            now = (path / name).stat().st_size if (path / name).exists() else 0
+            if now < size:
+                raise UserError(f"{path}/{name} is shorter than the run left it ({now} of {size} bytes): the folder "
+                                "was cut or edited since; rerun it (or copy the file back)")
         return cls(path, json.loads((path / "params.json").read_text()), status)
 
     @property

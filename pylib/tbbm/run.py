@@ -321,8 +321,9 @@ def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, 
             status["interrupted"] = True
             status["killed"] = killed
         status["last_step"] = reached
-        if not status["finished"]:
-            status["last_frame"], status["dump_bytes"] = last_complete_frame(outdir, dt, t0)
+        # what the run wrote, so that a folder cut or edited later is recognised (tbbm.analysis.Run)
+        status["last_frame"], status["dump_bytes"] = last_complete_frame(outdir, dt, t0)
+        status["log_bytes"] = log.stat().st_size if log.exists() else 0
         try:
             (outdir / STOP_FILE).unlink()
         except FileNotFoundError:
