@@ -192,3 +192,14 @@ def test_example_that_cannot_be_packed_says_why_in_one_line(tmp_path):
     err = proc.stderr.strip()
     assert proc.returncode == 1 and "Traceback" not in proc.stderr and "\n" not in err, proc.stderr
     assert err.startswith("tbbm example: pack: could not relax the overlaps") and "raise the porosity" in err
+
+
+@pytest.mark.parametrize("key,value,text", [("sigma_t", "inf", "BondParams: sigma_t must be finite and > 0, got inf"),
+                                            ("bonds.E", "nan", "BondParams: E must be finite and > 0, got nan"),
+                                            ("particle.G", "inf", "ContactMaterial: G must be finite and > 0 Pa"),
+                                            ("wall.mu_s", "nan", "ContactMaterial: mu_s and mu_r must be finite")])
+def test_non_finite_values_are_refused_before_packing(tmp_path, key, value, text):
+    """inf strengths and nan coefficients passed the driver and stopped LAMMPS after packing."""
+    err = one_line_error(run_cli("impact", "--quick", "--set", f"{key}={value}", "--out", "r", cwd=tmp_path))
+    assert text in err, err
+    assert not (tmp_path / "r").exists()

@@ -28,14 +28,14 @@ class ContactMaterial:
     mu_r: float       # rolling friction
 
     def __post_init__(self) -> None:
-        if not self.G > 0:
-            raise ValueError(f"ContactMaterial: G must be > 0 Pa, got {self.G}")
+        if not 0 < self.G < math.inf:
+            raise ValueError(f"ContactMaterial: G must be finite and > 0 Pa, got {self.G}")
         if not -1 < self.nu < 0.5:
             raise ValueError(f"ContactMaterial: nu must be in (-1, 0.5), got {self.nu}")
         if not 0 < self.e <= 1:
             raise ValueError(f"ContactMaterial: e must be in (0, 1], got {self.e}")
-        if self.mu_s < 0 or self.mu_r < 0:
-            raise ValueError(f"ContactMaterial: mu_s and mu_r must be >= 0, got {self.mu_s}, {self.mu_r}")
+        if not (0 <= self.mu_s < math.inf and 0 <= self.mu_r < math.inf):
+            raise ValueError(f"ContactMaterial: mu_s and mu_r must be finite and >= 0, got {self.mu_s}, {self.mu_r}")
 
     def keywords(self) -> str:
         return f"G {self.G:.17g} nu {self.nu:.17g} e {self.e:.17g} mu_s {self.mu_s:.17g} mu_r {self.mu_r:.17g}"
@@ -72,8 +72,8 @@ class BondParams:
 
     def __post_init__(self) -> None:
         for name in ("E", "lam", "sigma_c", "sigma_t", "sigma_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"BondParams: {name} must be > 0, got {getattr(self, name)}")
+            if not 0 < getattr(self, name) < math.inf:
+                raise ValueError(f"BondParams: {name} must be finite and > 0, got {getattr(self, name)}")
         if not -1 < self.nu < 0.5:
             raise ValueError(f"BondParams: nu must be in (-1, 0.5), got {self.nu}")
         if not 0 <= self.cov <= 1:
