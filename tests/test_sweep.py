@@ -17,7 +17,8 @@ TINY = ["--quick", "--set", "n_particles=120", "--set", "porosity=0.5", "--set",
 
 def test_sweep_runs_resumes_and_compares(tmp_path):
     out = tmp_path / "sw"
-    args = ["sweep", *TINY, "--vary", "sigma_s=5e6,20e6", "--seeds", "2", "--jobs", "2", "--out", str(out)]
+    args = ["sweep", *TINY, "--vary", "sigma_s=5e6,20e6", "--seeds", "2", "--jobs", "2", "--out", str(out),
+            "--no-progress", "--no-report"]    # taken as tbbm impact takes them
     proc = run_cli(*args, cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "4 runs, 0 done already, 4 to run (2 at once)" in proc.stdout

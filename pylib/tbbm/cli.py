@@ -425,6 +425,10 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
                    help="packing seeds per grid point, likewise (default 1: one packing)")
     p.add_argument("--jobs", type=int, default=1, help="runs at once, each with its own --np ranks (default 1)")
     _scenario_args(p)
+    # as tbbm impact takes them: a sweep's runs never draw progress bars (one line per run here)
+    # and are analysed, not reported (tbbm report RUN for one)
+    p.add_argument("--no-progress", action="store_true", help="accepted: the runs of a sweep draw no progress bar")
+    p.add_argument("--no-report", action="store_true", help="accepted: the runs of a sweep write no report")
     p.epilog = ("Each run is a tbbm impact in OUT/runs/NAME (log in OUT/logs), analysed into its analysis.json; "
                 "finished runs are kept when the sweep is started again, cut-off ones redone. The comparison: "
                 "OUT/comparison.csv and .md (mean and standard deviation over seeds), OUT/outcome.png, "
