@@ -56,6 +56,13 @@ def test_sweep_runs_resumes_and_compares(tmp_path):
     assert json.loads((cut / "status.json").read_text())["finished"] is True
     assert {n: (out / "runs" / n / "status.json").stat().st_mtime_ns for n in kept} == kept
 
+    # an analysis.json copied in from another run (other seed) is not taken for this run's
+    (out / "runs" / names[1] / "analysis.json").write_bytes((out / "runs" / names[0] / "analysis.json").read_bytes())
+    proc = run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 0 and "4 runs, 3 done already, 1 to run" in proc.stdout, proc.stdout + proc.stderr
+    again = json.loads((out / "runs" / names[1] / "analysis.json").read_text())["numbers"]
+    assert again == numbers[names[1]] != numbers[names[0]]
+
     # another plan in the same folder is refused
     proc = run_cli("sweep", *TINY, "--vary", "sigma_s=1e6", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2 and "holds another sweep" in proc.stderr and "\n" not in proc.stderr.strip()

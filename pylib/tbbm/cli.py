@@ -546,8 +546,16 @@ def _analyze(args: argparse.Namespace) -> int:
         print(f"{k:<{width}}  {v}")
     out = dict(rows)
     out["numbers"] = numbers(run)
+    out["params_sha256"] = params_digest(run.path)    # ties the numbers to this run (tbbm sweep checks it)
     (run.path / "analysis.json").write_text(json.dumps(out, indent=2))
     return 0
+
+
+def params_digest(folder: Path) -> str:
+    """SHA-256 of a run folder's params.json (every value and seed of the run)."""
+    import hashlib  # noqa: PLC0415
+
+    return hashlib.sha256((Path(folder) / "params.json").read_bytes()).hexdigest()
 
 
 def _rose_time(p: argparse.ArgumentParser) -> None:

@@ -105,8 +105,12 @@ def status_of(folder: Path) -> str:
         return "unfinished" if folder.exists() else "missing"
     if not status.get("finished"):
         return "unfinished"
+    from .cli import params_digest  # noqa: PLC0415
+
     try:
-        if "numbers" in json.loads((folder / "analysis.json").read_text()):
+        analysis = json.loads((folder / "analysis.json").read_text())
+        # numbers of this very run (an analysis.json copied from another run is analysed again)
+        if "numbers" in analysis and analysis.get("params_sha256") == params_digest(folder):
             return "analysed"
     except (FileNotFoundError, ValueError):
         pass
