@@ -285,3 +285,19 @@ def test_a_cut_file_of_a_finished_run_is_refused(quick_run, tmp_path, name, keep
     err = one_line_error(run_cli("analyze", str(folder), cwd=tmp_path))
     assert f"{name} is shorter than the run left it" in err and "rerun it" in err, err
     assert run_cli("analyze", str(quick_run.path), cwd=tmp_path).returncode == 0
+
+
+def test_a_killed_run_without_status_is_reported_as_partial(quick_run, tmp_path):
+    """SIGKILL leaves no status.json; tbbm continue goes on from such a folder, and tbbm report
+    now reports its finished part too (it refused it) and says what it is."""
+    import shutil
+
+    from cli_runner import run_cli
+
+    folder = tmp_path / "killed"
+    shutil.copytree(quick_run.path, folder)
+    (folder / "status.json").unlink()
+    proc = run_cli("report", str(folder), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    text = (folder / "report" / "report.md").read_text()
+    assert "partial: killed without a status.json (or still running)" in text

@@ -401,6 +401,18 @@ def fragments(ids: np.ndarray, masses: np.ndarray, id_a: np.ndarray, id_b: np.nd
     return Fragments(labels=labels, masses=np.sort(mass)[::-1], total_mass=float(np.sum(masses)))
 
 
+def killed_run_status(path: Path) -> dict:
+    """The status of a run folder without status.json (its run was killed): unfinished, with its
+    last complete frame."""
+    from .run import last_complete_frame  # noqa: PLC0415
+
+    params = json.loads((path / "params.json").read_text())
+    s = params["scenario"]
+    t0 = s["gap"] / (s["velocity"] * np.cos(np.radians(s["angle"])))
+    frame, sizes = last_complete_frame(path, float(params["timestep"]), t0)
+    return {"finished": False, "interrupted": True, "killed": True, "last_frame": frame, "dump_bytes": sizes}
+
+
 @dataclass
 class Run:
     """A run folder: a finished run, or with ``open(..., partial=True)`` the finished part of an
@@ -428,13 +440,18 @@ class Run:
         if not path.is_dir():
             raise UserError(f"{path} is not a folder (give a run folder from tbbm impact)")
         status_file = path / "status.json"
-        if not status_file.exists():
+        if not status_file.exists() and partial and (path / "params.json").exists() and (path / "atoms.dump").exists():
+            # killed before it could write its status (SIGKILL, out of time): what it left, as tbbm
+            # continue sees it
+            status = killed_run_status(path)
+        elif not status_file.exists():
             raise UserError(f"{path} is not a finished run: no status.json (not a tbbm impact folder, or the run "
                             "is still going)")
-        try:
-            status = json.loads(status_file.read_text())
-        except ValueError as exc:
-            raise UserError(f"{status_file}: not readable ({exc})") from None
+        else:
+            try:
+                status = json.loads(status_file.read_text())
+            except ValueError as exc:
+                raise UserError(f"{status_file}: not readable ({exc})") from None
         if not status.get("finished"):
             frame = status.get("last_frame")
             why = ("interrupted" if status.get("interrupted") else "it failed") + \
@@ -468,7 +485,8 @@ class Run:
             return ""
         s, frame = self.status, self.status["last_frame"]
         reached = s.get("last_step", frame["step"])
-        how = "interrupted" if s.get("interrupted") else "failed"
+        how = ("killed without a status.json (or still running)" if s.get("killed") and "last_step" not in s
+               else "interrupted" if s.get("interrupted") else "failed")
         return (f"partial: {how} at step {reached} of {self.params['steps'] * self.params['scenario']['impacts']} "
                 f"(t = {(reached * self.dt - self.t0) * 1e3:.4f} ms after first contact); numbers and figures "
                 f"up to its last complete frame, step {frame['step']} (t = {frame['time'] * 1e3:.4f} ms)")
