@@ -540,7 +540,10 @@ def _analyze(args: argparse.Namespace) -> int:
     from .report import headline, numbers  # noqa: PLC0415
 
     run = Run.open(args.run_dir, partial=True)
-    rows = headline(run)
+    try:
+        rows = headline(run)
+    except (ValueError, IndexError) as exc:    # a file of the folder empty or cut (older runs record no sizes)
+        raise UserError(f"{args.run_dir}: its output cannot be read ({exc}); was a file emptied or cut?") from None
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
