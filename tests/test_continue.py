@@ -127,3 +127,19 @@ def test_finished_runs_drop_their_restart_files(tmp_path):
     assert "restart " in (tmp_path / "a" / "in.impact").read_text() and restart_files(tmp_path / "a") == []
     run_impact(s, p, tmp_path / "b", progress=False, keep_restarts=True)
     assert len(restart_files(tmp_path / "b")) >= 2
+
+
+def test_a_restart_file_of_another_state_is_refused(reference, tmp_path):
+    """A restart file that is not this run's state at its step (copied in from another run; here
+    an earlier one of this run renamed to the later step) was continued into the run's dumps, and
+    atoms jumped: its atoms are now compared with atoms.dump at that step first."""
+    steps = sorted(s for s, _ in restart_files(reference))
+    every = Run.open(reference).params["scenario"]["thermo_every"]
+    cut = (steps[1] // every + 1) * every
+    cut_off(reference, tmp_path / "run", cut)
+    files = dict(restart_files(tmp_path / "run"))
+    files[steps[1]].write_bytes(files[steps[0]].read_bytes())
+    proc = run_cli("continue", str(tmp_path / "run"), "--no-progress", "--no-report", cwd=tmp_path)
+    err = proc.stderr.strip()
+    assert proc.returncode == 2 and "\n" not in err, proc.stderr
+    assert f"restart.{steps[1]}.tbbm does not belong to this run: at step {steps[1]}" in err, err

@@ -237,8 +237,26 @@ def read_local_dump(path: str | Path) -> list[tuple[int, np.ndarray]]:
 
 def read_atom_dump(path: str | Path) -> list[tuple[int, list[str], np.ndarray]]:
     """(step, column names, rows) of every complete frame of a LAMMPS `dump custom` (float64)."""
+    return parse_atom_frames(Path(path).read_text().splitlines())
+
+
+def read_atom_frame(path: str | Path, step: int) -> tuple[list[str], np.ndarray] | None:
+    """(column names, rows) of the frame of `step` of a `dump custom` (None if it has none),
+    reading only that frame."""
+    frames = dump_frames(path)
+    for i, (s, end) in enumerate(frames):
+        if s == step:
+            with open(path, "rb") as fh:
+                fh.seek(frames[i - 1][1] if i else 0)
+                text = fh.read(end - (frames[i - 1][1] if i else 0)).decode()
+            (_, cols, rows), = parse_atom_frames(text.splitlines())
+            return cols, rows
+    return None
+
+
+def parse_atom_frames(lines: list[str]) -> list[tuple[int, list[str], np.ndarray]]:
+    """The complete frames among the lines of a `dump custom`."""
     out: list[tuple[int, list[str], np.ndarray]] = []
-    lines = Path(path).read_text().splitlines()
     k = 0
     while k < len(lines):
         if lines[k].startswith("ITEM: TIMESTEP"):

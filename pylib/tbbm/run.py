@@ -436,6 +436,7 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
         raise UserError(f"{shown} has no complete restart file to continue from (restart_every = "
                         f"{scenario.restart_every:g} s; the run has to pass one)")
     step, restart = usable[0]
+    check_restart_belongs(restart, outdir / "atoms.dump", step, shown)
     # cut the dumps back to their complete frames up to the restart step
     for name in ("atoms.dump", "breaks.dump", "bonds.dump"):
         frames = dump_frames(outdir / name)
@@ -446,6 +447,34 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
     infile.write_text(scenario.render_continue(restart.name, dt, step))
     return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit,
                     {"continued_from": step, "earlier": status}, log_arg="none", keep_restarts=keep_restarts)
+
+
+def check_restart_belongs(restart: Path, dump: Path, step: int, shown: Path) -> None:
+    """Refuse a restart file whose atoms are not where the run's own atom dump has them at its
+    step (a file copied in from another run, or renamed): a continuation would join two runs."""
+    import tbbm  # noqa: PLC0415
+
+    from .analysis import read_atom_frame  # noqa: PLC0415
+    from .errors import UserError  # noqa: PLC0415
+
+    cols, rows = read_atom_frame(dump, step)
+    L = tbbm.new_lammps()
+    try:
+        L.command(f"read_restart {restart}")
+        n = L.extract_setting("nlocal")
+        ids = np.array(L.numpy.extract_atom("id")[:n])
+        x = np.array(L.numpy.extract_atom("x")[:n], dtype=float)
+    finally:
+        L.close()
+    want = rows[:, [cols.index(c) for c in ("x", "y", "z")]]
+    order = np.argsort(rows[:, cols.index("id")])
+    got = x[np.argsort(ids)]
+    # the same state: the dump writes every digit (a restart and a frame of one step agree exactly)
+    if len(got) != len(want) or np.abs(got - want[order]).max() > 1e-12 * (np.ptp(want, axis=0).max() + 1e-300):
+        off = np.abs(got - want[order]).max() if len(got) == len(want) else float("nan")
+        raise UserError(f"{shown}/{restart.name} does not belong to this run: at step {step} its atoms differ from "
+                        f"the run's atoms.dump by {off:.3g} m (copied in from another run, or renamed?); delete it to "
+                        "continue from an earlier restart file, or rerun")
 
 
 EXAMPLE_HEADER = """# SPDX-License-Identifier: GPL-2.0-only
