@@ -64,7 +64,8 @@ def test_energy_of_the_papers_run(quick):
     largest = float(np.abs(led["residual"]).max() / led.initial_kinetic * 100)
     assert e["residual_largest_pct"] == pytest.approx(largest) and largest <= RESIDUAL_TARGET_PCT
     assert f"at\nmost {largest:.3g} % in magnitude over the run: within the target of 0.1 %" in section
-    assert "Hand-over rule: paper (" in section and e["handover"] == "paper"
+    assert "Hand-over rule: continuous (the contact of a pair whose bond failed starts" in section
+    assert e["handover"] == "continuous"    # the default: no keyword in the input
     assert (out / "validation" / "paper_energy.png").stat().st_size > 20000
     params = json.loads((out / "work" / "runs" / "hard_ranks=1" / "params.json").read_text())
     assert params["scenario"]["energy"] is False
@@ -76,7 +77,9 @@ def test_handover_rule_read_from_the_input(tmp_path):
     (tmp_path / "a.in").write_text("pair_style  tbbm\npair_coeff * * G 1\n")
     (tmp_path / "b.in").write_text("pair_style  tbbm beam euler handover overlap rolling no\n")
     (tmp_path / "c.in").write_text("# pair_style tbbm handover x\npair_style tbbm\n")
-    assert [handover_rule(tmp_path / f"{k}.in") for k in "abc"] == ["paper", "overlap", "paper"]
+    (tmp_path / "d.in").write_text("pair_style tbbm handover paper\n")
+    # no keyword: the pair style's default
+    assert [handover_rule(tmp_path / f"{k}.in") for k in "abcd"] == ["continuous", "overlap", "continuous", "paper"]
 
 
 def test_calibration_against_theory(quick):

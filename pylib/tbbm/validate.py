@@ -500,12 +500,21 @@ x {plan.packing_seeds} packings.
 RESIDUAL_TARGET_PCT = 0.1
 
 
+#: what each hand-over rule does (docs/pair_tbbm.md, "Hand-over from bond to contact")
+HANDOVER_TEXT = {"continuous": "the contact of a pair whose bond failed starts from the overlap at failure",
+                 "paper": "a bond that fails hands its pair to a Hertz contact at the overlap it has: contacts "
+                          "only between unbonded pairs",
+                 "parallel": "contacts act beside the bonds whenever the spheres overlap"}
+
+
 def handover_rule(infile: Path) -> str:
     """The hand-over rule of a run's input: the ``handover`` keyword of ``pair_style tbbm`` if it
-    has one, else "paper" (the only rule so far: contacts only between unbonded pairs)."""
+    has one, else the pair style's default (that of PairOptions)."""
+    from .scenarios import PairOptions  # noqa: PLC0415
+
     m = re.search(r"^pair_style\s+tbbm\b(.*)$", infile.read_text(), re.M)
     words = m.group(1).split() if m else []
-    return words[words.index("handover") + 1] if "handover" in words[:-1] else "paper"
+    return words[words.index("handover") + 1] if "handover" in words[:-1] else PairOptions().handover
 
 
 def energy_section(ctx: Context, run: Run) -> str:
@@ -514,9 +523,7 @@ def energy_section(ctx: Context, run: Run) -> str:
     from .report import energy_figure, sliding_note  # noqa: PLC0415
 
     rule = handover_rule(run.path / "in.impact")
-    rule_text = (f"Hand-over rule: {rule}" + (" (a bond that fails hands its pair to a Hertz contact with fresh "
-                                              "history at the overlap it has: contacts only between unbonded "
-                                              "pairs)" if rule == "paper" else "") + ".")
+    rule_text = f"Hand-over rule: {rule} ({HANDOVER_TEXT.get(rule, 'see docs/pair_tbbm.md')})."
     if not run.energy():
         return ("### 2.2 Energy\n\nThe run has no energy ledger (made before `energy` was a scenario parameter, or "
                 f"with it off): delete its folder in the work folder to run it again. {rule_text}\n")
