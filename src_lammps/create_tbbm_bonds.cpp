@@ -244,7 +244,17 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
                "sigma_c, sigma_t, sigma_s in pair_coeff)",
                type[i], type[j]);
   const double *v = pc.v;
-  if (rb < 0.0) rb = -rb * v[C_LAMBDA] * MIN(atom->radius[i], atom->radius[j]);
+  const double factor = -rb, rmin = MIN(atom->radius[i], atom->radius[j]);
+  if (rb < 0.0) rb = factor * v[C_LAMBDA] * rmin;
+  // lambda <= 1 keeps a bond within its particles only for physical radii: contact radii or a
+  // given bond_radius can make it wider, which the beam and its stresses do not describe
+  if (rb > rmin)
+    error->one(FLERR,
+               "create_tbbm_bonds: the bond of atoms {} and {} would have radius {:.4g} m, more than the smaller "
+               "particle's radius {:.4g} m ({}); lower lambda or the multiplier, or use radius physical",
+               tag[i], tag[j], rb, rmin,
+               factor > 0.0 ? fmt::format("lambda {} x contact multiplier {}", v[C_LAMBDA], factor)
+                            : std::string("bond_radius"));
   double d[3];
   for (int c = 0; c < 3; c++) d[c] = atom->x[j][c] - atom->x[i][c];
   const double L0 = norm3(d);

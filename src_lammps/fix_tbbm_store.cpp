@@ -13,7 +13,9 @@
 
 #include "atom.h"
 #include "error.h"
+#include "force.h"
 #include "memory.h"
+#include "pair_tbbm.h"
 
 #include <algorithm>
 
@@ -48,6 +50,12 @@ FixTBBMStore::FixTBBMStore(LAMMPS *lmp, int narg, char **arg) :
 
 FixTBBMStore::~FixTBBMStore()
 {
+  // unfix tbbm_store: the pair style must not go on as if its bonds were there (at LAMMPS'
+  // end the pair style is gone first, and force with it)
+  if (force) {
+    auto *pair = dynamic_cast<PairTBBM *>(force->pair_match("tbbm", 1));
+    if (pair) pair->store_deleted(this, (bigint) nrec + ncrec);
+  }
   atom->delete_callback(id, Atom::GROW);
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(fb0);

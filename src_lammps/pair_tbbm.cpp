@@ -341,6 +341,14 @@ void PairTBBM::coeff(int narg, char **arg)
 
 FixTBBMStore *PairTBBM::ensure_storage()
 {
+  bigint lost = 0;
+  MPI_Allreduce(&lost_records, &lost, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (lost > 0)
+    error->all(FLERR,
+               "pair_style tbbm: fix {} was deleted (unfix {}) and with it the state of {} bonds and contacts; "
+               "do not unfix it. To keep a state apart, write_tbbm_bonds it before and read_tbbm_bonds it after; "
+               "to start over, define pair_style tbbm again",
+               STORE_ID, STORE_ID, lost);
   Fix *fix = modify->get_fix_by_id(STORE_ID);
   if (fix && strcmp(fix->style, "tbbm/store") != 0)
     error->all(FLERR, "pair_style tbbm: fix {} is a fix {}, not the bond store fix tbbm/store; use another ID for "
@@ -776,8 +784,11 @@ void PairTBBM::compute_bonds(bool increment)
         int j = find_atom(b.partner(k));
         if (j < 0)
           error->one(FLERR,
-                     "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts (raise "
-                     "comm_modify cutoff above the longest bond, {:.4g} m now)",
+                     "pair_style tbbm: bond partner {} of atom {} is not on this rank or its ghosts: either it was "
+                     "lost or deleted during the run (thermo_modify lost ignore, fix evaporate, ...: a bond cannot "
+                     "follow a partner that is gone; delete bonded atoms between runs with delete_atoms ... compress "
+                     "no, which removes their bonds), or the bond, {:.4g} m long now, outgrew the ghost cutoff "
+                     "(raise comm_modify cutoff above it)",
                      b.partner(k), tag[i], b.value(k, slot::LPREV));
         if (periodic) j = domain->closest_image(i, j);
         list_i[b.record(k)] = i;

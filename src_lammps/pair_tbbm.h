@@ -68,6 +68,13 @@ class PairTBBM : public Pair {
   // the bond and contact state (fix tbbm/store, ID tbbm_store), created if missing
   FixTBBMStore *ensure_storage();
   FixTBBMStore *bond_store() const { return store; }    // set by init (ensure_storage)
+  // the store fix is being deleted (unfix) with this many records on this rank
+  void store_deleted(FixTBBMStore *fix, bigint records)
+  {
+    if (fix != store) return;
+    store = nullptr;
+    lost_records += records;
+  }
   // per-atom count of the bonds each atom was given, from all ranks
   void recount_initial_bonds();
   const int *initial_bonds() const { return store->nbond0; }
@@ -153,6 +160,7 @@ class PairTBBM : public Pair {
 
   double *maxrad_type;    // largest radius per type, for the cutoff
   FixTBBMStore *store = nullptr;
+  bigint lost_records = 0;    // records of a store that was deleted (unfix tbbm_store)
   bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
   bigint last_step;    // step of the last state increment
   // per intact bond record r (store->compact at neighbor builds and setups): its keeper

@@ -970,3 +970,48 @@ def test_deleted_partners_remove_their_bonds(tmp_path):
     # 2-3 is kept by atom 2 and removed; 3-4 was kept by atom 3 and went with it
     assert log.read_text().count("pair tbbm: removed 1 intact bonds, 0 broken bonds and 0 contacts whose "
                                  "partner atom was deleted") == 1
+
+
+# ------------------------------------------------------------------ round 3 (issue 17)
+
+def test_bond_wider_than_its_particles_is_refused(lmp):
+    """lambda 1 with contact radii (multiplier 3) made R_B = 3 mm for 1 mm spheres, around the
+    lambda <= 1 rule; a given bond_radius above the smaller radius likewise."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
+    scenes.pair(lmp, "", scenes.PAPER_COEFFS.replace("lambda 0.45", "lambda 1"))
+    with pytest.raises(Exception, match=msg("create_tbbm_bonds: the bond of atoms 1 and 2 would have radius 0.003 m, "
+                                            "more than the smaller particle's radius 0.001 m (lambda 1 x contact "
+                                            "multiplier 3)")):
+        lmp.command("create_tbbm_bonds all radius contact multiplier 3")
+    with pytest.raises(Exception, match=r"would have radius 0\.0012 m, more than .* \(bond_radius\)"):
+        lmp.command("create_tbbm_bonds single 1 2 bond_radius 0.0012")
+    lmp.command("create_tbbm_bonds all radius contact multiplier 1")    # 1 mm: as wide as the particles
+
+
+def test_unfix_of_the_store_is_refused_at_the_next_run(lmp):
+    """unfix tbbm_store between runs made every bond disappear ('created 0'), silently."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
+    scenes.pair(lmp)
+    lmp.commands_string("create_tbbm_bonds all\nfix integ all nve/sphere\ntimestep 1e-8\nrun 0\nunfix tbbm_store\n")
+    with pytest.raises(Exception, match=r"pair_style tbbm: fix tbbm_store was deleted \(unfix tbbm_store\) and with it "
+                                        r"the state of 1 bonds and contacts; do not unfix it"):
+        lmp.command("run 10")
+
+
+def test_a_partner_lost_during_the_run_is_named_as_such(tmp_path):
+    """A bonded partner lost during a run (thermo_modify lost ignore) stopped with 'raise
+    comm_modify cutoff', the wrong advice: the message names both causes."""
+    L = tbbm.new_lammps()
+    try:
+        scenes.box(L, -0.003, 0.003)
+        scenes.spheres(L, [(0, 0, 0), (0.002, 0, 0)], 0.002)
+        scenes.pair(L, "", scenes.PAPER_COEFFS.replace("sigma_t 23e6", "sigma_t 1e12"))
+        L.commands_string("create_tbbm_bonds all\nfix integ all nve/sphere\nthermo_modify lost ignore\n"
+                          "set atom 2 vx 2000\ntimestep 1e-7\ncompute b all tbbm/bonds\n")
+        with pytest.raises(Exception, match=r"bond partner 2 of atom 1 is not on this rank or its ghosts: either it "
+                                            r"was lost or deleted during the run"):
+            L.command("run 100")
+    finally:
+        L.close()
