@@ -1015,3 +1015,16 @@ def test_a_partner_lost_during_the_run_is_named_as_such(tmp_path):
             L.command("run 100")
     finally:
         L.close()
+
+
+def test_timestep_raised_then_run_pre_no_is_stopped_by_the_guard(lmp):
+    """'timestep' raised between runs, then 'run N pre no' skips the setup's check; the run blew
+    up and ended with 'Lost atoms'. The stability guard checks at the first step of such a run."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, scenes.fcc_ball(2e-3, 2.05e-3, 0.0, 1), 2e-3)
+    scenes.pair(lmp, "contacts no")
+    lmp.commands_string("create_tbbm_bonds all\nfix nve all nve/sphere\nset atom 1 vx 0.1\ntimestep 5e-8\n"
+                        "run 100\ntimestep 5e-6\n")
+    with pytest.raises(Exception, match=r"pair_style tbbm: stability guard at step 101: timestep 5e-06 s is above "
+                                        r"the stability limit 2\.7696\d*e-06 s"):
+        lmp.command("run 1000 pre no")
