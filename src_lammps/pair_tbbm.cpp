@@ -482,6 +482,18 @@ void PairTBBM::init_style()
     error->all(FLERR, "pair_style tbbm requires an atom map: add 'atom_modify map array' before the box "
                       "is created (read_data, create_box)");
   if (domain->triclinic) error->all(FLERR, "pair_style tbbm does not support triclinic boxes");
+  // the contact law's damping and the time-step check take forces, masses and velocities in one
+  // consistent set of units (mv^2 = energy, F t / m = velocity): units with conversion factors
+  // (metal, real, electron) would give other physics without a word
+  if (force->ftm2v != 1.0 || force->mvv2e != 1.0)
+    error->all(FLERR, "pair_style tbbm does not support units {} (its force-time-mass and energy conversion "
+                      "factors are not 1); use units si (as the examples), cgs, micro, nano or lj",
+               update->unit_style);
+  // contact candidates come from the style's own cell list, which does not see exclusions
+  if (neighbor->nex_type || neighbor->nex_group || neighbor->nex_mol)    // (exclude itself is set later, in its init)
+    error->all(FLERR, "pair_style tbbm does not honour neigh_modify exclude (its contacts come from its own "
+                      "cell list), so excluded pairs would still touch: remove the exclusion (pair_style tbbm contacts "
+                      "no switches contacts off for every pair)");
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
 
   choose_beam_kernel();

@@ -1028,3 +1028,29 @@ def test_timestep_raised_then_run_pre_no_is_stopped_by_the_guard(lmp):
     with pytest.raises(Exception, match=r"pair_style tbbm: stability guard at step 101: timestep 5e-06 s is above "
                                         r"the stability limit 2\.7696\d*e-06 s"):
         lmp.command("run 1000 pre no")
+
+
+@pytest.mark.parametrize("units", ["metal", "real", "electron"])
+def test_units_with_conversion_factors_are_refused(lmp, units):
+    """The wall impact's restitution came out 4.5e-6 in metal, 0.998 in real and 0.903 in electron
+    (0.90001 in si, cgs, lj, micro and nano): the damping and the time-step check ignore LAMMPS'
+    conversion factors, so these unit styles are refused."""
+    lmp.commands_string(f"units {units}\natom_style sphere\natom_modify map array\ncomm_modify vel yes\n"
+                        "region b block -10 10 -10 10 -10 10\ncreate_box 1 b\ncreate_atoms 1 single 0 0 0\n"
+                        "set atom 1 diameter 2 density 2\n")
+    scenes.pair(lmp)
+    lmp.command("fix nve all nve/sphere")
+    with pytest.raises(Exception, match=msg(f"pair_style tbbm does not support units {units}")):
+        lmp.command("run 0")
+
+
+def test_neigh_modify_exclude_is_refused(lmp):
+    """Two unbonded spheres with neigh_modify exclude type 1 2 collided as if there were no
+    exclusion (the style's own cell list does not see it)."""
+    scenes.box(lmp, ntypes=2)
+    scenes.spheres(lmp, [(0, 0, 0)], 0.002)
+    scenes.spheres(lmp, [(0.00201, 0, 0)], 0.002, atype=2)
+    scenes.pair(lmp)
+    lmp.commands_string("neigh_modify exclude type 1 2\nfix nve all nve/sphere\n")
+    with pytest.raises(Exception, match=msg("pair_style tbbm does not honour neigh_modify exclude")):
+        lmp.command("run 0")
