@@ -1054,3 +1054,14 @@ def test_neigh_modify_exclude_is_refused(lmp):
     lmp.commands_string("neigh_modify exclude type 1 2\nfix nve all nve/sphere\n")
     with pytest.raises(Exception, match=msg("pair_style tbbm does not honour neigh_modify exclude")):
         lmp.command("run 0")
+
+
+@pytest.mark.parametrize("units", ["si", "cgs", "micro", "nano", "lj"])
+def test_consistent_unit_styles_are_accepted(lmp, units):
+    """The styles without conversion factors (the wall impact's restitution 0.90001 in each) run
+    (the time-step check is off: each style's default step is not this scene's)."""
+    lmp.commands_string(f"units {units}\natom_style sphere\natom_modify map array\ncomm_modify vel yes\n"
+                        "region b block -10 10 -10 10 -10 10\ncreate_box 1 b\ncreate_atoms 1 single 0 0 0\n"
+                        "set atom 1 diameter 2 density 2\n")
+    scenes.pair(lmp, "dt_check no")
+    lmp.commands_string("fix nve all nve/sphere\nrun 0\n")
