@@ -274,19 +274,10 @@ void FixTBBMEnergy::open_segment(double dv_scale)
   begun = true;
   double local[NSTATE + 1], all[NSTATE + 1];
   for (int s = 0; s < NSTATE; s++) local[s] = state[s];
-  // kinetic energy at the step's start (v + dv_scale dt F / m, as in step_sums)
-  double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
-  double *rmass = atom->rmass, *radius = atom->radius;
-  const double dtf = dv_scale * dt * force->ftm2v;
-  double ke = 0.0;
-  for (int i = 0; i < atom->nlocal; i++) {
-    const double m = rmass[i], I = 0.4 * m * radius[i] * radius[i];
-    for (int c = 0; c < 3; c++) {
-      const double vi = v[i][c] + dtf / m * f[i][c], wi = omega[i][c] + dtf / I * torque[i][c];
-      ke += 0.5 * m * vi * vi + 0.5 * I * wi * wi;
-    }
-  }
-  local[NSTATE] = ke + pair->bond_energy_local();
+  // kinetic energy at the step's start (the velocities as in step_sums)
+  double rot = 0.0;
+  const double ke = kinetic(&rot, dv_scale);
+  local[NSTATE] = ke + rot + pair->bond_energy_local();
   MPI_Allreduce(local, all, NSTATE + 1, MPI_DOUBLE, MPI_SUM, world);
   for (int s = 0; s < NSTATE; s++) start_state[s] = all[s];
   start_state[NSTATE] = gravity_energy();
@@ -302,15 +293,24 @@ double FixTBBMEnergy::gravity_energy()
   return u;
 }
 
-double FixTBBMEnergy::kinetic(double *rot)
+// translational (returned) and rotational kinetic energy of the local atoms, at the velocities
+// v + dv_scale dt F / m (dv_scale as in step_sums; 0: as they are)
+double FixTBBMEnergy::kinetic(double *rot, double dv_scale)
 {
-  double **v = atom->v, **omega = atom->omega;
+  double **v = atom->v, **omega = atom->omega, **f = atom->f, **torque = atom->torque;
   double *rmass = atom->rmass, *radius = atom->radius;
+  const double dtf = dv_scale * update->dt * force->ftm2v;
   double ke = 0.0;
   *rot = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
-    ke += 0.5 * rmass[i] * dot3(v[i], v[i]);
-    *rot += 0.2 * rmass[i] * radius[i] * radius[i] * dot3(omega[i], omega[i]);
+    const double m = rmass[i], I = 0.4 * m * radius[i] * radius[i];
+    double vi[3], wi[3];
+    for (int c = 0; c < 3; c++) {
+      vi[c] = v[i][c] + dtf / m * f[i][c];
+      wi[c] = omega[i][c] + dtf / I * torque[i][c];
+    }
+    ke += 0.5 * m * dot3(vi, vi);
+    *rot += 0.5 * I * dot3(wi, wi);
   }
   return ke;
 }
@@ -329,7 +329,7 @@ void FixTBBMEnergy::ledger(double *values)
 
   enum { L_KE, L_ROT, L_BOND, L_SHADOW = L_BOND + 1 + NSTATE, L_WORK, L_EVENT = L_WORK + NPART, L_N = L_EVENT + NEVENT };
   double local[L_N], all[L_N];
-  local[L_KE] = kinetic(&local[L_ROT]);
+  local[L_KE] = kinetic(&local[L_ROT], 0.0);
   local[L_BOND] = pair->bond_energy_local();
   for (int s = 0; s < NSTATE; s++) local[L_BOND + 1 + s] = state[s];
   local[L_SHADOW] = shadow_closed + (segment_open ? shadow_local() - shadow_start : 0.0);

@@ -128,7 +128,7 @@ class FixTBBMEnergy : public Fix {
   double shadow_local();
   void open_segment(double dv_scale);
   double gravity_energy();    // sum of the fix gravity potentials (collective)
-  double kinetic(double *rot);
+  double kinetic(double *rot, double dv_scale);
 };
 
 }    // namespace LAMMPS_NS

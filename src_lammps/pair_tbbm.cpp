@@ -1179,6 +1179,9 @@ void PairTBBM::compute_contacts(bool increment)
     const ContactLaw &l = law[type[a] * ntp + type[b]];
     double delta = ContactLaw::overlap(r, Ra, Rb);
     const double Rstar = Ra * Rb / radsum;
+    // a new contact whose pair's bond broke this step (breaks are few: a short search)
+    const bool broke = !continued && !broke_now.empty() &&
+        std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end();
     if (handover == HANDOVER_CONTINUOUS) {
       // a pair whose bond broke: its contact starts from the overlap at failure.  The broken
       // bond's Lprev is the contact's reference length: the length at failure, growing as the
@@ -1187,7 +1190,6 @@ void PairTBBM::compute_contacts(bool increment)
       const int k = bs.find(tag[b]);
       if (k >= 0 && bs.state(k) != INTACT) {
         // a contact that did not touch last step starts at plain Hertz unless its bond broke now
-        const bool broke = std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end();
         const double lref = continued || broke ? MIN(MAX(bs.value(k, slot::LPREV), r), radsum) : radsum;
         store->set_value(bs.record(k), slot::LPREV, lref);
         delta = lref - r;
@@ -1209,7 +1211,7 @@ void PairTBBM::compute_contacts(bool increment)
       // a contact that takes over from a bond broken this step starts at its overlap: its
       // elastic energy appears, with half the work of its elastic force over the step (as
       // for a failing bond)
-      if (!continued && std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end()) {
+      if (broke) {
         const double fel = l.normal_force(Rstar, delta);
         double dv[3] = {v[a][0] - v[b][0], v[a][1] - v[b][1], v[a][2] - v[b][2]};
         ledger->add_event(FixTBBMEnergy::HANDOVER, l.normal_energy(Rstar, delta) - 0.5 * dt * fel * dot3(n, dv));
