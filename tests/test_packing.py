@@ -130,6 +130,17 @@ def test_bad_params_and_impossible_porosity():
         pack(n_particles=200, porosity=0.30, seed=1)
 
 
+@pytest.mark.parametrize("seed", [12345, 1, 2, 3, 4, 5, 6, 7, 8, 9])
+def test_small_loose_packing_is_reached(seed):
+    """10 particles at porosity 0.6 fit easily (a mould 2.9 d_mean across; 10
+    spheres need about 2.7), but the relaxation can jam in a local minimum
+    (seeds 4 and 12345 did); shaking gets it out."""
+    pk = pack(n_particles=10, porosity=0.6, seed=seed)
+    assert pk.n == 10
+    assert pk.porosity == pytest.approx(0.6, abs=1e-12)
+    assert pk.max_overlap <= pk.params.max_overlap * pk.params.d_mean
+
+
 def test_coordination_counts_pairs_within_multiplier(small):
     nb, per = coordination(small, 1.2)
     x, r = small.positions, small.radii

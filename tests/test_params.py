@@ -203,3 +203,18 @@ def test_non_finite_values_are_refused_before_packing(tmp_path, key, value, text
     err = one_line_error(run_cli("impact", "--quick", "--set", f"{key}={value}", "--out", "r", cwd=tmp_path))
     assert text in err, err
     assert not (tmp_path / "r").exists()
+
+
+def test_packing_too_large_for_memory_says_how_much_it_needs(tmp_path):
+    """tbbm pack --n 100000000 ran out of memory in scipy with a traceback; the memory is now
+    estimated before anything is drawn (10^11 particles here, so that no machine has it)."""
+    err = one_line_error(run_cli("pack", "sub/p.data", "--n", "100000000000", cwd=tmp_path))
+    assert err.startswith("tbbm pack: pack: 100,000,000,000 particles need about 111758.7 GiB of memory"), err
+    assert not (tmp_path / "sub").exists()
+    # the issue's request, against a machine with 21 GiB free
+    with pytest.raises(MemoryError, match=r"100,000,000 particles need about 111.8 GiB .* 21.0 GiB is available"):
+        pk.check_memory(pk.PackingParams(n_particles=100_000_000), available=21 * 2**30)
+    # mould and porosity given: the count is estimated from d_mean (a 3 m mould of 1.5 mm spheres)
+    with pytest.raises(MemoryError, match=r"4,000,000,000 particles"):
+        pk.check_memory(pk.PackingParams(mould_diameter=3.0, porosity=0.5), available=2**30)
+    pk.check_memory(pk.PackingParams(), available=2**30)   # the paper's 4104 particles: 4.7 MiB

@@ -207,6 +207,9 @@ def _pack(args: argparse.Namespace) -> int:
         _remove_made(made)
         print(f"tbbm pack: {exc}", file=sys.stderr)
         return 1
+    except MemoryError as exc:
+        _remove_made(made)
+        raise UserError(str(exc) or f"ran out of memory packing {params.expected_count():,} particles") from None
     except KeyboardInterrupt:
         _remove_made(made)
         raise
@@ -636,6 +639,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return int(args._handler(args))
     except UserError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError as exc:   # a request too large for this machine (pack says how much it needs)
+        print(f"{name}: {exc or 'out of memory'}", file=sys.stderr)
         return 2
     except OSError as exc:
         if exc.filename is None:

@@ -148,8 +148,47 @@ class PackingParams:
             n = DEFAULT_N
         return (None if n is None else int(n)), phi, dm
 
+    def expected_count(self) -> int:
+        """The particle count, or (mould and porosity given) its estimate from d_mean."""
+        n, phi, dm = self.fixed()
+        if n is not None:
+            return n
+        return max(1, round((1.0 - phi) * (dm / self.d_mean) ** 3))
+
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+#: Peak memory of :func:`pack` per particle (measured: 1.0 kB/particle from
+#: 8,000 to 32,000 particles; positions, gradient, the L-BFGS history of 10
+#: pairs, the pair list and the k-d tree), with a margin
+BYTES_PER_PARTICLE = 1200
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (MemAvailable of
+    /proc/meminfo), or None where the system does not say."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_memory(p: PackingParams, available: int | None = None) -> None:
+    """Refuse a packing that cannot fit in memory, before anything is drawn."""
+    available = available_memory() if available is None else available
+    n = p.expected_count()
+    need = n * BYTES_PER_PARTICLE
+    if available is not None and need > available:
+        raise MemoryError(
+            f"pack: {n:,} particles need about {need / 2**30:.1f} GiB of memory "
+            f"({BYTES_PER_PARTICLE} bytes each) and {available / 2**30:.1f} GiB is available; "
+            "pack fewer particles (or on a larger machine)"
+        )
 
 
 @dataclass
@@ -370,6 +409,22 @@ def _random_in_ball(rng: np.random.Generator, limit: np.ndarray) -> np.ndarray:
     return v * (u * limit)[:, None]
 
 
+SHAKES = 20
+SHAKE_KICK = 0.2
+SHAKE_WITHIN = 5.0
+
+
+def _shake(rng: np.random.Generator, x: np.ndarray, r: np.ndarray, rm: float) -> np.ndarray:
+    """x with every particle kicked by a Gaussian of SHAKE_KICK d_mean per
+    axis, pulled back inside the mould (units of d_mean)."""
+    y = x + SHAKE_KICK * rng.standard_normal(x.shape)
+    dist = np.linalg.norm(y, axis=1)
+    limit = np.maximum(rm - r, 0.0)
+    out = dist > limit
+    y[out] *= (limit[out] / dist[out])[:, None]
+    return y
+
+
 def _lbfgs(fun, x0, maxiter, stop, m=10, max_step=0.2):
     """Minimise fun (returning (f, grad)) by L-BFGS with an Armijo backtracking
     line search, from x0, for at most maxiter iterations or until stop() is
@@ -461,6 +516,7 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
     p = params
     t0 = time.perf_counter()
     c0 = time.process_time()
+    check_memory(p)
     rng = np.random.default_rng(p.seed)
     diam, dm = _resolve_sizes(rng, p)
     n = diam.shape[0]
@@ -490,6 +546,7 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
     goal = p.target_overlap
     bound = p.max_overlap
     iters = 0
+    shakes = 0
 
     bar = None
     if progress:
@@ -509,16 +566,25 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
             x, nit = _relax(x, p.stage_iterations, stop_at=goal * s)
             iters += nit
         else:
-            # relax in chunks; give up when a chunk no longer shrinks the
-            # largest overlap (a jammed packing: the porosity is too low)
+            # relax in chunks.  When a chunk no longer shrinks the largest
+            # overlap the packing is jammed: small packings jam in a local
+            # minimum at porosities they can reach, so shake the particles
+            # (a random kick of SHAKE_KICK d_mean) up to SHAKES times, while the
+            # largest overlap is within SHAKE_WITHIN x max_overlap; then give up
+            # (the porosity is too low for this mould)
             prev = math.inf
             while iters < p.max_iterations:
                 x, nit = _relax(x, min(200, p.max_iterations - iters), stop_at=goal)
                 iters += nit
-                if energy.last_max <= goal or nit == 0:
+                if energy.last_max <= goal:
                     break
-                if energy.last_max > 0.8 * prev:
-                    break
+                if nit == 0 or energy.last_max > 0.8 * prev:
+                    if shakes == SHAKES or energy.last_max > SHAKE_WITHIN * bound:
+                        break
+                    shakes += 1
+                    x = _shake(rng, x, r, rm)
+                    prev = math.inf
+                    continue
                 prev = energy.last_max
         if bar is not None:
             bar.update(1)
@@ -557,6 +623,7 @@ def pack(params: PackingParams | None = None, progress: bool = False, **override
         info={
             "cpu_s": time.process_time() - c0,
             "pair_list_builds": energy.n_builds,
+            "shakes": shakes,
             "energy_evaluations": energy.n_evals,
             "core_porosity": core,
             "d_mean_drawn": float(diam.mean()),
