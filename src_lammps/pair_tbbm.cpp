@@ -28,6 +28,7 @@
 
 #include "fix_tbbm_energy.h"
 #include "tbbm_beam_batch.h"
+#include "tbbm_fit_rotation.h"
 #include "tbbm_kernel_targets.h"
 #include "tbbm_strength.h"
 #include "tbbm_timestep.h"
@@ -134,7 +135,8 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
   guard_every = 0;
-  comm_forward = comm_reverse = 6;    // the stability estimate's vector (pair_tbbm_timestep.cpp)
+  comm_forward = 6;                  // the stability estimate's vector (pair_tbbm_timestep.cpp)
+  comm_reverse = tbbm::FIT_WIDTH;    // and the moved bonds' fit (pair_tbbm_moved.cpp)
   comm_vec = nullptr;
   kernel = nullptr;
 }
@@ -822,7 +824,8 @@ void PairTBBM::compute_bonds(bool increment)
   batch.x = xf;
   batch.omega = wf;
   double fa[3], ta[3], tb[3], d[3], s[slot::NVALUES];
-  double moved[4] = {0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
+  double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // see report_moved_bonds
+  if (!increment) fit_end_turns();
   KeeperSum keeper;
   bool done[BATCH];
   for (int l = 0; l < BATCH; l++) done[l] = false;
@@ -880,19 +883,10 @@ void PairTBBM::compute_bonds(bool increment)
         }
       } else {
         // run setup: no increment; atoms moved since the last step (set,
-        // displace_atoms, read_tbbm_bonds) carry the frame with the chord
-        double cr[3];
-        cross3(s + slot::X, d, cr);
-        const double L = norm3(d), sine = norm3(cr) / L, cosine = dot3(d, s + slot::X) / L;
-        const bool moved_here = std::fabs(L - s[slot::LPREV]) > 1e-12 * s[slot::L0] || sine > 1e-12 || cosine < 0.0;
-        bool breaks_at_once = false;
-        if (moved_here) {
-          moved[0] += 1.0;
-          moved[1] = MAX(moved[1], std::fabs(L - s[slot::LPREV]) / s[slot::L0]);
-          moved[2] = MAX(moved[2], std::atan2(sine, cosine));
-          breaks_at_once = !beam_follow_chord(s, d);
-          store->put(r, s);
-        }
+        // displace_atoms, read_tbbm_bonds) carry the frame with them (pair_tbbm_moved.cpp)
+        bool moved_here;
+        const bool breaks_at_once = !follow_moved_bond(s, d, i, j, moved, moved_here);
+        if (moved_here) store->put(r, s);
         double ma[3], mb[3];
         beam_moments(s, beam_opt, ma, mb);
         if (moved_here && (breaks_at_once || beam_failure(s, beam_stress(s, ma, mb, shear_fac)) != INTACT))
@@ -918,19 +912,30 @@ void PairTBBM::compute_bonds(bool increment)
 /* ----------------------------------------------------------------------
    at a run's setup: say so when atoms were moved between runs (moved[]:
    bonds, largest length change / L0, largest turn of the axis, bonds that now
-   exceed a strength or flipped)
+   exceed a strength or flipped, bonds with no fitted end, their largest
+   bending moment)
 ------------------------------------------------------------------------- */
 
 void PairTBBM::report_moved_bonds(const double *moved)
 {
-  double sums[2] = {moved[0], moved[3]}, maxs[2] = {moved[1], moved[2]}, all_sums[2], all_maxs[2];
-  MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
-  MPI_Allreduce(maxs, all_maxs, 2, MPI_DOUBLE, MPI_MAX, world);
+  double sums[3] = {moved[0], moved[3], moved[4]}, maxs[3] = {moved[1], moved[2], moved[5]}, all_sums[3],
+         all_maxs[3];
+  MPI_Allreduce(sums, all_sums, 3, MPI_DOUBLE, MPI_SUM, world);
+  MPI_Allreduce(maxs, all_maxs, 3, MPI_DOUBLE, MPI_MAX, world);
   if (all_sums[0] == 0.0 || comm->me != 0) return;
   utils::logmesg(lmp,
                  "pair tbbm: {} bonds were moved since their last step (largest length change {:.3g} of L0, "
-                 "largest turn {:.3g} deg): their frames follow the new directions\n",
+                 "largest turn of an axis {:.3g} deg): their frames turn with their particles, fitted to each "
+                 "particle's bond directions\n",
                  (bigint) all_sums[0], all_maxs[0], all_maxs[1] * 180.0 / PI);
+  if (all_sums[2] > 0.0 && all_maxs[2] > 0.0)
+    error->warning(FLERR,
+                   "pair_style tbbm: {} moved bonds have no end whose bonds turned together, with two of them at least "
+                   "10 degrees apart (chains, doublets, deformed spots), so their turn about their own axis cannot "
+                   "be seen and is taken as zero: their "
+                   "bending moments (largest |M| = {:.4g}) may now point the wrong way; move such bodies only by "
+                   "translations or turns about their bond axes",
+                   (bigint) all_sums[2], all_maxs[2]);
   if (all_sums[1] > 0.0)
     error->warning(FLERR,
                    "pair_style tbbm: {} bonds moved between runs now exceed a strength or turned by 90 degrees "

@@ -189,6 +189,11 @@ class PairTBBM : public Pair {
   bool intact_bond(int a, tagint tb) const;
   void apply_rolling();
   void report_moved_bonds(const double *moved);
+  // bonds whose atoms were moved between runs (pair_tbbm_moved.cpp)
+  static bool bond_moved(const double *s, const double *d);
+  void fit_end_turns();
+  bool follow_moved_bond(double *s, const double *d, int i, int j, double *moved, bool &changed);
+  std::vector<double> end_turn;    // per local and ghost atom: fitted turn (4) and whether known
 
   // stability estimate (pair_tbbm_timestep.cpp): omega_max^2 of M^-1/2 K M^-1/2 by Lanczos
   TimestepLimits dtlim;

@@ -59,3 +59,9 @@ def test_cells(tmp_path):
     cutoff, negative and far coordinates, n = 0 and 1, duplicates, NaN); runs in well under a
     second, the timeout catches a probe loop that never ends."""
     build_and_run(tmp_path, "test_cells", timeout=120)
+
+
+def test_fit_rotation(tmp_path):
+    """A particle's rigid turn recovered from its bond directions (tbbm_fit_rotation.h) to
+    1e-13 over 2000 random turns and bond sets; parallel directions are refused."""
+    build_and_run(tmp_path, "test_fit_rotation", timeout=60)

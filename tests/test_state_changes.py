@@ -13,6 +13,7 @@ import pytest
 
 import tbbm
 import scenes
+from mpi_runner import mpi_run, needs_mpi
 
 R = 0.75e-3
 
@@ -67,16 +68,14 @@ def rotation_matrix(axis, angle) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
 
 
-@pytest.mark.parametrize("axis", [(0, 0, 1), (1, 2, 3)])
+@pytest.mark.parametrize("axis", [(0, 0, 1), (1, 2, 3), (1, -2, 2), (1, 0, 0)])
 def test_rigid_move_between_runs_keeps_the_bonds(tmp_path, axis):
-    """displace_atoms ... rotate 30 deg of a loaded bonded triplet used to break both bonds in
-    tension at step 1.  Now each frame follows its chord by the minimal rotation: lengths, N
-    and the stored end rotations are unchanged, the axes turn exactly with the body, the bonds
-    stay intact, and the log says how many bonds were moved.  The turn of a rigid rotation
-    about each bond's own axis cannot be seen from two positions: the forces of the next run 0
-    are the rotated ones only for a rotation normal to the bonds (axis z: the triplet lies in
-    the xy plane to ~1e-4 rad, so to 1e-4); about an oblique axis the bending moments keep
-    their frame components in a frame turned about the chord only."""
+    """displace_atoms ... rotate 30 deg of a loaded bonded triplet: the loads of the next run 0
+    are the rotated loads, for every axis.  A bond alone cannot see a turn about its own axis
+    (the oblique axes gave forces 24 % off, the x axis, along bond 1-2, 39 %): each particle's
+    turn is fitted to its two bonds, and the frames turn with it.  Lengths, N and the stored end
+    rotations (frame components) are unchanged, both frame axes turn exactly with the body, the
+    bonds stay intact, and the log says how many bonds were moved."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:
@@ -86,13 +85,13 @@ def test_rigid_move_between_runs_keeps_the_bonds(tmp_path, axis):
         L.command("velocity all set 0 0 0 units box")
         L.command("set group all omega 0 0 0")
         L.command("run 0 post no")
-        f0 = scenes.by_id(L, "f")
+        f0, t0 = scenes.by_id(L, "f"), scenes.by_id(L, "torque")
         bonds0 = scenes.bond_state(L)
         centre = scenes.by_id(L, "x").mean(0)
         L.command(f"displace_atoms all rotate {centre[0]:.17g} {centre[1]:.17g} {centre[2]:.17g} "
                   f"{axis[0]} {axis[1]} {axis[2]} 30 units box")
         L.command("run 0 post no")
-        f1 = scenes.by_id(L, "f")
+        f1, t1 = scenes.by_id(L, "f"), scenes.by_id(L, "torque")
         bonds1 = scenes.bond_state(L)
         L.command("compute b all tbbm/bonds")
         L.command("fix integ all nve/sphere")
@@ -101,20 +100,63 @@ def test_rigid_move_between_runs_keeps_the_bonds(tmp_path, axis):
     finally:
         L.close()
     Q = rotation_matrix(axis, np.radians(30))
+    s = scenes.SLOT
     for k in bonds0:
-        # lengths, N and the stored rotations (frame components) unchanged; the frame turned
         # (N = k_a (L - L0) inherits the round-off of the rotated positions: 1e-15 k_a L0)
-        s = scenes.SLOT
         assert bonds1[k][s["LPREV"]] == pytest.approx(bonds0[k][s["LPREV"]], rel=1e-14)
         assert bonds1[k][s["N"]] == pytest.approx(bonds0[k][s["N"]], abs=1e-15 * bonds0[k][s["KA"]] * bonds0[k][s["L0"]])
-        ta = slice(scenes.SLOT["TA"], scenes.SLOT["TB"] + 3)
+        ta = slice(s["TA"], s["TB"] + 3)
         np.testing.assert_allclose(bonds1[k][ta], bonds0[k][ta], rtol=0, atol=1e-15)
-        x = slice(scenes.SLOT["X"], scenes.SLOT["X"] + 3)
-        np.testing.assert_allclose(bonds1[k][x], Q @ bonds0[k][x], rtol=0, atol=1e-12)
-    if axis == (0, 0, 1):
-        assert np.abs(f1 - f0 @ Q.T).max() < 1e-4 * np.abs(f0).max()
+        for axis_slot in ("X", "Y"):
+            v = slice(s[axis_slot], s[axis_slot] + 3)
+            np.testing.assert_allclose(bonds1[k][v], Q @ bonds0[k][v], rtol=0, atol=1e-12)
+    # forces: the round-off of N above, 1e-15 k_a L0 against N ~ 1e-3 k_a L0
+    assert np.abs(f1 - f0 @ Q.T).max() < 1e-10 * np.abs(f0).max()
+    assert np.abs(t1 - t0 @ Q.T).max() < 1e-12 * np.abs(t0).max()
     assert intact == 2, "the bonds must survive the rigid move"
     assert "pair tbbm: 2 bonds were moved since their last step" in log.read_text()
+    assert "moved bonds have no end" not in log.read_text()
+
+
+def bent_doublet(L) -> None:
+    """Two bonded spheres along x, end b turned about z: a bending moment."""
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(0, 0, 0), (2 * R, 0, 0)], 2 * R)
+    scenes.pair(L, "contacts no", scenes.PAPER_COEFFS)
+    L.commands_string("""create_tbbm_bonds all multiplier 1.2
+set atom 2 omega 0 0 200
+fix integ all nve/sphere
+timestep 1e-7
+run 20
+unfix integ
+velocity all set 0 0 0 units box
+set group all omega 0 0 0
+run 0 post no
+""")
+
+
+@pytest.mark.parametrize("axis,warns", [((1, -2, 2), True), ("bond", False), ((0, 0, 1), True)])
+def test_moved_doublet_warns_that_its_turn_about_the_axis_is_unknown(tmp_path, axis, warns):
+    """A bonded doublet has no second bond to fix its turn about the bond axis: a turn that moves
+    the bond (oblique axis, or z normal to it) warns that the bending moments may point the wrong
+    way, with their size; a turn about the bond axis itself does not move the bond (no word)."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        bent_doublet(L)
+        if axis == "bond":
+            x = scenes.by_id(L, "x")
+            axis = x[1] - x[0]
+        L.command(f"displace_atoms all rotate 0 0 0 {axis[0]:.17g} {axis[1]:.17g} {axis[2]:.17g} 30 units box")
+        L.command("run 0 post no")
+    finally:
+        L.close()
+    text = log.read_text()
+    said = "1 moved bonds have no end whose bonds turned together" in text
+    assert said == warns, text[-2000:]
+    if warns:
+        m = float(text.split("largest |M| = ")[1].split(")")[0])
+        assert m > 0
 
 
 def test_moved_atoms_that_would_break_bonds_warn(tmp_path):
@@ -136,3 +178,60 @@ def test_moved_atoms_that_would_break_bonds_warn(tmp_path):
     text = log.read_text()
     assert "pair tbbm: 1 bonds were moved since their last step" in text
     assert "pair_style tbbm: 1 bonds moved between runs now exceed a strength" in text
+
+
+ROTATED_CLUSTER = scenes.HEADER + """
+processors * 1 1
+boundary f f f
+region box block -0.01 0.01 -0.01 0.01 -0.01 0.01
+create_box 1 box
+create_atoms 1 single -0.0005 0 0 units box
+create_atoms 1 single 0.001 0 0 units box
+create_atoms 1 single 0.00175 0.0012990381056766581 0 units box
+set group all diameter 0.0015 density 2650
+pair_style tbbm contacts no
+pair_coeff * * {coeffs}
+create_tbbm_bonds all multiplier 1.2
+set atom 1 vx 0.01 vy 0.02 omega 100 -50 80
+set atom 2 vx -0.01 vz 0.015 omega -30 60 20
+set atom 3 vy -0.02 omega 10 20 -90
+fix integ all nve/sphere
+timestep 1e-7
+thermo_style custom step
+run 200
+unfix integ
+velocity all set 0 0 0 units box
+set group all omega 0 0 0
+run 0 post no
+write_dump all custom before.dump id x y z fx fy fz tqx tqy tqz modify format float %.17g
+displace_atoms all rotate -0.0001 0.0004 0.0003 1 -2 2 30 units box
+run 0 post no
+write_dump all custom after.dump id x y z fx fy fz tqx tqy tqz modify format float %.17g
+"""
+
+
+def read_dump_rows(path) -> np.ndarray:
+    rows = np.loadtxt(path, skiprows=9)
+    return rows[np.argsort(rows[:, 0])]
+
+
+@needs_mpi
+def test_rotated_cluster_on_two_ranks(tmp_path):
+    """The particles' turns are fitted from bonds that cross ranks: a bonded V of three, 1 on
+    rank 0, 2 and 3 on rank 1, turned 30 degrees about an oblique axis, has the rotated loads,
+    the same as on 1 rank.  Only the middle atom 2 has two bonds: its fit needs bond 1-2, kept
+    on rank 0 (reverse comm of the sums), and bond 1-2 needs its turn (forward comm)."""
+    got = {}
+    for n in (1, 2):
+        log = mpi_run(n, tmp_path / f"np{n}", ROTATED_CLUSTER.format(coeffs=scenes.PAPER_COEFFS))
+        assert "pair tbbm: 2 bonds were moved since their last step" in log
+        assert "moved bonds have no end" not in log
+        got[n] = (read_dump_rows(tmp_path / f"np{n}" / "before.dump"), read_dump_rows(tmp_path / f"np{n}" / "after.dump"))
+    before, after = got[1]
+    Q = rotation_matrix((1, -2, 2), np.radians(30))
+    f0, t0, f1, t1 = before[:, 4:7], before[:, 7:10], after[:, 4:7], after[:, 7:10]
+    assert np.abs(f1 - f0 @ Q.T).max() < 1e-10 * np.abs(f0).max()
+    assert np.abs(t1 - t0 @ Q.T).max() < 1e-10 * np.abs(t0).max()
+    for a, b in zip(got[1], got[2]):
+        scale = np.abs(a[:, 4:]).max(axis=0)
+        assert (np.abs(a[:, 4:] - b[:, 4:]) <= 1e-12 * scale).all()
