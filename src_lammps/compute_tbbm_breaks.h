@@ -25,6 +25,11 @@ class ComputeTBBMBreaks : public Compute {
   int nmax;
   double **rows;
   class PairTBBM *pair;
+  // steps of the last two calls outside a run's setup: calls at changing intervals mean
+  // consumers at different intervals, which share the breaks between them (warned once)
+  bigint last_call = -1, last_gap = -1;
+  bool warned = false;
+  void check_interval();
 };
 
 }    // namespace LAMMPS_NS

@@ -20,6 +20,7 @@
 #include "fix.h"
 #include "fix_tbbm_wall.h"
 #include "force.h"
+#include "input.h"
 #include "memory.h"
 #include "modify.h"
 #include "neighbor.h"
@@ -497,6 +498,13 @@ void PairTBBM::init_style()
                       "cell list), so excluded pairs would still touch: remove the exclusion (pair_style tbbm contacts "
                       "no switches contacts off for every pair)");
   if (update->whichflag == 2) error->all(FLERR, "pair_style tbbm cannot be used with minimize");
+  // the bond moments come from each end's total rotation, integrated step by step from the
+  // spins: a dump holds positions, not those rotations, so a rerun would give bending 0
+  if (input->command && strcmp(input->command, "rerun") == 0)
+    error->all(FLERR, "pair_style tbbm cannot be used with rerun: the bond moments come from each particle's total "
+                      "rotation since the bond was made, which a dump does not hold (a rerun would give bending and "
+                      "twisting moments 0); to recompute outputs, rerun the input itself, or read the state back with "
+                      "read_restart or read_tbbm_bonds");
 
   choose_beam_kernel();
   ensure_storage();

@@ -1065,3 +1065,17 @@ def test_consistent_unit_styles_are_accepted(lmp, units):
                         "set atom 1 diameter 2 density 2\n")
     scenes.pair(lmp, "dt_check no")
     lmp.commands_string("fix nve all nve/sphere\nrun 0\n")
+
+
+def test_rerun_is_refused(lmp, tmp_path):
+    """rerun of a dump of a pulled and sheared doublet reproduced N but gave bending moments 0
+    (not 2.97e-6 N m): a dump holds positions, not the particles' total rotations."""
+    scenes.box(lmp)
+    scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
+    scenes.pair(lmp, "contacts no")
+    dump = tmp_path / "d.dump"
+    lmp.commands_string(f"create_tbbm_bonds all\nset atom 2 vx 0.01 vy 0.01\nfix nve all nve/sphere\ntimestep 1e-8\n"
+                        f"dump d all custom 50 {dump} id x y z vx vy vz\nrun 100\nundump d\n")
+    with pytest.raises(Exception, match=msg("pair_style tbbm cannot be used with rerun: the bond moments come from "
+                                            "each particle's total rotation")):
+        lmp.command(f"rerun {dump} dump x y z vx vy vz")

@@ -5,11 +5,13 @@ stresses; and the moving wall."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 import scenes
+import tbbm
 
 R = 0.75e-3
 L0 = 2 * R
@@ -235,3 +237,51 @@ run 50000
     step, n0, dmg, broken, x1, x2 = map(float, rows[-1])
     assert broken == 1 and x2 - x1 > 0.015, "the bond must be broken and the partners far apart"
     assert n0 == 2 and dmg == 2
+
+
+def pulled_chain(L, log_dumps: str) -> None:
+    chain4(L)
+    L.commands_string("""
+group a id 1
+group c id 3
+group d id 4
+fix m1 a move linear -0.3 0 0
+fix m3 c move linear 0.1 0 0
+fix m4 d move linear 0.5 0 0
+""" + log_dumps + "\nrun 12000\n")
+
+
+def dumped_breaks(path) -> int:
+    text = path.read_text()
+    return sum(int(n) for n in re.findall(r"ITEM: NUMBER OF ENTRIES\n(\d+)", text))
+
+
+def test_one_breaks_compute_read_at_two_intervals_warns(tmp_path):
+    """Two dumps of one compute tbbm/breaks, every 3 and every 5 steps, share its rows: each
+    lists only some of the 3 failures, which was documented but not said.  Now a warning names
+    the compute and the intervals; a compute per dump lists every failure in each, silently."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        pulled_chain(L, f"compute br all tbbm/breaks\n"
+                        f"dump d3 all local 3 {tmp_path / 'd3.dump'} c_br[3] c_br[4]\n"
+                        f"dump d5 all local 5 {tmp_path / 'd5.dump'} c_br[3] c_br[4]")
+    finally:
+        L.close()
+    text = log.read_text()
+    assert ("compute tbbm/breaks br: called at steps 3, 5 and 6 (intervals 2 and 1): each call lists the breaks "
+            "since the previous one") in text
+    assert text.count("compute tbbm/breaks br: called") == 1
+    assert dumped_breaks(tmp_path / "d3.dump") + dumped_breaks(tmp_path / "d5.dump") == 3
+    assert dumped_breaks(tmp_path / "d5.dump") < 3
+
+    log2 = tmp_path / "log2.lammps"
+    L = tbbm.new_lammps(["-log", str(log2)])
+    try:
+        pulled_chain(L, f"compute br3 all tbbm/breaks\ncompute br5 all tbbm/breaks\n"
+                        f"dump d3 all local 3 {tmp_path / 'e3.dump'} c_br3[3] c_br3[4]\n"
+                        f"dump d5 all local 5 {tmp_path / 'e5.dump'} c_br5[3] c_br5[4]")
+    finally:
+        L.close()
+    assert "compute tbbm/breaks" not in "".join(ln for ln in log2.read_text().splitlines(True) if "WARNING" in ln)
+    assert dumped_breaks(tmp_path / "e3.dump") == dumped_breaks(tmp_path / "e5.dump") == 3
