@@ -16,7 +16,7 @@ What it does:
 2. Runs LAMMPS' BPM peer on it (``atom_style bpm/sphere``,
    ``bond_style bpm/rotational smooth no break yes``, ``pair_style granular``,
    ``fix wall/gran granular``, ``fix nve/bpm/sphere``), parameters mapped as
-   in ``shared/docs/bpm-peer.md``: bonds by ``create_bonds many`` within
+   in ``docs/bpm_peer.md``: bonds by ``create_bonds many`` within
    multiplier x mean diameter (``--bpm-bonds list`` instead gives BPM exactly
    the pairs |xi - xj| <= 1.2 (Ri + Rj) through the data file), bond
    constants the means over those bonds.
@@ -72,7 +72,7 @@ from tbbm.packing import Packing, PackingParams, bond_pairs, coordination, pack 
 from scipy.spatial import cKDTree  # noqa: E402
 
 # ---------------------------------------------------------------------------------
-# the paper's parameters (Tables 3 and 5) and the BPM mapping (bpm-peer.md)
+# the paper's parameters (Tables 3 and 5) and the BPM mapping (docs/bpm_peer.md)
 # ---------------------------------------------------------------------------------
 DENSITY = 2650.0
 G_P, NU_P, E_REST_P, MU_S_P, MU_R = 26e9, 0.2, 0.6, 0.1, 0.045
@@ -117,7 +117,7 @@ def same_material_equivalent(es, gs):
 
 def bpm_constants(packing: Packing, pairs: np.ndarray) -> dict:
     """bpm/rotational bond_coeff values: means over the given bonds of the
-    Timoshenko-beam constants (bpm-peer.md, paper eqs 9-15)."""
+    Timoshenko-beam constants (docs/bpm_peer.md, paper eqs 9-15)."""
     x, r = packing.positions, packing.radii
     i, j = pairs[:, 0], pairs[:, 1]
     L = np.linalg.norm(x[i] - x[j], axis=1)

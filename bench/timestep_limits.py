@@ -11,7 +11,7 @@ For each scene it
 
 1. builds the scene in LAMMPS (pair_style tbbm contacts no, undamped, small random motion),
 2. assembles the 6N x 6N stiffness of the intact bonds (the 12 x 12 Timoshenko element of
-   tbbm-model.md section 3, in global components) and the lumped mass (m; 0.4 m R^2),
+   docs/model.md §3, in global components) and the lumped mass (m; 0.4 m R^2),
 3. prints omega_max from numpy eigvalsh, the Gershgorin bound on M^-1/2 K M^-1/2 and the
    pair style's own estimate (compute tbbm/timestep),
 4. measures the step at which nve/sphere diverges (bisection on the energy after `--steps`).

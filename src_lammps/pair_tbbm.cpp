@@ -46,7 +46,7 @@ namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
-// (end rotations, section 2b, in fix tbbm/store); files of the incremental law
+// (end rotations, docs/model.md section 2b, in fix tbbm/store); files of the incremental law
 // start with 0 or 1, those of the fixed slots in fix property/atom with ..02,
 // those from before the keywords handover and guard_every with ..03 (read: paper, 0)
 constexpr int RESTART_MAGIC = 0x7bb20004;
@@ -608,7 +608,7 @@ double PairTBBM::init_one(int i, int j)
 
 /* ----------------------------------------------------------------------
    run setup: the force call that follows repeats the last step's state,
-   so it must not add increments (hard case 6); check the time step
+   so it must not add increments (docs/model.md hard case 6); check the time step
 ------------------------------------------------------------------------- */
 
 void PairTBBM::setup()

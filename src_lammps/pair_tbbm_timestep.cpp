@@ -4,9 +4,9 @@
    the stability guard that repeats it during a run.
 
    omega_max^2 is the largest eigenvalue of A = M^-1/2 K M^-1/2, K the tangent
-   stiffness of the intact bonds (12 x 12 Timoshenko element, tbbm-model.md
+   stiffness of the intact bonds (12 x 12 Timoshenko element, docs/model.md
    section 3) and of the Hertz-Mindlin contacts at their current overlap
-   (section 6), those with the walls of fix tbbm/wall included, M the lumped
+   (docs/model.md section 6), those with the walls of fix tbbm/wall included, M the lumped
    masses (m for translations, 0.4 m R^2 for rotations).  velocity Verlet
    (nve/sphere) is stable for dt < 2 / omega_max.
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-only
-// Timoshenko beam bond kernel (tbbm-model.md sections 1-5 and 2b): stiffness,
+// Timoshenko beam bond kernel (docs/model.md sections 1-5 and 2b): stiffness,
 // objective frame update ("Option B" frame), total deformational rotations of
 // both ends, the hyperelastic end moments derived from them, loads on the
 // particles, failure stresses and elastic energy.  Pure functions on a flat

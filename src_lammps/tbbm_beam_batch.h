@@ -77,7 +77,7 @@ namespace batch_detail {
 }
 
 // One step of the frame of each lane, its rotations by the mean spin and the chord, with
-// the increments of both ends in the new frame (sections 2 and 2b.1).  Four loops, as one
+// the increments of both ends in the new frame (docs/model.md sections 2 and 2b.1).  Four loops, as one
 // holds more instructions than the out-of-order core can overlap between lanes: its long
 // dependency chain (square root, division, chord series, Gram-Schmidt) then sets the time.
 inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], double (*fr)[BATCH])

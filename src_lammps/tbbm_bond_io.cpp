@@ -43,7 +43,7 @@ using namespace tbbm;
 
 namespace {
 
-// layout of the bond records: 2 = end rotations (section 2b); files without a
+// layout of the bond records: 2 = end rotations (docs/model.md section 2b); files without a
 // version line hold the end moments of the incremental law
 constexpr int BOND_FILE_VERSION = 2;
 

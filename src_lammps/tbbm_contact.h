@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-only
 // Hertz-Mindlin contact with restitution damping, Coulomb-capped tangential
-// spring and EDEM-style constant directional rolling torque (tbbm-model.md
+// spring and EDEM-style constant directional rolling torque (docs/model.md
 // section 6).  One kernel serves particle-particle and particle-wall contacts.
 // Pure functions; no LAMMPS types.
 #ifndef TBBM_CONTACT_H

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-only
-// Finite rotations for the total-rotation bond law (tbbm-model.md section 2b):
+// Finite rotations for the total-rotation bond law (docs/model.md section 2b):
 // unit quaternions, the exponential and logarithm maps between rotation vectors
 // and quaternions, and the transposed inverse left Jacobian of SO(3).  Pure
 // functions on double arrays; no LAMMPS types.

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-only
-// Time-step limits (tbbm-model.md section 7).  Pure functions, no LAMMPS types.
+// Time-step limits (docs/model.md section 7).  Pure functions, no LAMMPS types.
 //
 // * eqs 18-21: the Rayleigh step of the smallest particle and the single-mass bond
 //   step 2 sqrt(m_min / K_b,max), the paper's rule;

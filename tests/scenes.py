@@ -134,7 +134,7 @@ def bond_rows(L) -> dict[tuple[int, int], np.ndarray]:
 
 
 def timoshenko_element(ka: float, kt: float, k4: float, k2: float, l0: float) -> np.ndarray:
-    """The 12x12 stiffness of one bond along x (tbbm-model.md section 3), dofs (u_a, theta_a,
+    """The 12x12 stiffness of one bond along x (docs/model.md §3), dofs (u_a, theta_a,
     u_b, theta_b), from the chord-form constants; k6 and k12 by the identities of section 1."""
     k6 = (k4 + k2) / l0                 # k4 + k2 = k6 L0
     k12 = 2.0 * k6 / l0                 # k12 L0 = 2 k6

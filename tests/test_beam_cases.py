@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""Analytic verification cases 8a-8h of tbbm-model.md, run through LAMMPS.
+"""Analytic verification cases 8a-8h of docs/model.md, run through LAMMPS.
 
 Common chain set-up (section 8): spheres of R = 1 mm touching (L0 = 2 mm),
 rho = 2650, E_B = 3 GPa, nu_B = 0.4, R_B = lambda R = 0.45 mm; no gravity and
@@ -119,7 +119,7 @@ run 10000
 
 # ---------------------------------------------------------------- (b) cantilever
 CANTILEVER = [
-    # n, lambda, v/P Timoshenko, v/P Euler-Bernoulli (tbbm-model.md table 8b)
+    # n, lambda, v/P Timoshenko, v/P Euler-Bernoulli (docs/model.md, table of case 8b)
     (1, 0.45, 3.086014e-5, 2.759990e-5),
     (2, 1.0, 1.037454e-5, 9.054148e-6),
     (10, 0.45, 2.763250e-2, 2.759990e-2),
@@ -524,7 +524,7 @@ run 1
         # axis (~1e-16 rad a step, a random walk into the stored rotation): 1.1e-10 of a 1e-3 rad
         # bend after 12,500 steps, hence 1e-9 for them (a first-order frame error is 1e-4)
         now, tol = loads(), 1e-10 if steps_per_turn <= 100 else 1e-9
-        assert np.max(np.abs(now - loads0)) < 1e-10 * np.max(np.abs(loads0))    # spec 8h's measure
+        assert np.max(np.abs(now - loads0)) < 1e-10 * np.max(np.abs(loads0))    # docs/model.md 8h's measure
         assert abs(now[0] - loads0[0]) < 1e-10 * abs(loads0[0])
         assert np.max(np.abs(now[1:] - loads0[1:])) < tol * np.max(np.abs(loads0[1:]))
         assert np.max(np.abs(rotations() - rot0)) < tol * np.max(np.abs(rot0))

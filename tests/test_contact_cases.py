@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""Hertz-Mindlin contact verification (tbbm-model.md section 6 and case 8i).
+"""Hertz-Mindlin contact verification (docs/model.md §6 and case 8i).
 
 R = 0.75 mm glass (G = 26 GPa, nu = 0.2, rho = 2650) on a steel wall (G = 81 GPa,
 nu = 0.3) at 4 m/s, time step 7.72e-8 s (the paper's 10 % of the Rayleigh step).

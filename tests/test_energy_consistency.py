@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""The bond law is hyperelastic (tbbm-model.md section 2b): its loads are the
+"""The bond law is hyperelastic (docs/model.md §2b): its loads are the
 gradient of the stored energy U = N^2/2k_a + theta^T K theta / 2, so an
 undamped bonded system keeps its energy over long runs.
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""Hard cases of tbbm-model.md section 9: 1 (time step near the limit),
+"""Hard cases of docs/model.md §9: 1 (time step near the limit),
 3 (large rotations), 4 (10-50 m/s impacts, hand-over to Hertz), 5 (periodic
 and processor boundaries) and 7 (degenerate bonds).
 
@@ -86,7 +86,7 @@ BALL = fcc_ball(1.56e-3, 3.0 * 1.56e-3, 0.01e-3, 3)
 
 
 def timoshenko_pair_matrices() -> tuple[np.ndarray, np.ndarray]:
-    """12x12 stiffness (tbbm-model.md section 3, bond along x) and mass matrix of the free pair."""
+    """12x12 stiffness (docs/model.md §3, bond along x) and mass matrix of the free pair."""
     K = timoshenko_element(BEAM["ka"], BEAM["kt"], BEAM["k4"], BEAM["k2"], L0)
     M = np.diag([MASS] * 3 + [INERTIA] * 3 + [MASS] * 3 + [INERTIA] * 3)
     return K, M

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""Rank-count independence, restart and data-file round trips (tbbm-model.md section 9, case 5).
+"""Rank-count independence, restart and data-file round trips (docs/model.md §9, hard case 5).
 
 Scene: a jittered FCC ball of 429 glass spheres (R = 0.70-0.85 mm), bonded at
 multiplier 1.2 with the paper's coefficients and cov 0.1 (2073 bonds), hits a

@@ -3,7 +3,7 @@
 
 Two limits are checked at the setup of every run:
 
-* eqs 18-21 (tbbm-model.md section 7, the paper's rule): critical = min(Rayleigh, bond) with
+* eqs 18-21 (docs/model.md §7, the paper's rule): critical = min(Rayleigh, bond) with
   bond = 2 sqrt(m_min / K_b,max); an error above it, a warning above 10 % of it;
 * the linear stability limit 2 / omega_max of velocity Verlet, omega_max from the bonds'
   12 x 12 Timoshenko element and the contacts' Hertz tangent stiffness (Lanczos); an error

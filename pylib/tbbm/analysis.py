@@ -22,7 +22,7 @@ from scipy.sparse.csgraph import connected_components
 from .errors import UserError
 from .layout import BOND_COLUMNS, BREAK_COLUMNS, ENERGY_TERMS, NVALUES  # noqa: F401  (BOND_COLUMNS: re-exported)
 
-BOND_FILE_VERSION = 2    # write_tbbm_bonds layout: end rotations (tbbm-model.md section 2b)
+BOND_FILE_VERSION = 2    # write_tbbm_bonds layout: end rotations (docs/model.md §2b)
 MODES = {1: "tension", 2: "shear", 3: "compression", 4: "flip"}
 
 

@@ -957,7 +957,7 @@ def bpm(ctx: Context, base_runs: dict) -> None:
     ctx.sections.append(f"""## 6. LAMMPS' BPM peer
 
 `bench/bench_impact.py` on the same packing, {steps} steps of 7.72e-8 s (the study runs' duration),
-1 rank, both engines in one invocation; BPM's parameters mapped as `shared/docs/bpm-peer.md` says
+1 rank, both engines in one invocation; BPM's parameters mapped as [bpm_peer.md](bpm_peer.md) says
 (bond constants the means over the bonds; force/torque failure thresholds, not the stress
 criteria; no strength scatter).
 

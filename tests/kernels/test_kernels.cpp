@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-only
 // Unit tests of the pure TBBM kernels (no LAMMPS): build with
 //   c++ -std=c++17 -O2 -I src_lammps tests/kernels/test_kernels.cpp src_lammps/tbbm_kernel_targets.cpp
-// Prints one line per failed check and "N passed, N failed" at the end.
+// Prints one line per failed check and "N passed, N failed" at the end.  Sections and
+// cases named below are those of docs/model.md.
 #include "tbbm_beam.h"
 #include "tbbm_beam_batch.h"
 #include "tbbm_kernel_targets.h"

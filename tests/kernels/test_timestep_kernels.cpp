@@ -17,7 +17,7 @@ using namespace tbbm;
 
 typedef std::vector<std::vector<double>> Mat;
 
-// the 12 x 12 element of tbbm-model.md section 3 in local components (bond along x)
+// the 12 x 12 element of docs/model.md section 3 in local components (bond along x)
 static Mat local_element(double ka, double kt, double k4, double k2, double L0)
 {
   const double k6 = (k4 + k2) / L0, k12 = 2 * k6 / L0;
