@@ -630,6 +630,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _breakage_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("sweep_dir", help="a sweep folder of tbbm sweep --vary velocity=... (its runs analysed)")
+    p.add_argument("--threshold", type=float, default=0.9,
+                   help="broken: the largest fragment holds less than this fraction of the mass (default 0.9)")
+    p.epilog = ("Counts the broken runs per velocity (Wilson intervals) and fits Vogel & Peukert's master curve "
+                "S = 1 - exp(-f_mat x k (W_m,kin - W_m,min)) by maximum likelihood; writes SWEEP_DIR/breakage.csv, "
+                "breakage.md and breakage.png. Nothing is run again.")
+
+
+@subcommand("breakage", "breakage probability against mass-specific impact energy (Vogel & Peukert fit) of a sweep",
+            _breakage_args)
+def _breakage(args: argparse.Namespace) -> int:
+    from .breakage import run_cli  # noqa: PLC0415
+
+    return run_cli(args.sweep_dir, args.threshold)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run a subcommand.  User errors (UserError, and OSError on a path) and Ctrl-C outside a run
     come out as one line, ``tbbm <command>: ...``; anything else is a bug and keeps its traceback."""
