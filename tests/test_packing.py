@@ -250,3 +250,209 @@ def test_data_file_through_lammps(small, tmp_path, style):
         got = np.sort(back.bonds[:, :2], axis=1)
         got = got[np.lexsort((got[:, 1], got[:, 0]))]
         assert np.array_equal(got, kw["bonds"])
+
+
+# --------------------------------------------------------------------------------
+# mould shapes: cylinder and box
+# --------------------------------------------------------------------------------
+def _inside_mould(pk: Packing) -> np.ndarray:
+    """Each particle's largest overlap with the mould's walls (m), computed here from the mould's
+    dimensions (not with the packer's own wall code)."""
+    x, r, m = pk.positions, pk.radii, pk.mould
+    if m["shape"] == "cylinder":
+        radial = np.hypot(x[:, 0], x[:, 1]) + r - 0.5 * m["diameter"]
+        axial = np.abs(x[:, 2]) + r - 0.5 * m["height"]
+        return np.maximum(radial, axial)
+    half = 0.5 * np.array([m["lx"], m["ly"], m["lz"]])
+    return np.max(np.abs(x) + r[:, None] - half[None, :], axis=1)
+
+
+def _mc_porosity(pk: Packing, m: int = 300_000) -> float:
+    """Monte Carlo porosity of the mould (uniform points in it, solid if inside a sphere)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(0)
+    d = pk.mould
+    if d["shape"] == "cylinder":
+        rho = 0.5 * d["diameter"] * np.sqrt(rng.random(m))
+        th = 2 * np.pi * rng.random(m)
+        pts = np.column_stack([rho * np.cos(th), rho * np.sin(th), d["height"] * (rng.random(m) - 0.5)])
+    else:
+        pts = (rng.random((m, 3)) - 0.5) * np.array([d["lx"], d["ly"], d["lz"]])
+    dist, i = cKDTree(pk.positions).query(pts, k=6)
+    return float(1 - np.any(dist <= pk.radii[i], axis=1).mean())
+
+
+@pytest.mark.parametrize("kw,volume", [
+    (dict(shape="cylinder", mould_diameter=0.008, mould_height=0.012, porosity=0.46, seed=3),
+     np.pi / 4 * 0.008**2 * 0.012),
+    (dict(shape="box", mould_lx=0.010, mould_ly=0.008, mould_lz=0.008, porosity=0.47, seed=4),
+     0.010 * 0.008 * 0.008),
+])
+def test_cylinder_and_box_reach_the_porosity_inside_the_mould(kw, volume):
+    pk = pack(**kw)
+    # the count follows the mould's volume; the porosity is as close as one particle allows
+    assert pk.shape == kw["shape"] and pk.params.shape == kw["shape"]
+    assert pk.porosity == pytest.approx(1 - np.sum(4 / 3 * np.pi * pk.radii**3) / volume, rel=1e-12)
+    assert abs(pk.porosity - kw["porosity"]) < 1.1 * (np.pi / 6 * 1.7e-3**3) / volume
+    assert abs(_mc_porosity(pk) - kw["porosity"]) < 0.01     # every sphere's volume is in the mould
+    dist = squareform(pdist(pk.positions))
+    ov = (pk.radii[:, None] + pk.radii[None, :] - dist)[np.triu_indices(pk.n, 1)]
+    assert ov.max() <= 0.01 * D_MEAN
+    assert _inside_mould(pk).max() <= 0.01 * D_MEAN
+    assert pk.max_overlap == pytest.approx(max(ov.max(), _inside_mould(pk).max()), rel=1e-12)
+    assert pk.size == pytest.approx((6 * volume / np.pi) ** (1 / 3), rel=1e-14)
+    assert pk.mould_diameter == pytest.approx(np.sqrt(sum(v * v for k, v in pk.mould.items() if k != "shape")))
+    assert 0.2 < pk.info["core_porosity"] < kw["porosity"]    # the wall layer is the looser one
+
+
+def test_shape_from_count_and_porosity_is_the_square_one():
+    """Without dimensions the count and the porosity give the volume; a cylinder is as tall as
+    wide, a box a cube; one cylinder dimension alone stands for both."""
+    cyl = pack(shape="cylinder", n_particles=150, porosity=0.48, seed=5)
+    assert cyl.mould["diameter"] == cyl.mould["height"]
+    assert cyl.porosity == pytest.approx(0.48, abs=1e-12)
+    box = pack(shape="box", n_particles=150, porosity=0.48, seed=5)
+    assert box.mould["lx"] == box.mould["ly"] == box.mould["lz"]
+    assert box.porosity == pytest.approx(0.48, abs=1e-12)
+    assert PackingParams(shape="cylinder", mould_height=0.01).mould().dims == (0.01, 0.01)
+    pk = pack(shape="cylinder", mould_diameter=0.008, n_particles=100, seed=2)
+    assert pk.n == 100 and pk.mould["height"] == 0.008
+    assert pk.porosity == pytest.approx(1 - np.sum(4 / 3 * np.pi * pk.radii**3) / (np.pi / 4 * 0.008**3))
+
+
+def test_shape_save_load_round_trip(tmp_path):
+    pk = pack(shape="cylinder", n_particles=60, porosity=0.5, seed=2)
+    pk.save(tmp_path / "c.npz")
+    back = Packing.load(tmp_path / "c.npz")
+    assert np.array_equal(back.positions, pk.positions) and np.array_equal(back.radii, pk.radii)
+    assert back.params == pk.params and back.mould == pk.mould and back.shape == "cylinder"
+    assert back.size == pk.size and back.porosity == pk.porosity
+    assert "mould cylinder, diameter" in back.summary()
+
+
+@pytest.mark.parametrize("kw,match", [
+    (dict(shape="cone"), "shape must be one of sphere, cylinder, box"),
+    (dict(shape="sphere", mould_height=0.01), "mould_height does not size a sphere mould"),
+    (dict(shape="box", mould_diameter=0.01), "mould_diameter does not size a box mould"),
+    (dict(shape="cylinder", mould_lx=0.01), "mould_lx does not size a cylinder mould"),
+    (dict(shape="box", mould_lx=0.01, mould_ly=0.01), "needs all of mould_lx, mould_ly, mould_lz or none"),
+    (dict(shape="cylinder", mould_height=math.inf), "mould_height must be finite and > 0 m, got inf"),
+    (dict(shape="cylinder", mould_diameter=0.01, n_particles=10, porosity=0.5),
+     "at most two of n_particles, porosity and the cylinder's size"),
+    (dict(shape="box", mould_lx=0.01, mould_ly=0.01, mould_lz=0.01, n_particles=10, porosity=0.5),
+     "at most two of n_particles, porosity and the box's size"),
+])
+def test_shape_params_refused(kw, match):
+    with pytest.raises(ValueError, match=match.replace("(", r"\(").replace(")", r"\)")) as e:
+        PackingParams(**kw)
+    assert "\n" not in str(e.value)
+
+
+def test_mould_smaller_than_a_particle_and_file_shape_refused():
+    with pytest.raises(ValueError, match="the box's lz 0.001 m is smaller than the largest particle"):
+        pack(shape="box", mould_lx=0.01, mould_ly=0.01, mould_lz=0.001, porosity=0.9)
+    with pytest.raises(ValueError, match="read from a file and cannot be packed"):
+        pack(shape="file", n_particles=10)
+
+
+#: The spherical packings from before the other mould shapes: sha256 of the positions and radii
+#: (little-endian float64) and the last particle's exact position and radius.  Every stored
+#: regression reference and example is made from a spherical packing, so the sphere's packer must
+#: not change by a bit; the shapes' code runs apart from it, and this is the check.  Recorded with
+#: numpy 2.4.6 and scipy 1.17.1: another scipy's truncnorm may draw other diameters, and then these
+#: numbers and the regression references change together.
+SPHERE_REFERENCE = [
+    (dict(n_particles=150, porosity=0.48, seed=5),
+     "255d952e332f316a501e37f67609d692544069137970c68e194f719cf30f4d2b",
+     [3.647065524229115e-05, 0.003915850033752864, -0.0015010290885403897], 0.0007786280370219549),
+    (dict(mould_diameter=0.010, porosity=0.45, seed=2),
+     "06b1abc3f78bfc53cd71a1f7a631c59fa11a319b2e50e76eddfeae490d54d558",
+     [0.0026069020829280016, -0.0008268455470848626, -0.003274383611467922], 0.0007338009084780093),
+    (dict(n_particles=10, porosity=0.6, seed=4),    # one that is shaken out of a jam
+     "ec3f2b31d32d33ab7779f00fa4f9aaa11d1361c0ab65ca4022d2ed52ecbb23cb",
+     [-0.0004158364583605091, -0.0010059299082042276, -0.00041787174666777226], 0.0007534132956546317),
+]
+
+
+@pytest.mark.parametrize("kw,digest,last_x,last_r", SPHERE_REFERENCE)
+def test_sphere_packing_is_bit_identical_to_the_reference(kw, digest, last_x, last_r):
+    import hashlib
+
+    for pk in (pack(**kw), pack(shape="sphere", **kw)):
+        assert pk.positions[-1].tolist() == last_x and float(pk.radii[-1]) == last_r
+        data = np.ascontiguousarray(pk.positions, "<f8").tobytes() + np.ascontiguousarray(pk.radii, "<f8").tobytes()
+        assert hashlib.sha256(data).hexdigest() == digest
+        assert pk.size == pk.mould_diameter and pk.shape == "sphere"
+
+
+# --------------------------------------------------------------------------------
+# tbbm pack --shape
+# --------------------------------------------------------------------------------
+def _pack_cli(capsys, *args) -> tuple[int, str, str]:
+    """tbbm pack in this process (the package under test, not an installed copy)."""
+    from tbbm.cli import main
+
+    rc = main(["pack", *args])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_pack_cli_cylinder_and_box(tmp_path):
+    """The command line itself, run with the package under test; the report names the shape, the
+    dimensions, the porosity, the particle count and the bond count."""
+    import tbbm
+
+    env = dict(os.environ, PYTHONPATH=str(Path(tbbm.__file__).resolve().parents[1]), OMP_NUM_THREADS="1")
+    for args, words, volume in [
+        (["--shape", "cylinder", "--diameter", "0.008", "--height", "0.012", "--porosity", "0.46"],
+         ["mould cylinder, diameter 8.000 mm, height 12.000 mm"], np.pi / 4 * 0.008**2 * 0.012),
+        (["--shape", "box", "--lx", "0.010", "--ly", "0.008", "--lz", "0.008", "--n", "150"],
+         ["mould box, lx 10.000 mm, ly 8.000 mm, lz 8.000 mm", "particles: 150;"], 0.010 * 0.008 * 0.008),
+    ]:
+        out = tmp_path / "a.data"
+        proc = subprocess.run([sys.executable, "-m", "tbbm.cli", "pack", str(out), *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120, env=env)
+        assert proc.returncode == 0, proc.stderr
+        for w in words + ["bonds at contact-radius multiplier 1.2: ", "volume-equivalent sphere"]:
+            assert w in proc.stdout, (w, proc.stdout)
+        d = read_data(out)
+        assert d.n_atoms == int(proc.stdout.split("particles: ")[1].split(";")[0])
+        porosity = float(proc.stdout.split("porosity: ")[1].split()[0])
+        assert porosity == pytest.approx(1 - np.sum(np.pi / 6 * d.diameters**3) / volume, abs=1e-4)
+        if "--porosity" in args:
+            assert abs(porosity - 0.46) < 0.005
+        bonds = int(proc.stdout.split("multiplier 1.2: ")[1].split()[0])
+        two = Packing(positions=d.positions, radii=d.radii, params=PackingParams(), porosity=porosity,
+                      max_overlap=0.0, mean_overlap=0.0, method="read", mould_diameter=1.0)
+        assert bonds == coordination(two, 1.2)[0] > 0
+
+
+@pytest.mark.parametrize("args,expect", [
+    (["--shape", "box", "--lx", "0.01"], "--shape box needs all of --lx, --ly, --lz"),
+    (["--shape", "box", "--lx", "0.01", "--lz", "0.01"], "got --lx and --lz only"),
+    (["--shape", "cylinder", "--lx", "0.01"], "--lx does not size a cylinder mould"),
+    (["--height", "0.01"], "--height does not size a sphere mould"),
+    (["--shape", "box", "--diameter", "0.01"], "--diameter does not size a box mould"),
+    (["--shape", "cylinder", "--height", "inf"], "--height must be finite and > 0 m, got inf"),
+    (["--shape", "cylinder", "--diameter", "-1"], "--diameter must be finite and > 0 m, got -1.0"),
+    (["--shape", "cylinder", "--diameter", "0.01", "--n", "10", "--porosity", "0.5"],
+     "give at most two of --n, --porosity and the cylinder's size"),
+    (["--shape", "box", "--lx", "0.01", "--ly", "0.01", "--lz", "0.01", "--n", "9", "--porosity", "0.5"],
+     "give at most two of --n, --porosity and the box's size"),
+    (["--mould", "0.01", "--diameter", "0.01"], "both give the sphere's diameter"),
+    (["--shape", "box", "--lx", "0.001", "--ly", "0.01", "--lz", "0.01"],
+     "--lx 0.001 m is smaller than the largest particle (d_max 0.0017 m)"),
+    (["--shape", "cone"], "invalid choice: 'cone'"),
+])
+def test_pack_cli_refuses_dimensions_in_one_line(capsys, tmp_path, args, expect):
+    out = tmp_path / "a.data"
+    try:
+        rc, stdout, err = _pack_cli(capsys, str(out), *args)
+    except SystemExit as e:    # argparse's own refusals (the choices)
+        rc, err = e.code, capsys.readouterr().err
+        stdout = ""
+    err = err.strip()
+    assert rc == 2 and "\n" not in err and "Traceback" not in err, err
+    assert err.startswith("tbbm pack: ") and expect in err, err
+    assert stdout == "" and not out.exists()

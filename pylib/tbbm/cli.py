@@ -100,7 +100,17 @@ def _pack_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("out", help="LAMMPS data file to write (atom_style sphere); its folder is made if missing")
     p.add_argument("--n", type=int, default=None, help="particle count (paper: 4104)")
     p.add_argument("--porosity", type=float, default=None, help="target porosity in (0, 1) (paper: 0.43)")
-    p.add_argument("--mould", type=float, default=None, help="mould diameter, m (give at most two of n/porosity/mould)")
+    p.add_argument("--shape", choices=("sphere", "cylinder", "box"), default="sphere",
+                   help="the mould: sphere (--mould or --diameter), cylinder along z (--diameter, --height; one "
+                        "alone: as tall as wide) or box (--lx --ly --lz); without a size, --n and --porosity "
+                        "size a cylinder as tall as wide or a cube (default: sphere)")
+    p.add_argument("--mould", type=float, default=None,
+                   help="the sphere's diameter, m (give at most two of --n, --porosity and the mould's size)")
+    p.add_argument("--diameter", type=float, default=None, help="the sphere's or the cylinder's diameter, m")
+    p.add_argument("--height", type=float, default=None, help="the cylinder's height, m")
+    p.add_argument("--lx", type=float, default=None, help="the box's edge along x, m (with --ly, --lz)")
+    p.add_argument("--ly", type=float, default=None, help="the box's edge along y, m")
+    p.add_argument("--lz", type=float, default=None, help="the box's edge along z, m")
     p.add_argument("--seed", type=int, default=12345,
                    help="random seed, an integer in [1, 2147483647] (the rule of tbbm impact and create_tbbm_bonds)")
     p.add_argument("--density", type=float, default=2650.0, help="particle density, kg/m^3 (finite, > 0)")
@@ -178,7 +188,8 @@ def _example(args: argparse.Namespace) -> int:
     return 0
 
 
-@subcommand("pack", "pack a spherical agglomerate and write it as a LAMMPS data file", _pack_args)
+@subcommand("pack", "pack an agglomerate in a sphere, cylinder or box mould and write it as a LAMMPS data file",
+            _pack_args)
 def _pack(args: argparse.Namespace) -> int:
     import time as _time  # noqa: PLC0415
 
@@ -188,12 +199,40 @@ def _pack(args: argparse.Namespace) -> int:
 
     # everything is checked before packing
     _check_seed(args.seed)
+    dims = {"--mould": args.mould, "--diameter": args.diameter, "--height": args.height,
+            "--lx": args.lx, "--ly": args.ly, "--lz": args.lz}
+    takes = {"sphere": ("--mould", "--diameter"), "cylinder": ("--diameter", "--height"),
+             "box": ("--lx", "--ly", "--lz")}[args.shape]
+    given = [k for k, v in dims.items() if v is not None]
+    for k in given:
+        if k not in takes:
+            raise UserError(f"{k} does not size a {args.shape} mould (--shape {args.shape} takes "
+                            f"{', '.join(takes)})")
+        # --mould keeps the message of PackingParams (mould_diameter)
+        if k != "--mould" and not 0 < dims[k] < math.inf:
+            raise UserError(f"{k} must be finite and > 0 m, got {dims[k]}")
+    if args.mould is not None and args.diameter is not None:
+        raise UserError(f"--mould {args.mould} and --diameter {args.diameter} both give the sphere's diameter; "
+                        "give one")
+    if args.shape == "box" and 0 < len(given) < 3:
+        raise UserError(f"--shape box needs all of --lx, --ly, --lz (or none: --n and --porosity size a cube), "
+                        f"got {' and '.join(given)} only")
+    if args.shape != "sphere" and given and args.n is not None and args.porosity is not None:
+        raise UserError(f"give at most two of --n, --porosity and the {args.shape}'s size ({', '.join(takes)}); "
+                        f"the third is derived (got --n {args.n}, --porosity {args.porosity} and "
+                        f"{', '.join(given)})")
     try:
-        params = pk.PackingParams(n_particles=args.n, porosity=args.porosity, mould_diameter=args.mould,
-                                  seed=args.seed)
+        params = pk.PackingParams(n_particles=args.n, porosity=args.porosity,
+                                  mould_diameter=args.mould if args.mould is not None else args.diameter,
+                                  shape=args.shape, mould_height=args.height,
+                                  mould_lx=args.lx, mould_ly=args.ly, mould_lz=args.lz, seed=args.seed)
         check_multiplier(args.multiplier, "--multiplier")
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    for k in given:
+        if dims[k] < params.d_max:
+            raise UserError(f"{k} {dims[k]} m is smaller than the largest particle (d_max {params.d_max} m); "
+                            f"give at least {params.d_max} m")
     if not 0 < args.density < math.inf:
         raise UserError(f"--density must be finite and > 0 kg/m^3, got {args.density}")
     out = Path(args.out)
