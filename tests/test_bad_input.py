@@ -14,8 +14,8 @@ How these tests avoid passing vacuously:
 * every scene has a control test: the same scene without the defect runs
   (``run 0`` or a few steps), so the error really comes from the defect.
 
-Checks that the C++ does not (yet) make are kept as ``xfail(strict=True)``
-tests with the reason; see the final report of the issue.
+A check that the C++ does not make belongs here as an ``xfail(strict=True)``
+test that states the reason.
 """
 
 from __future__ import annotations
@@ -199,31 +199,63 @@ def test_mixed_pair_coefficients_partly_missing(lmp):
         lmp.command("run 0")
 
 
+def head_on_restitution(L, v: float = 1.0) -> float:
+    """Restitution of the contact of spheres 1 and 2 (unbonded, touching along x): they
+    approach at 2 v, the contact lasts about 560 steps of 1e-8 s; separation speed over
+    approach speed once they are apart.  Without the clamp it equals the pair's e to 1e-3
+    (docs/model.md §6, D4), so it tells which e the pair has."""
+    L.command(f"set atom 1 vx {v}")
+    L.command(f"set atom 2 vx {-v}")
+    L.command("fix nve all nve/sphere")
+    L.command("timestep 1e-8")
+    L.command("run 2000")
+    x, vx = scenes.by_id(L, "x")[:, 0], scenes.by_id(L, "v")[:, 0]
+    assert x[1] - x[0] > DIAM, "still in contact"
+    return (vx[1] - vx[0]) / (2 * v)
+
+
+# Hertz normal force of two touching glass spheres pushed delta = 10 um into each other
+# (E = 2 G (1 + nu) = 62.4 GPa, E* = E / 2 (1 - nu^2), R* = R / 2): 30.6 N
+OVERLAP = 10e-6
+HERTZ_FORCE = 4 / 3 * (62.4e9 / (2 * (1 - 0.2 ** 2))) * math.sqrt(DIAM / 4) * OVERLAP ** 1.5
+
+
 def test_mixed_pair_coefficients_accumulate(lmp):
-    """Control: keywords accumulate over pair_coeff lines of the same pair."""
-    two_types(lmp)
-    lmp.command(f"pair_coeff * * {PAPER_COEFFS}")
-    lmp.command("pair_coeff 1 2 e 0.5")
-    lmp.command("pair_coeff 1 2 mu_s 0.2")
-    lmp.command("run 0")
-
-
-def test_mixed_pair_coefficients_given(lmp):
-    """Control: with pair_coeff 1 2 (or 2 1, which LAMMPS swaps) the same scene runs."""
+    """Control: keywords accumulate over pair_coeff lines of the same pair.  Pair 1 2 gets
+    e, mu_s and mu_r on three lines, each incomplete alone (a line that replaced the earlier
+    ones would leave 'missing contact coefficient(s)'), and its contact has the first line's
+    e = 0.5, not the 0.6 of the types' own lines."""
     two_types(lmp)
     lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
     lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
-    lmp.command(f"pair_coeff 2 1 {CONTACT_12}")
-    lmp.command("run 0")
+    lmp.command("pair_coeff 1 2 e 0.5")
+    lmp.command("pair_coeff 1 2 mu_s 0.2")
+    lmp.command("pair_coeff 1 2 mu_r 0.045")
+    assert head_on_restitution(lmp) == pytest.approx(0.5, rel=1e-3)
+
+
+def test_mixed_pair_coefficients_given(lmp):
+    """Control: pair_coeff 2 1 (which LAMMPS swaps to 1 2) gives pair 1 2 its coefficients:
+    the scene runs and the contact of spheres 1 and 2 has that line's e = 0.5, not the 0.6
+    of pair_coeff 1 1 and 2 2."""
+    two_types(lmp)
+    lmp.command(f"pair_coeff 1 1 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 2 {PAPER_COEFFS}")
+    lmp.command(f"pair_coeff 2 1 {CONTACT_12.replace('e 0.6', 'e 0.5')}")
+    assert head_on_restitution(lmp) == pytest.approx(0.5, rel=1e-3)
 
 
 def test_contacts_no_needs_no_contact_coefficients(lmp):
-    """Control: with contacts no, a type pair needs no e/mu_s/mu_r."""
+    """Control: with contacts no, a type pair needs no e/mu_s/mu_r: the run starts, and two
+    spheres pushed 10 um into each other feel no force (contacts are off)."""
     two_types(lmp)
+    lmp.command(f"set atom 2 x {DIAM - OVERLAP}")
     lmp.command("pair_style tbbm contacts no")
     lmp.command("pair_coeff 1 1 G 26e9 nu 0.2")
     lmp.command("pair_coeff 2 2 G 26e9 nu 0.2")
     lmp.command("run 0")
+    assert np.all(scenes.by_id(lmp, "f") == 0.0)
+    assert lmp.get_thermo("pe") == 0.0
 
 
 @pytest.mark.parametrize("missing", ["bond_E", "bond_nu", "lambda", "sigma_c", "sigma_t", "sigma_s"])
@@ -235,9 +267,14 @@ def test_incomplete_bond_definition(lmp, missing):
 
 
 def test_no_bond_keywords_is_fine_without_bonds(lmp):
-    """Control: a type pair with no bond keywords at all is a contact-only pair."""
-    two_spheres(lmp, pair_coeffs="G 26e9 nu 0.2 " + CONTACT_12)
+    """Control: a type pair with no bond keywords at all is a contact-only pair: the run
+    starts (no 'incomplete bond definition'), and two spheres pushed 10 um into each other
+    feel the Hertz force 4/3 E* sqrt(R*) delta^1.5 = 30.6 N, pushing them apart."""
+    two_spheres(lmp, pair_coeffs="G 26e9 nu 0.2 " + CONTACT_12, centres=[TWO[0], (DIAM - OVERLAP, 0.0, 0.0)])
     lmp.command("run 0")
+    f = scenes.by_id(lmp, "f")
+    assert f[0] == pytest.approx([-HERTZ_FORCE, 0.0, 0.0], rel=1e-9, abs=1e-12)
+    assert f[1] == pytest.approx([HERTZ_FORCE, 0.0, 0.0], rel=1e-9, abs=1e-12)
 
 
 def test_material_missing_for_a_type(lmp):
@@ -279,9 +316,13 @@ def test_requirements(lmp, case):
 
 
 def test_requirements_control(lmp):
-    """Control: the same scene with the full header runs."""
+    """Control: the same scene with the full header runs: the pair style gets past the
+    checks of its init to the time-step check of the run's setup, which finds the
+    Rayleigh step of these 1 mm glass spheres, 1.103106e-6 s."""
     header_scene(lmp, HEADER)
+    assert lmp.extract_pair("dt_rayleigh") == 0.0      # no run set up yet
     lmp.command("run 0")
+    assert lmp.extract_pair("dt_rayleigh") == pytest.approx(1.103106e-6, rel=1e-6)
 
 
 def atomic_scene(L) -> None:
@@ -390,9 +431,17 @@ def test_store_id_taken(lmp):
 
 
 def test_store_id_control(lmp):
+    """Control: a user fix property/atom under another ID lives beside the pair style's own
+    store: both fixes exist after the run, the user's per-atom vector keeps its values, and
+    the store holds the bond made afterwards."""
     two_spheres(lmp)
     lmp.command("fix foo all property/atom i_foo")
+    lmp.command("set atom 1 i_foo 7")
     lmp.command("run 0")
+    assert {"foo", "tbbm_store"} <= set(lmp.available_ids("fix"))
+    assert list(scenes.by_id(lmp, "i_foo")) == [7, 0]
+    lmp.command("create_tbbm_bonds all")
+    assert list(scenes.bond_state(lmp)) == [(1, 2)]
 
 
 # ---------------------------------------------------------------------------
@@ -523,9 +572,9 @@ def bonded_then_delete(L, centres) -> None:
 
 @pytest.mark.parametrize("centres", [[TWO[0], TWO[1], (0.02, 0, 0)], TWO], ids=["middle id", "highest id"])
 def test_bond_partner_deleted(lmp, centres):
-    """A deleted partner (compress no) used to stop the run with a misleading 'raise
-    comm_modify cutoff'; its bond is now removed at the next run (a third sphere keeps the
-    highest ID in the first case, so the map is rebuilt over ID 2)."""
+    """A deleted partner (compress no) does not stop the run: its bond is removed at the next
+    run (a third sphere keeps the highest ID in the first case, so the map is rebuilt over
+    ID 2)."""
     bonded_then_delete(lmp, centres)
     lmp.command("run 0")
     assert scenes.bond_state(lmp) == {}
@@ -633,11 +682,33 @@ def test_pair_style_bad_keywords(lmp, args, text):
         lmp.command(f"pair_style tbbm {args}")
 
 
-def test_pair_style_good_keywords(lmp):
-    """Control: every keyword at a valid value."""
-    two_spheres(lmp, "beam euler bending yes twisting yes rolling no contacts yes clamp no shear_factor 1 "
-                     "dt_check warn guard_every 5")
-    lmp.command("run 0")
+def test_pair_style_good_keywords(tmp_path):
+    """Control: every keyword at a valid value is accepted, and those that differ from the
+    defaults act: `beam euler` makes the bond's stiffness Euler-Bernoulli (k4 = 4 EI/L0,
+    k2 = 2 EI/L0; Timoshenko's are 24 % and 48 % lower here), `shear_factor 1` makes the
+    shear stress Q/A (4/3 Q/A by default), `dt_check warn` lets a time step above the
+    critical step run with a warning instead of stopping."""
+    log = tmp_path / "log.lammps"
+    L = tbbm.new_lammps(["-log", str(log)])
+    try:
+        two_spheres(L, "beam euler bending yes twisting yes rolling no contacts yes clamp no shear_factor 1 "
+                       "dt_check warn guard_every 5")
+        L.command("create_tbbm_bonds all")
+        state = scenes.bond_state(L)[(1, 2)]
+        k = scenes.beam_constants(3e9, 0.4, 0.45e-3, DIAM, timoshenko=False)
+        assert state[scenes.SLOT["K4"]] == pytest.approx(k["k4"], rel=1e-12)
+        assert state[scenes.SLOT["K2"]] == pytest.approx(k["k2"], rel=1e-12)
+        L.command("set atom 2 omega 0 0 10")    # bends the bond about z: shear, no twist
+        L.command("fix nve all nve/sphere")
+        L.command("timestep 1e-5")
+        L.command("run 1")
+        assert L.get_thermo("step") == 1
+        row = scenes.bond_rows(L)[(1, 2)]
+    finally:
+        L.close()
+    assert row[scenes.ROW["SHEAR"]] > 0 and row[scenes.ROW["TWIST"]] == 0.0
+    assert row[scenes.ROW["SIG_S"]] == pytest.approx(row[scenes.ROW["SHEAR"]] / k["A"], rel=1e-12)
+    assert "WARNING: pair_style tbbm: timestep 1e-05 s exceeds the critical step 1.103106e-06 s" in log.read_text()
 
 
 @pytest.mark.parametrize("key", ["bending", "twisting", "rolling", "contacts", "clamp"])
@@ -906,8 +977,8 @@ def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
 @pytest.mark.parametrize("integrator,warned", [("nve", True), ("nvt temp 300 300 1e-6", True),
                                                ("nve/sphere", False), ("nvt/sphere temp 300 300 1e-6", False)])
 def test_translation_only_integrator_warns(tmp_path, integrator, warned):
-    """fix nve (no rotational integration) with bonds gave 3x bending moments and +24 % energy
-    after 3000 steps without a word: it now warns, naming the fix; sphere integrators do not."""
+    """fix nve (no rotational integration) with bonds warns, naming the fix (the bonds would
+    carry 3x the bending moments and gain 24 % energy in 3000 steps); sphere integrators do not."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:
@@ -937,8 +1008,9 @@ def chain_plus_one(L):
 
 @pytest.mark.parametrize("change", ["delete_atoms group gone", "reset_atoms id"])
 def test_renumbered_atoms_stop_with_an_error(lmp, change):
-    """delete_atoms (compress yes) or reset_atoms id used to rewire the bonds to whichever atom
-    now has the old ID (a bond 2-'3' of 4.47 mm, 2359 N, broken at step 1): now an error."""
+    """delete_atoms (compress yes) or reset_atoms id stops the next run with an error: the
+    bonds name their partners by ID and would be rewired to whichever atom has the old ID
+    afterwards (a bond 2-'3' of 4.47 mm, 2359 N, broken at step 1)."""
     chain_plus_one(lmp)
     lmp.command("group gone id 3")
     if change == "reset_atoms id":
@@ -952,8 +1024,7 @@ def test_renumbered_atoms_stop_with_an_error(lmp, change):
 
 def test_deleted_partners_remove_their_bonds(tmp_path):
     """delete_atoms ... compress no: the bonds and contacts of the deleted atom go away (and are
-    counted) instead of stopping with a misleading 'raise comm_modify cutoff'; the rest is
-    untouched and unloaded."""
+    counted) and the run goes on; the rest is untouched and unloaded."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:
@@ -972,11 +1043,11 @@ def test_deleted_partners_remove_their_bonds(tmp_path):
                                  "partner atom was deleted") == 1
 
 
-# ------------------------------------------------------------------ round 3 (issue 17)
+# ------------------------------------------------------------------ inputs that would run with wrong physics
 
 def test_bond_wider_than_its_particles_is_refused(lmp):
-    """lambda 1 with contact radii (multiplier 3) made R_B = 3 mm for 1 mm spheres, around the
-    lambda <= 1 rule; a given bond_radius above the smaller radius likewise."""
+    """lambda 1 with contact radii (multiplier 3) would make R_B = 3 mm for 1 mm spheres, around
+    the lambda <= 1 rule: refused; a given bond_radius above the smaller radius likewise."""
     scenes.box(lmp)
     scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
     scenes.pair(lmp, "", scenes.PAPER_COEFFS.replace("lambda 0.45", "lambda 1"))
@@ -990,7 +1061,8 @@ def test_bond_wider_than_its_particles_is_refused(lmp):
 
 
 def test_unfix_of_the_store_is_refused_at_the_next_run(lmp):
-    """unfix tbbm_store between runs made every bond disappear ('created 0'), silently."""
+    """unfix tbbm_store between runs is refused at the next run, with the number of records it
+    took (going on would silently start from no bonds at all, 'created 0')."""
     scenes.box(lmp)
     scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
     scenes.pair(lmp)
@@ -1001,8 +1073,9 @@ def test_unfix_of_the_store_is_refused_at_the_next_run(lmp):
 
 
 def test_a_partner_lost_during_the_run_is_named_as_such(tmp_path):
-    """A bonded partner lost during a run (thermo_modify lost ignore) stopped with 'raise
-    comm_modify cutoff', the wrong advice: the message names both causes."""
+    """A bonded partner lost during a run (thermo_modify lost ignore) stops the run with a
+    message that names both causes, a lost or deleted partner and a too short ghost cutoff
+    (not only 'raise comm_modify cutoff')."""
     L = tbbm.new_lammps()
     try:
         scenes.box(L, -0.003, 0.003)
@@ -1018,8 +1091,9 @@ def test_a_partner_lost_during_the_run_is_named_as_such(tmp_path):
 
 
 def test_timestep_raised_then_run_pre_no_is_stopped_by_the_guard(lmp):
-    """'timestep' raised between runs, then 'run N pre no' skips the setup's check; the run blew
-    up and ended with 'Lost atoms'. The stability guard checks at the first step of such a run."""
+    """'timestep' raised between runs, then 'run N pre no' skips the setup's check (unchecked,
+    the run would blow up and end with 'Lost atoms'): the stability guard checks at the first
+    step of such a run and stops it."""
     scenes.box(lmp)
     scenes.spheres(lmp, scenes.fcc_ball(2e-3, 2.05e-3, 0.0, 1), 2e-3)
     scenes.pair(lmp, "contacts no")
@@ -1032,9 +1106,9 @@ def test_timestep_raised_then_run_pre_no_is_stopped_by_the_guard(lmp):
 
 @pytest.mark.parametrize("units", ["metal", "real", "electron"])
 def test_units_with_conversion_factors_are_refused(lmp, units):
-    """The wall impact's restitution came out 4.5e-6 in metal, 0.998 in real and 0.903 in electron
-    (0.90001 in si, cgs, lj, micro and nano): the damping and the time-step check ignore LAMMPS'
-    conversion factors, so these unit styles are refused."""
+    """The damping and the time-step check ignore LAMMPS' conversion factors, so these unit
+    styles are refused (a wall impact's restitution would be 4.5e-6 in metal, 0.998 in real
+    and 0.903 in electron; 0.90001 in si, cgs, lj, micro and nano)."""
     lmp.commands_string(f"units {units}\natom_style sphere\natom_modify map array\ncomm_modify vel yes\n"
                         "region b block -10 10 -10 10 -10 10\ncreate_box 1 b\ncreate_atoms 1 single 0 0 0\n"
                         "set atom 1 diameter 2 density 2\n")
@@ -1045,8 +1119,8 @@ def test_units_with_conversion_factors_are_refused(lmp, units):
 
 
 def test_neigh_modify_exclude_is_refused(lmp):
-    """Two unbonded spheres with neigh_modify exclude type 1 2 collided as if there were no
-    exclusion (the style's own cell list does not see it)."""
+    """neigh_modify exclude is refused: the style's own cell list does not see exclusions, so
+    two unbonded spheres excluded by type 1 2 would collide as if there were none."""
     scenes.box(lmp, ntypes=2)
     scenes.spheres(lmp, [(0, 0, 0)], 0.002)
     scenes.spheres(lmp, [(0.00201, 0, 0)], 0.002, atype=2)
@@ -1068,8 +1142,8 @@ def test_consistent_unit_styles_are_accepted(lmp, units):
 
 
 def test_rerun_is_refused(lmp, tmp_path):
-    """rerun of a dump of a pulled and sheared doublet reproduced N but gave bending moments 0
-    (not 2.97e-6 N m): a dump holds positions, not the particles' total rotations."""
+    """rerun is refused: a dump holds positions, not the particles' total rotations (a rerun of
+    a pulled and sheared doublet would reproduce N but give bending moments 0, not 2.97e-6 N m)."""
     scenes.box(lmp)
     scenes.spheres(lmp, [(0, 0, 0), (0.002, 0, 0)], 0.002)
     scenes.pair(lmp, "contacts no")
