@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: GPL-2.0-only
-"""The performance targets of the layout issue, measured and printed in one table.
+"""The performance targets of the tbbm styles, measured and printed in one table.
 
 Usage (from the repository root, with the project's venv active)::
 
