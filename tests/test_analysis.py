@@ -272,8 +272,8 @@ def test_report_reads_each_file_once(quick_run, monkeypatch):
 @pytest.mark.parametrize("name,keep", [("atoms.dump", 0.5), ("atoms.dump", 0.0), ("log.lammps", 0.0)])
 def test_a_cut_file_of_a_finished_run_is_refused(quick_run, tmp_path, name, keep):
     """A finished run's status.json holds the sizes its dumps and log had: a file cut since
-    (half the last frames gone, emptied) stops tbbm analyze with one line, where it reported a
-    wrong 'damage at the end' or raised IndexError/ValueError."""
+    (half the last frames gone, emptied) stops tbbm analyze with one line (read as it is, it
+    would give a wrong 'damage at the end' or raise IndexError/ValueError)."""
     import shutil
 
     from cli_runner import one_line_error, run_cli
@@ -289,7 +289,7 @@ def test_a_cut_file_of_a_finished_run_is_refused(quick_run, tmp_path, name, keep
 
 def test_a_killed_run_without_status_is_reported_as_partial(quick_run, tmp_path):
     """SIGKILL leaves no status.json; tbbm continue goes on from such a folder, and tbbm report
-    now reports its finished part too (it refused it) and says what it is."""
+    reports its finished part too and says what it is."""
     import shutil
 
     from cli_runner import run_cli

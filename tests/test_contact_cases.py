@@ -175,9 +175,10 @@ def test_rigidly_rotating_contact_keeps_its_tangential_force(lmp, axis):
     """Two unbonded spheres in contact with a loaded tangential spring, then rotated rigidly
     (fix move rotate) one full turn in 2000 steps about an axis through their midpoint (normal
     to the contact, oblique, along the normal): the tangential force in the co-rotating frame
-    is unchanged to 1e-9 of its size.  The spring used to be only projected onto the new
-    tangent plane: it stood still under a spin about the normal and drifted under an oblique
-    turn, and the lever arms R (instead of the contact point) made a rigid turn slip."""
+    is unchanged to 1e-9 of its size.  The spring is turned with the pair's mean spin before it
+    is projected onto the new tangent plane (projected only, it stands still under a spin about
+    the normal and drifts under an oblique turn), and the lever arms reach the contact point
+    (with R, a rigid turn slips)."""
     L = lmp
     r = 0.75e-3
     scenes.box(L, -0.01, 0.01)

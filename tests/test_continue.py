@@ -131,8 +131,8 @@ def test_finished_runs_drop_their_restart_files(tmp_path):
 
 def test_a_restart_file_of_another_state_is_refused(reference, tmp_path):
     """A restart file that is not this run's state at its step (copied in from another run; here
-    an earlier one of this run renamed to the later step) was continued into the run's dumps, and
-    atoms jumped: its atoms are now compared with atoms.dump at that step first."""
+    an earlier one of this run renamed to the later step) is refused: its atoms are compared with
+    atoms.dump at that step first (continued, it would make the atoms jump in the run's dumps)."""
     steps = sorted(s for s, _ in restart_files(reference))
     every = Run.open(reference).params["scenario"]["thermo_every"]
     cut = (steps[1] // every + 1) * every

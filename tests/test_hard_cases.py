@@ -303,8 +303,8 @@ def test_tumbling_triplet_objective(tumbling_triplet):
 
 def test_tumbling_triplet_energy_conserved(tumbling_triplet):
     """No dissipation: E = KE + rotational KE + bond energy stays within 1e-4 over 100 turns
-    at 0.1 of the limit and within 1e-3 at 0.3 (section 2b; the incremental moment law of
-    tbbm 0.1 gained x9.5 at 0.1 and flipped a bond at 0.3)."""
+    at 0.1 of the limit and within 1e-3 at 0.3 (section 2b; the incremental moment law gains
+    x9.5 at 0.1 and flips a bond at 0.3)."""
     s = tumbling_triplet
     e = s["E"]
     drift = np.abs(e / e[0] - 1).max()

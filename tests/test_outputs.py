@@ -165,9 +165,9 @@ run {int(20e-6 / 7.72e-8)}
 
 
 def test_computes_read_before_any_run():
-    """Every tbbm compute can be read from Python before the first run (it used to segfault:
-    the pair pointer was set at init only).  In a subprocess, so a crash fails this test
-    instead of the suite."""
+    """Every tbbm compute can be read from Python before the first run (a compute that looked
+    up the pair style only at init would read it through a null pointer and crash).  In a
+    subprocess, so a crash fails this test instead of the suite."""
     import subprocess
     import sys
     import textwrap
@@ -258,8 +258,8 @@ def dumped_breaks(path) -> int:
 
 def test_one_breaks_compute_read_at_two_intervals_warns(tmp_path):
     """Two dumps of one compute tbbm/breaks, every 3 and every 5 steps, share its rows: each
-    lists only some of the 3 failures, which was documented but not said.  Now a warning names
-    the compute and the intervals; a compute per dump lists every failure in each, silently."""
+    lists only some of the 3 failures, so a warning names the compute and the intervals; a
+    compute per dump lists every failure in each, silently."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:

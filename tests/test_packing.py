@@ -134,7 +134,7 @@ def test_bad_params_and_impossible_porosity():
 def test_small_loose_packing_is_reached(seed):
     """10 particles at porosity 0.6 fit easily (a mould 2.9 d_mean across; 10
     spheres need about 2.7), but the relaxation can jam in a local minimum
-    (seeds 4 and 12345 did); shaking gets it out."""
+    (seeds 4 and 12345 jam without shaking); shaking gets it out."""
     pk = pack(n_particles=10, porosity=0.6, seed=seed)
     assert pk.n == 10
     assert pk.porosity == pytest.approx(0.6, abs=1e-12)

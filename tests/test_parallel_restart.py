@@ -263,8 +263,8 @@ def test_mpi_one_and_two_ranks_agree(files, tmp_path):
 @needs_mpi
 def test_create_bonds_on_two_ranks(files, tmp_path):
     """create_tbbm_bonds under MPI gives the same bonds and strengths as on one rank.
-    (A collective call once sat inside a rank-0 block and hung 2 ranks: the 2-rank
-    run has a timeout so that such a hang fails the test instead of the suite.)"""
+    (A collective call inside a rank-0 block would hang 2 ranks: the 2-rank run has a
+    timeout so that such a hang fails the test instead of the suite.)"""
     script = f"""{HEADER}boundary f f f
 processors ${{nx}} 1 1
 read_data {files / 'atoms.data'}

@@ -145,8 +145,9 @@ def test_cli_layers_in_order(tmp_path):
                                         ("n_particles", "packing.n_particles")])
 def test_the_last_spelling_of_a_key_wins(first, last):
     """--quick sets packing.porosity and packing.n_particles; a later --set of the same
-    parameter wins in either spelling, in the order given (the dotted key used to keep the place
-    --quick gave it, so the flat one won whatever the order)."""
+    parameter wins in either spelling, in the order given (each layer's keys move to the end, so
+    a dotted key does not keep the place --quick gave it, where the flat one would win whatever
+    the order)."""
     from tbbm.cli import build_parser, scenario_of
 
     values = (0.55, 0.6) if "porosity" in first else (500, 600)
@@ -171,9 +172,9 @@ def test_pair_switches_reach_lammps(tmp_path):
 
 
 def test_more_user_errors_are_one_line(tmp_path):
-    """Each was a traceback: a density of 0 (ZeroDivisionError in the step count), a binary TOML
-    file (UnicodeDecodeError), an empty sweep.json on resume (JSONDecodeError); gravity nan
-    passed the driver."""
+    """Each is one line, not a traceback: a density of 0 (else ZeroDivisionError in the step
+    count), a binary TOML file (UnicodeDecodeError), an empty sweep.json on resume
+    (JSONDecodeError), and a gravity of nan, refused before packing."""
     err = one_line_error(run_cli("impact", "--quick", "--set", "density=0", "--out", "r", cwd=tmp_path))
     assert "density must be finite and > 0 kg/m^3, got 0" in err, err
     err = one_line_error(run_cli("impact", "--quick", "--set", "gravity=nan", "--out", "r", cwd=tmp_path))
@@ -206,12 +207,13 @@ def test_non_finite_values_are_refused_before_packing(tmp_path, key, value, text
 
 
 def test_packing_too_large_for_memory_says_how_much_it_needs(tmp_path):
-    """tbbm pack --n 100000000 ran out of memory in scipy with a traceback; the memory is now
-    estimated before anything is drawn (10^11 particles here, so that no machine has it)."""
+    """tbbm pack estimates the memory before anything is drawn and refuses a packing too large
+    for it, in one line (--n 100000000 would run out of memory in scipy with a traceback;
+    10^11 particles here, so that no machine has it)."""
     err = one_line_error(run_cli("pack", "sub/p.data", "--n", "100000000000", cwd=tmp_path))
     assert err.startswith("tbbm pack: pack: 100,000,000,000 particles need about 111758.7 GiB of memory"), err
     assert not (tmp_path / "sub").exists()
-    # the issue's request, against a machine with 21 GiB free
+    # 10^8 particles against a machine with 21 GiB free
     with pytest.raises(MemoryError, match=r"100,000,000 particles need about 111.8 GiB .* 21.0 GiB is available"):
         pk.check_memory(pk.PackingParams(n_particles=100_000_000), available=21 * 2**30)
     # mould and porosity given: the count is estimated from d_mean (a 3 m mould of 1.5 mm spheres)

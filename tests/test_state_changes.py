@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-2.0-only
-"""State changes between runs keep the bond state right (issue: no silent wrong answers).
+"""State changes between runs keep the bond state right: none gives a silently wrong answer.
 
 - Run setup adds no increment, whichever way the run starts: `run N`, `run N pre no`,
-  after `reset_timestep` (the setup used to be recognised by its step number, so
-  `reset_timestep` + `run N pre no` added one spurious step at full-step omega).
+  after `reset_timestep` (a setup recognised by its step number alone would make
+  `reset_timestep` + `run N pre no` add one spurious step at full-step omega).
 """
 
 from __future__ import annotations
@@ -72,8 +72,9 @@ def rotation_matrix(axis, angle) -> np.ndarray:
 def test_rigid_move_between_runs_keeps_the_bonds(tmp_path, axis):
     """displace_atoms ... rotate 30 deg of a loaded bonded triplet: the loads of the next run 0
     are the rotated loads, for every axis.  A bond alone cannot see a turn about its own axis
-    (the oblique axes gave forces 24 % off, the x axis, along bond 1-2, 39 %): each particle's
-    turn is fitted to its two bonds, and the frames turn with it.  Lengths, N and the stored end
+    (following each bond's chord alone, the forces are 24 % off for the oblique axes and 39 %
+    for the x axis, along bond 1-2): each particle's turn is fitted to its two bonds, and the
+    frames turn with it.  Lengths, N and the stored end
     rotations (frame components) are unchanged, both frame axes turn exactly with the body, the
     bonds stay intact, and the log says how many bonds were moved."""
     log = tmp_path / "log.lammps"
@@ -161,8 +162,7 @@ def test_moved_doublet_warns_that_its_turn_about_the_axis_is_unknown(tmp_path, a
 
 def test_moved_atoms_that_would_break_bonds_warn(tmp_path):
     """A bond file read onto atoms that moved (here: one sphere set 0.3 mm away, 15 % strain)
-    used to load the bond with kN at step 1 without a word: now a warning counts the bonds that
-    break at the first step."""
+    loads the bond with kN at step 1: a warning counts the bonds that break at the first step."""
     log = tmp_path / "log.lammps"
     L = tbbm.new_lammps(["-log", str(log)])
     try:
