@@ -11,6 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from .analysis import Run
+from .layout import BOND_COLUMNS
+
+#: index of each column of a ``compute tbbm/bond/local`` row (``Run.bond_snapshots``) by name
+BOND = {name: k for k, name in enumerate(BOND_COLUMNS)}
+#: the columns of the per-bond samples that `near_strength_counts` reads, by their BOND_COLUMNS
+#: names, in the order ``tbbm.validate`` dumps them
+STRENGTH_SAMPLE_COLUMNS = ("id_a", "id_b", "sigma_t", "sigma_s", "str_t", "str_s", "state")
+SAMPLE = {name: k for k, name in enumerate(STRENGTH_SAMPLE_COLUMNS)}
 
 
 def smooth(v: np.ndarray, width: int) -> np.ndarray:
@@ -141,10 +149,10 @@ def rose_at(run: Run, time: float) -> dict:
     snaps = run.bond_snapshots()
     k = int(np.argmin([abs(t - time) for t, _ in snaps]))
     t, a = snaps[k]
-    intact = a[:, 13] == 0
-    n = a[intact][:, 14:17]
-    centres, mean_t, mean_c = elevation_rose(n, a[intact][:, 3])
-    _, mean_s, _ = elevation_rose(n, a[intact][:, 4])      # shear force is >= 0: all in the "tensile" sum
+    b = a[a[:, BOND["state"]] == 0]    # the intact bonds
+    n = b[:, [BOND["nx"], BOND["ny"], BOND["nz"]]]
+    centres, mean_t, mean_c = elevation_rose(n, b[:, BOND["N"]])
+    _, mean_s, _ = elevation_rose(n, b[:, BOND["shear"]])      # shear force is >= 0: all in the "tensile" sum
     deg = np.degrees(centres)
     return {"time": float(t), "elevation_deg": deg.tolist(), "tension": mean_t.tolist(),
             "compression": mean_c.tolist(), "shear": mean_s.tolist(),
@@ -183,7 +191,8 @@ def stress_field_at(run: Run, time: float) -> dict:
 def near_strength_counts(frames: list[tuple[float, np.ndarray]], fraction: float = 0.8,
                          mean_strength: float | None = None) -> dict:
     """Fig 18 under three readings of "bonds that reached 80 % of max tensile strength", from
-    per-bond samples (time, rows of id_a, id_b, sigma_T, sigma_S, sigma_T,b, sigma_S,b, state):
+    per-bond samples (time, rows of the columns STRENGTH_SAMPLE_COLUMNS: id_a, id_b, sigma_T,
+    sigma_S, sigma_T,b, sigma_S,b, state):
 
     * ``own``: intact bonds whose tensile stress is at least `fraction` of their own strength now
       (``compute tbbm/bonds`` value 5, what the reports count);
@@ -195,14 +204,16 @@ def near_strength_counts(frames: list[tuple[float, np.ndarray]], fraction: float
     for t, a in frames:
         if a.size == 0:
             continue
-        intact = a[:, 6] == 0
-        hot = intact & (a[:, 2] >= fraction * a[:, 4])
-        for i, j in a[hot][:, :2].astype(np.int64):
+        ids = a[:, [SAMPLE["id_a"], SAMPLE["id_b"]]].astype(np.int64)
+        sigma_t = a[:, SAMPLE["sigma_t"]]
+        intact = a[:, SAMPLE["state"]] == 0
+        hot = intact & (sigma_t >= fraction * a[:, SAMPLE["str_t"]])
+        for i, j in ids[hot]:
             seen.add((int(i), int(j)))
-        keys = [(int(i), int(j)) for i, j in a[intact][:, :2].astype(np.int64)]
+        keys = [(int(i), int(j)) for i, j in ids[intact]]
         t_out.append(t)
         own.append(int(hot.sum()))
-        mean.append(int((intact & (a[:, 2] >= fraction * (mean_strength or 0.0))).sum()) if mean_strength else 0)
+        mean.append(int((intact & (sigma_t >= fraction * (mean_strength or 0.0))).sum()) if mean_strength else 0)
         ever.append(sum(1 for key in keys if key in seen))
     return {"t": np.array(t_out), "own": np.array(own), "mean": np.array(mean), "ever": np.array(ever)}
 

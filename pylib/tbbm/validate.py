@@ -301,9 +301,10 @@ def _probe(ctx: Context, name: str, extra: Dict[str, str]) -> Path:
     text = infile.read_text()
     text = re.sub(r"^thermo \d+$", "thermo 10", text, flags=re.M)
     text = text.replace("thermo_style custom step v_t", "variable zc equal xcm(all,z)\nthermo_style custom step v_t v_zc")
+    columns = " ".join(f"c_probe[{claims.BOND[name] + 1}]" for name in claims.STRENGTH_SAMPLE_COLUMNS)
     probe = ("compute probe all tbbm/bond/local\n"
-             f"dump probe all local {every} probe.dump c_probe[1] c_probe[2] c_probe[8] c_probe[9] c_probe[11] "
-             "c_probe[12] c_probe[14]\ndump_modify probe format float %.8g\n") if not extra else ""
+             f"dump probe all local {every} probe.dump {columns}\n"
+             "dump_modify probe format float %.8g\n") if not extra else ""
     text = re.sub(r"^run (\d+)$", lambda m: probe + f"run {m.group(1)}", text, count=1, flags=re.M)
     infile.write_text(text)
     ranks = ctx.plan.paper_ranks
