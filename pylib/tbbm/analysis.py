@@ -424,9 +424,10 @@ def killed_run_status(path: Path) -> dict:
     last complete frame."""
     from .run import last_complete_frame  # noqa: PLC0415
 
+    from .scene import scene_from_params  # noqa: PLC0415
+
     params = json.loads((path / "params.json").read_text())
-    s = params["scenario"]
-    t0 = s["gap"] / (s["velocity"] * np.cos(np.radians(s["angle"])))
+    t0 = scene_from_params(params).time_origin()
     frame, sizes = last_complete_frame(path, float(params["timestep"]), t0)
     return {"finished": False, "interrupted": True, "killed": True, "last_frame": frame, "dump_bytes": sizes}
 
@@ -456,14 +457,14 @@ class Run:
         if not path.exists():
             raise UserError(f"{path}: no such folder")
         if not path.is_dir():
-            raise UserError(f"{path} is not a folder (give a run folder from tbbm impact)")
+            raise UserError(f"{path} is not a folder (give a run folder of tbbm impact, crush, ...)")
         status_file = path / "status.json"
         if not status_file.exists() and partial and (path / "params.json").exists() and (path / "atoms.dump").exists():
             # killed before it could write its status (SIGKILL, out of time): what it left, as tbbm
             # continue sees it
             status = killed_run_status(path)
         elif not status_file.exists():
-            raise UserError(f"{path} is not a finished run: no status.json (not a tbbm impact folder, or the run "
+            raise UserError(f"{path} is not a finished run: no status.json (not a tbbm run folder, or the run "
                             "is still going)")
         else:
             try:
@@ -505,7 +506,7 @@ class Run:
         reached = s.get("last_step", frame["step"])
         how = ("killed without a status.json (or still running)" if s.get("killed") and "last_step" not in s
                else "interrupted" if s.get("interrupted") else "failed")
-        return (f"partial: {how} at step {reached} of {self.params['steps'] * self.params['scenario']['impacts']} "
+        return (f"partial: {how} at step {reached} of {self.scene.total_steps(self.dt)} "
                 f"(t = {(reached * self.dt - self.t0) * 1e3:.4f} ms after first contact); numbers and figures "
                 f"up to its last complete frame, step {frame['step']} (t = {frame['time'] * 1e3:.4f} ms)")
 
@@ -530,11 +531,24 @@ class Run:
         return float(self.params["timestep"])
 
     @property
+    def scene(self):
+        """The scene that made the run (tbbm.scene), rebuilt from params.json."""
+        from .scene import scene_from_params  # noqa: PLC0415
+
+        return self._cached("scene", lambda: scene_from_params(self.params))
+
+    @property
     def t0(self) -> float:
-        """Time of first contact after the start."""
-        s = self.params["scenario"]
-        vn = s["velocity"] * np.cos(np.radians(s["angle"]))
-        return s["gap"] / vn
+        """The scene's time zero (first contact), in seconds after the start."""
+        return self.scene.time_origin()
+
+    def column(self, meaning: str) -> np.ndarray:
+        """A thermo column by what it means (the scene's THERMO: "kinetic", "intact", ...)."""
+        return self.thermo()[self.scene.THERMO[meaning]]
+
+    def time(self) -> np.ndarray:
+        """Simulated seconds after the scene's time zero of each thermo row."""
+        return self.thermo()["Step"] * self.dt - self.t0
 
     def thermo(self) -> dict[str, np.ndarray]:
         return self._cached("thermo", self._thermo)

@@ -165,7 +165,10 @@ def _remove_made(made: List[Path]) -> None:
 
 
 def _example_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("folder", help="where to write in.impact and agglomerate.data (made if missing)")
+    p.add_argument("folder", help="where to write the input (in.impact, in.crush, ...) and agglomerate.data "
+                                  "(made if missing)")
+    p.add_argument("--scene", default="impact", choices=sorted(_scene_classes()),
+                   help="the scene to write (default impact)")
     _scenario_args(p)
 
 
@@ -175,12 +178,13 @@ def _example(args: argparse.Namespace) -> int:
     from .run import write_example  # noqa: PLC0415
 
     if args.list_params:
-        return _list_params()
+        return _list_params(args)
     scenario = scenario_of(args)
-    if scenario.impacts != 1:
+    if getattr(scenario, "impacts", 1) != 1:
         raise UserError("only a scenario of one impact (impacts = 1) can be written as an example")
+    given = _read_packing(args)
     try:
-        infile, data = write_example(args.folder, scenario)
+        infile, data = write_example(args.folder, scenario, given)
     except (ValueError, RuntimeError) as exc:    # the packing cannot be made (as tbbm pack says)
         print(f"tbbm example: {exc}", file=sys.stderr)
         return 1
@@ -262,55 +266,68 @@ def _pack(args: argparse.Namespace) -> int:
 STEP_BUDGET = 5_000_000
 
 
-#: what --quick changes (before --scenario, the flags and --set)
-QUICK = {"packing.n_particles": 400, "packing.porosity": 0.45, "duration": 0.2e-3, "dump_every": 0.02e-3,
-         "bond_dump_every": 0.06e-3}
+def _scene_classes():
+    from .scene import SCENES, scene_class  # noqa: PLC0415
+
+    scene_class("impact")    # imports (and so registers) the scenes
+    return SCENES
 
 
-def _scenario_args(p: argparse.ArgumentParser) -> None:
-    """The options that make the scenario (shared by impact and sweep)."""
-    from .scenarios import VELOCITY_MAX  # noqa: PLC0415
-
+def _scenario_args(p: argparse.ArgumentParser, scenes=None) -> None:
+    """The options that make the scenario of `scenes` (their own flags; shared by each scene's
+    command and by sweep)."""
     p.add_argument("--quick", action="store_true",
-                   help="a small agglomerate (400 particles, porosity 0.45) for 0.2 ms: a first look in seconds")
+                   help="a small agglomerate (400 particles, porosity 0.45) and a short run: a first look in seconds")
     p.add_argument("--scenario", metavar="FILE.toml", default=None,
                    help="a TOML file of parameters (keys as --set; tables for sections, e.g. [bonds] sigma_s = 20e6)")
     p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
                    help="set a parameter (repeatable): a field name such as sigma_s, cov, dt_fraction, porosity, "
-                        "beam, or a dotted path such as bonds.sigma_s, particle.G, wall.e, pair.rolling "
+                        "beam, or a dotted path such as bonds.sigma_s, particle.G, pair.rolling "
                         "(see --list-params); applied after --quick, --scenario and the flags below")
     p.add_argument("--list-params", action="store_true", help="list every parameter with its default and exit")
-    p.add_argument("--velocity", type=float, default=None,
-                   help=f"impact speed, m/s, in (0, {VELOCITY_MAX:g}] (default 4)")
-    p.add_argument("--angle", type=float, default=None, help="angle from the plane's normal, degrees [0, 90)")
-    p.add_argument("--duration", type=float, default=None,
-                   help="simulated time after first contact, s (default 4e-3, 2e-4 with --quick); at least one "
-                        "atom-dump interval (1e-4 s, 2e-5 s with --quick)")
+    seen = set()
+    for cls in scenes or _scene_classes().values():
+        for flag, key, kind, text in cls.flags:
+            if flag not in seen:
+                seen.add(flag)
+                p.add_argument(flag, type=kind, default=None, dest="flag_" + key,
+                               help=text + ("" if scenes and len(scenes) == 1 else f" ({cls.name} only)"))
+    p.add_argument("--packing", metavar="FILE", default=None,
+                   help="your own agglomerate instead of packing one: a LAMMPS data file (atom_style sphere) or a "
+                        "text table x y z r (docs/packing.md); checked before the run")
+    p.add_argument("--packing-units", default="m", choices=("m", "cm", "mm", "um"),
+                   help="length unit of the --packing file (default m)")
     p.add_argument("--seed", type=int, default=None,
                    help="shorthand for --packing-seed and --strength-seed together (default 12345), an integer in "
                         "[1, 2147483647] (as tbbm pack)")
     p.add_argument("--packing-seed", type=int, default=None, help="seed of the packing (packing.seed)")
     p.add_argument("--strength-seed", type=int, default=None,
                    help="seed of the bond-strength draw of create_tbbm_bonds (bonds.seed)")
-    p.add_argument("--impacts", type=int, default=None, help="repeated impacts, each relaunched from the gap (>= 1)")
     p.add_argument("--np", type=int, default=1, dest="nprocs", help="MPI ranks (1: in-process; N > 1: mpirun)")
     p.add_argument("--max-steps", type=int, default=STEP_BUDGET,
                    help=f"step budget: refuse a run of more steps (default {STEP_BUDGET}, about 100 times the "
-                        "paper's case)")
+                        "paper's impact)")
     p.add_argument("--force", action="store_true", help="run even above the step budget")
 
 
-def _impact_args(p: argparse.ArgumentParser) -> None:
+def _run_args(p: argparse.ArgumentParser, cls) -> None:
     p.add_argument("--out", default=None,
-                   help="run folder (default runs/impact-<date-time>); made if missing, must be writable and not "
-                        "hold a run")
-    _scenario_args(p)
+                   help=f"run folder (default runs/{cls.name}-<date-time>); made if missing, must be writable and "
+                        "not hold a run")
+    _scenario_args(p, [cls])
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-report", action="store_true", help="skip the report (figures and table)")
     p.add_argument("--keep-restarts", action="store_true",
                    help="keep the restart files once the run finished (by default they go: they are for continuing "
                         "a cut-off run)")
     _rose_time(p)
+    p.set_defaults(scene=cls.name)
+
+
+def _impact_args(p: argparse.ArgumentParser) -> None:
+    from .scenarios import ImpactScenario  # noqa: PLC0415
+
+    _run_args(p, ImpactScenario)
     p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
                 "--set, each over the one before. Everything is checked before packing; the run's step count is "
                 "printed before it starts. "
@@ -319,29 +336,45 @@ def _impact_args(p: argparse.ArgumentParser) -> None:
                 "marked partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
 
 
+def _crush_args(p: argparse.ArgumentParser) -> None:
+    from .crush import CrushScenario  # noqa: PLC0415
+
+    _run_args(p, CrushScenario)
+    p.epilog = ("The agglomerate between a fixed bottom platen and a top one closing at --speed (docs/crush.md): "
+                "the run stops at --max-strain of its height or once the platen force fell by --drop of its peak "
+                "after a bond broke. Parameters as tbbm impact: --quick, --scenario, the flags, --set. "
+                "Ctrl-C stops it cleanly (exit status 130); a crush run cannot be continued.")
+
+
 def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = None) -> Dict[str, object]:
     """The layered overrides of the scenario options, in order: --quick, --scenario, flags, --set;
     `sources`, if given, gets where each key came from (for messages)."""
     from .overrides import parse_assignments, read_toml  # noqa: PLC0415
 
+    cls = _scene_classes()[args.scene]
     merged: Dict[str, object] = {}
     where: Dict[str, str] = {} if sources is None else sources
     if args.quick:
-        layer(merged, QUICK)
-        where.update({k: "--quick" for k in QUICK})
+        layer(merged, cls.QUICK)
+        where.update({k: "--quick" for k in cls.QUICK})
     if args.scenario:
         doc = read_toml(args.scenario)
         layer(merged, doc)
         where.update({k: f"--scenario {args.scenario}" for k in doc})
-    for flag, key in (("velocity", "velocity"), ("angle", "angle"), ("duration", "duration"),
-                      ("impacts", "impacts"), ("seed", "seed"), ("packing_seed", "packing_seed"),
-                      ("strength_seed", "strength_seed")):
+    own = {key: flag for flag, key, _, _ in cls.flags}
+    for name, value in sorted(vars(args).items()):
+        if name.startswith("flag_") and value is not None:
+            key = name[len("flag_"):]
+            if key not in own:
+                raise UserError(f"--{key.replace('_', '-')} is not an option of tbbm {cls.name}")
+            layer(merged, {key: value})
+            where[key] = own[key]
+    for flag in ("seed", "packing_seed", "strength_seed"):
         value = getattr(args, flag)
         if value is not None:
-            if flag.endswith("seed"):
-                _check_seed(value, "--" + flag.replace("_", "-"))
-            layer(merged, {key: value})
-            where[key] = "--" + flag.replace("_", "-")
+            _check_seed(value, "--" + flag.replace("_", "-"))
+            layer(merged, {flag: value})
+            where[flag] = "--" + flag.replace("_", "-")
     sets = parse_assignments(args.overrides)
     layer(merged, sets)
     where.update({k: "--set" for k in sets})
@@ -357,22 +390,31 @@ def layer(merged: Dict[str, object], values: Dict[str, object]) -> None:
 
 
 def scenario_of(args: argparse.Namespace, extra: Optional[Dict[str, object]] = None):
-    """The ImpactScenario the options ask for (UserError on a bad one)."""
-    from .scenarios import ImpactScenario  # noqa: PLC0415
-
+    """The scene (args.scene) the options ask for (UserError on a bad one)."""
     sources: Dict[str, str] = {}
     merged = overrides_of(args, sources)
     layer(merged, dict(extra or {}))
     sources.update({k: "--vary" for k in (extra or {})})
-    return ImpactScenario().with_overrides(merged, source=sources)
+    return _scene_classes()[args.scene]().with_overrides(merged, source=sources)
 
 
-def _list_params() -> int:
+def _list_params(args: argparse.Namespace) -> int:
     from .overrides import describe_keys  # noqa: PLC0415
-    from .scenarios import ImpactScenario  # noqa: PLC0415
 
-    print("\n".join(describe_keys(ImpactScenario())))
+    print("\n".join(describe_keys(_scene_classes()[args.scene]())))
     return 0
+
+
+def _read_packing(args: argparse.Namespace):
+    """The --packing file as a Packing (None without one); UserError on a file it cannot use."""
+    if args.packing is None:
+        return None
+    from .packing_io import load_packing  # noqa: PLC0415
+
+    try:
+        return load_packing(args.packing, units=args.packing_units)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 def _sim_time(seconds: float) -> str:
@@ -387,14 +429,26 @@ def _over_budget(steps: str, args: argparse.Namespace) -> UserError:
 
 @subcommand("impact", "run an agglomerate impact on a steel plane (the paper's case by default)", _impact_args)
 def _impact(args: argparse.Namespace) -> int:
+    return _run_scene(args)
+
+
+@subcommand("crush", "crush the agglomerate slowly between two platens (force-displacement, fracture)", _crush_args)
+def _crush(args: argparse.Namespace) -> int:
+    return _run_scene(args)
+
+
+def _run_scene(args: argparse.Namespace) -> int:
+    """tbbm <scene>: check everything, pack (or read --packing), run, report."""
+    import dataclasses  # noqa: PLC0415
     import shutil  # noqa: PLC0415
     import time as _time  # noqa: PLC0415
 
     from . import packing as pk  # noqa: PLC0415
-    from .run import EXIT_INTERRUPTED, RunInterrupted, _mpi_command, run_impact  # noqa: PLC0415
+    from .run import EXIT_INTERRUPTED, RunInterrupted, _mpi_command, run_scene  # noqa: PLC0415
 
+    name = args.scene
     if args.list_params:
-        return _list_params()
+        return _list_params(args)
     # everything is checked before packing: arguments, MPI, the output folder, the step budget
     if args.nprocs < 1:
         raise UserError(f"--np must be >= 1, got {args.nprocs}")
@@ -403,56 +457,65 @@ def _impact(args: argparse.Namespace) -> int:
     if args.rose_time is not None and not 0 <= args.rose_time < math.inf:
         raise UserError(f"--rose-time must be finite and >= 0 s (after first contact), got {args.rose_time}")
     scenario = scenario_of(args)
+    given = _read_packing(args)
+    if given is not None:
+        scenario = dataclasses.replace(scenario, packing=given.params)
     params = scenario.packing
     if args.nprocs > 1:
-        mpirun = _mpi_command(args.nprocs, "in.impact")[0]
+        mpirun = _mpi_command(args.nprocs, scenario.input_file)[0]
         if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
             raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
     if not scenario.dumps:
-        raise UserError("dumps=no is for timing runs rendered from Python (bench/); tbbm impact needs the dumps "
+        raise UserError(f"dumps=no is for timing runs rendered from Python (bench/); tbbm {name} needs the dumps "
                         "for its status, analysis and report")
     least = scenario.min_total_steps(params)
     if least > args.max_steps and not args.force:
-        raise _over_budget(f"at least {least} steps ({_sim_time(scenario.impacts * scenario.simulated_time())} "
+        raise _over_budget(f"at least {least} steps ({_sim_time(scenario.simulated_time())} "
                            f"simulated at dt <= {scenario.max_timestep(params):.4g} s)", args)
-    out = Path(args.out or os.path.join("runs", _time.strftime("impact-%Y%m%d-%H%M%S")))
-    if (out / "in.impact").exists() or (out / "status.json").exists():
+    out = Path(args.out or os.path.join("runs", _time.strftime(f"{name}-%Y%m%d-%H%M%S")))
+    if (out / scenario.input_file).exists() or (out / "status.json").exists():
         raise UserError(f"{out} already holds a run; choose another --out folder")
     made = _writable_folder(out, f"--out {out}")
 
-    print(f"tbbm impact: packing {params.n_particles or pk.DEFAULT_N} particles ...", flush=True)
-    try:
-        packing = pk.pack(params)
-    except (ValueError, RuntimeError) as exc:
-        _remove_made(made)
-        print(f"tbbm impact: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        _remove_made(made)
-        raise
+    if given is not None:
+        packing = given
+        print(f"tbbm {name}: {packing.n} particles read from {args.packing}", flush=True)
+    else:
+        print(f"tbbm {name}: packing {params.expected_count()} particles ...", flush=True)
+        try:
+            packing = pk.pack(params)
+        except (ValueError, RuntimeError) as exc:
+            _remove_made(made)
+            print(f"tbbm {name}: {exc}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            _remove_made(made)
+            raise
     print(f"  {packing.summary()}")
     dt = scenario.timestep(packing)
     steps = scenario.total_steps(dt)
-    what = (f"{steps} steps ({_sim_time(steps * dt)} simulated at dt = {dt:.4g} s"
-            + (f"; {scenario.impacts} impacts of {scenario.steps(dt)}" if scenario.impacts > 1 else "") + ")")
+    what = (f"{'at most ' if scenario.stops_on_outcome else ''}{steps} steps ({_sim_time(steps * dt)} simulated at "
+            f"dt = {dt:.4g} s"
+            + (f"; {scenario.impacts} impacts of {scenario.steps(dt)}" if getattr(scenario, "impacts", 1) > 1 else "")
+            + ")")
     if steps > args.max_steps and not args.force:
         _remove_made(made)
         raise _over_budget(what, args)
-    print(f"tbbm impact: {what}", flush=True)
+    print(f"tbbm {name}: {what}", flush=True)
     try:
-        folder = run_impact(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
-                            hard_exit=True, overrides=overrides_of(args), keep_restarts=args.keep_restarts)
+        folder = run_scene(scenario, packing, out, nprocs=args.nprocs, progress=not args.no_progress,
+                           hard_exit=True, overrides=overrides_of(args), keep_restarts=args.keep_restarts)
     except RunInterrupted as exc:
-        print(f"tbbm impact: {exc}", file=sys.stderr)
+        print(f"tbbm {name}: {exc}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except (FileExistsError, RuntimeError) as exc:
-        print(f"tbbm impact: {exc}", file=sys.stderr)
+        print(f"tbbm {name}: {exc}", file=sys.stderr)
         return 1
-    print(f"tbbm impact: done; input, parameters, log and dumps in {folder}")
+    print(f"tbbm {name}: done; input, parameters, log and dumps in {folder}")
     if not args.no_report:
         from .report import write_report  # noqa: PLC0415
 
-        print(f"tbbm impact: report {write_report(folder, rose_time=args.rose_time)}")
+        print(f"tbbm {name}: report {write_report(folder, rose_time=args.rose_time)}")
     return 0
 
 
@@ -466,6 +529,8 @@ def _sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--packing-seeds", type=int, default=1,
                    help="packing seeds per grid point, likewise (default 1: one packing)")
     p.add_argument("--jobs", type=int, default=1, help="runs at once, each with its own --np ranks (default 1)")
+    p.add_argument("--scene", default="impact", choices=sorted(_scene_classes()),
+                   help="the scene every run is (default impact)")
     _scenario_args(p)
     # as tbbm impact takes them: a sweep's runs never draw progress bars (one line per run here)
     # and are analysed, not reported (tbbm report RUN for one)
@@ -488,7 +553,9 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep import comparison, parse_vary, plan, run_sweep  # noqa: PLC0415
 
     if args.list_params:
-        return _list_params()
+        return _list_params(args)
+    if args.packing is not None:
+        raise UserError("--packing is for one run (tbbm impact, crush); a sweep packs each of its runs")
     for name in ("seeds", "packing_seeds", "jobs", "nprocs", "max_steps"):
         if getattr(args, name) < 1:
             flag = "--" + name.replace("_", "-").replace("nprocs", "np")
@@ -506,7 +573,7 @@ def _sweep(args: argparse.Namespace) -> int:
         if least > args.max_steps and not args.force:
             raise _over_budget(f"{p.name}: at least {least} steps", args)
     if args.nprocs > 1:
-        mpirun = _mpi_command(args.nprocs, "in.impact")[0]
+        mpirun = _mpi_command(args.nprocs, base.input_file)[0]
         if not (os.path.isfile(mpirun) or shutil.which(mpirun)):
             raise UserError(f"--np {args.nprocs} needs mpirun, which is not installed (pip install 'lammps[mpi]')")
     out = Path(args.out or os.path.join("runs", _time.strftime("sweep-%Y%m%d-%H%M%S")))
@@ -518,7 +585,8 @@ def _sweep(args: argparse.Namespace) -> int:
     base_args += _set_args(merged)
     manifest = json.loads(json.dumps({
         "plan": {"vary": [[k, v] for k, v in vary], "strength_seeds": ss, "packing_seeds": ps,
-                 "base": {k: str(v) for k, v in merged.items()}},
+                 "base": {k: str(v) for k, v in merged.items()},
+                 **({"scene": args.scene} if args.scene != "impact" else {})},
         "points": [{"name": p.name, "values": p.values, "strength_seed": p.strength_seed,
                     "packing_seed": p.packing_seed} for p in points]}))
     results = run_sweep(out, points, base_args, args.jobs, manifest)

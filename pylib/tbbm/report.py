@@ -450,8 +450,9 @@ def numbers(run: Run) -> dict[str, float]:
 
 
 def parameter_lines(run: Run) -> list[str]:
-    """The report's header: every parameter of the run (params.json), as a Markdown table."""
+    """The report's last section: every parameter of the run (params.json) with its unit."""
     from .overrides import flatten  # noqa: PLC0415
+    from .scene import PARAMETER_UNITS  # noqa: PLC0415
 
     p = run.params
     values = p.get("values") or flatten(p["scenario"])
@@ -459,33 +460,24 @@ def parameter_lines(run: Run) -> list[str]:
     lines = ["## Parameters", "",
              f"packing seed {p.get('packing_seed', p.get('packing', {}).get('seed'))}, strength seed "
              f"{p.get('strength_seed', p['scenario']['bonds']['seed'])}; time step {p['timestep']:.6g} s, "
-             f"{p['steps']} steps per impact" + (f"; set for this run: "
-                                                  + ", ".join(f"`{k}={v}`" for k, v in asked.items()) if asked else ""),
-             "", "| parameter | value |", "|---|---|"]
-    lines += [f"| {k} | {v!r} |" if isinstance(v, str) else f"| {k} | {v} |" for k, v in values.items()]
+             f"{p['steps']} steps" + (f"; set for this run: "
+                                      + ", ".join(f"`{k}={v}`" for k, v in asked.items()) if asked else ""),
+             *([f"packing read from `{p['packing_source']}`"] if p.get("packing_source") else []),
+             "", "| parameter | value | unit |", "|---|---|---|"]
+    for k, v in values.items():
+        unit = "" if isinstance(v, (str, bool)) or v is None else PARAMETER_UNITS.get(k.rsplit(".", 1)[-1], "")
+        lines.append(f"| {k} | {v!r} | {unit} |" if isinstance(v, str) else f"| {k} | {v} | {unit} |")
     return lines
 
 
-def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | None = None) -> Path:
-    """`<run>/report/report.md` with the headline numbers and the figures.  An interrupted run
-    (with `partial`) is reported up to its last complete frame, marked partial in the title."""
-    run = Run.open(run_dir, partial=partial)
-    outdir = run.path / "report"
-    figs = figures(run, outdir, rose_time)
-    csvs = write_series_csv(run, outdir)
-    rows = headline(run)
-    fr = run.fragments()
-    lines = [f"# tbbm impact report: {run.path.name}" + (" (partial)" if run.partial else ""), ""]
-    if run.partial:
-        lines += [f"**{run.describe_partial()}.**", ""]
-    lines += parameter_lines(run) + [""]
-    lines += ["## Results", "", "| quantity | value |", "|---|---|"]
-    lines += [f"| {k} | {v} |" for k, v in rows]
+def impact_sections(run: Run, figs: dict[str, Path], rose_time: float | None) -> list[str]:
+    """The impact report's lines after its headline and main figure."""
+    csvs = write_series_csv(run, figs["damage_energy"].parent)
     roses = rose_snapshots(run, rose_time)
-    lines += ["", "Time series: " + " and ".join(f"`{p.name}`" for p in csvs) + " (CSV). Force rose (by elevation "
-              "of the bond axis from the plane) at t = " + ", ".join(f"{t * 1e3:.4f}" for t, _ in roses) + " ms"
-              + (f" (the per-bond dump nearest the {rose_time * 1e3:.4g} ms asked for)" if rose_time is not None
-                 else "") + ".", ""]
+    lines = ["Time series: " + " and ".join(f"`{p.name}`" for p in csvs) + " (CSV). Force rose (by elevation "
+             "of the bond axis from the plane) at t = " + ", ".join(f"{t * 1e3:.4f}" for t, _ in roses) + " ms"
+             + (f" (the per-bond dump nearest the {rose_time * 1e3:.4g} ms asked for)" if rose_time is not None
+                else "") + ".", ""]
     if rose_time is not None and roses and abs(roses[0][0] - rose_time) > 0.01 * max(abs(rose_time), 1e-4):
         lines[-2] += (f" **The nearest per-bond dump is {abs(roses[0][0] - rose_time) * 1e3:.4g} ms from the time "
                       f"asked for**: per-bond dumps are every bond_dump_every = "
@@ -493,10 +485,33 @@ def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | N
                       "start, not from first contact); rerun with smaller ones "
                       "(e.g. `--set dump_every=2e-5 --set bond_dump_every=2e-5`) "
                       "for a rose closer to it.")
-    lines += [f"![{name}]({p.name})" for name, p in figs.items() if name != "energy"]
+    lines += [f"![{name}]({p.name})" for name, p in list(figs.items())[1:] if name != "energy"]
     lines += ["", "3D: `particles.vtk` (radius, damage) and `bonds.vtk` (state per bond) open in ParaView and "
               "OVITO.", ""]
-    lines += energy_lines(run)
+    return lines + energy_lines(run)
+
+
+def write_report(run_dir: str | Path, partial: bool = True, rose_time: float | None = None) -> Path:
+    """`<run>/report/report.md`: the headline numbers and the main figure first, then the scene's
+    other figures and sections, the parameters (with units) last.  An interrupted run (with
+    `partial`) is reported up to its last complete frame, marked partial in the title."""
+    run = Run.open(run_dir, partial=partial)
+    scene = run.scene
+    options = {"rose_time": rose_time}
+    outdir = run.path / "report"
+    figs = scene.figures(run, outdir, options)
+    rows = scene.headline(run)
+    fr = run.fragments()
+    lines = [f"# tbbm {scene.name} report: {run.path.name}" + (" (partial)" if run.partial else ""), "",
+             f"{scene.title[0].upper()}{scene.title[1:]}.", ""]
+    if run.partial:
+        lines += [f"**{run.describe_partial()}.**", ""]
+    lines += ["## Results", "", "| quantity | value |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in rows if k != "run"]
+    main, path = next(iter(figs.items()))
+    lines += ["", f"![{main}]({path.name})", ""]
+    lines += scene.report_sections(run, figs, options)
+    lines += [""] + parameter_lines(run) + [""]
     report = outdir / "report.md"
     report.write_text("\n".join(lines))
     np.savetxt(outdir / "fragment_masses.txt", fr.masses, header="fragment masses (kg), largest first")

@@ -35,6 +35,7 @@ from . import lammps_data
 from .analysis import dump_frames
 from .packing import Packing
 from .scenarios import STOP_FILE, ImpactScenario
+from .scene import SCENES, Scene, scene_from_params
 
 STATUS = "status.json"
 #: seconds a run gets to stop cleanly after Ctrl-C before it is killed
@@ -238,56 +239,55 @@ def last_complete_frame(outdir: Path, dt: float, t0: float) -> tuple[dict | None
     return {"step": step, "time": step * dt - t0, "frames": count}, sizes
 
 
-def write_agglomerate(scenario: ImpactScenario, packing: Packing, path: Path, atom_style: str = "sphere",
+def write_agglomerate(scenario: Scene, packing: Packing, path: Path, atom_style: str = "sphere",
                       **extra) -> np.ndarray:
-    """The agglomerate as `scenario` places it (`place`: lowest point `gap` above the plane z = 0)
-    in a LAMMPS data file, the box from the plane to 1 mm beyond the largest sphere; `extra` goes
-    to lammps_data.write_data (bonds of a bpm/sphere file).  Returns the positions."""
+    """The agglomerate as `scenario` places it (`place`, in its `box`) in a LAMMPS data file;
+    `extra` goes to lammps_data.write_data (bonds of a bpm/sphere file).  Returns the positions."""
     x = scenario.place(packing)
-    lo = x.min(axis=0) - packing.radii.max() - 1e-3
-    hi = x.max(axis=0) + packing.radii.max() + 1e-3
-    lo[2] = 0.0
     lammps_data.write_data(path, positions=x, radii=packing.radii, density=scenario.density,
-                           box=np.column_stack([lo, hi]), atom_style=atom_style,
-                           title="tbbm impact agglomerate", **extra)
+                           box=scenario.box(x, packing.radii), atom_style=atom_style,
+                           title=f"tbbm {scenario.name} agglomerate", **extra)
     return x
 
 
-def prepare(scenario: ImpactScenario, packing: Packing, outdir: Path, overrides: dict | None = None
+def prepare(scenario: Scene, packing: Packing, outdir: Path, overrides: dict | None = None
             ) -> tuple[Path, float, int]:
     """Write the data file, the input and the parameters into `outdir` (which must not hold
     a run already).  Returns (input path, time step, steps).
 
-    params.json holds every value used: ``scenario`` (nested, as ``ImpactScenario.to_dict``),
-    ``values`` (the same flat, by dotted key), the seeds, ``overrides`` (what was asked for, if
-    given), the packing's parameters and summary, the time step and the steps."""
+    params.json holds every value used: ``scene`` (its name), ``scenario`` (nested, as
+    ``to_dict``), ``values`` (the same flat, by dotted key), the seeds, ``overrides`` (what was
+    asked for, if given), the packing's parameters, summary and source file, the time step and
+    the steps."""
     outdir = Path(outdir)
-    if (outdir / STATUS).exists() or (outdir / "in.impact").exists():
+    if (outdir / STATUS).exists() or any((outdir / c.input_file).exists() for c in SCENES.values()):
         raise FileExistsError(f"tbbm run: {outdir} already holds a run; choose another --out folder")
     outdir.mkdir(parents=True, exist_ok=True)
-    write_agglomerate(scenario, packing, outdir / "agglomerate.data")
+    x = write_agglomerate(scenario, packing, outdir / "agglomerate.data")
     dt = scenario.timestep(packing)
-    text = scenario.render("agglomerate.data", dt)
-    (outdir / "in.impact").write_text(text)
+    text = scenario.render("agglomerate.data", dt, **scenario.render_extra(x, packing.radii))
+    (outdir / scenario.input_file).write_text(text)
     import dataclasses  # noqa: PLC0415
 
     from .overrides import flat_values  # noqa: PLC0415
 
     # the packing used is the one given (from Python it need not be the scenario's own)
     scenario = dataclasses.replace(scenario, packing=packing.params)
-    params = {"scenario": scenario.to_dict(), "values": flat_values(scenario),
+    params = {"scene": scenario.name, "scenario": scenario.to_dict(), "values": flat_values(scenario),
               "packing_seed": packing.params.seed, "strength_seed": scenario.bonds.seed,
               "overrides": {k: v for k, v in (overrides or {}).items()},
               "packing": packing.params.to_dict(),
               "packing_summary": packing.summary(), "timestep": dt, "steps": scenario.steps(dt)}
+    if "source" in packing.info:
+        params["packing_source"] = str(packing.info["source"])
     (outdir / "params.json").write_text(json.dumps(params, indent=2, default=float))
-    return outdir / "in.impact", dt, scenario.steps(dt)
+    return outdir / scenario.input_file, dt, scenario.steps(dt)
 
 
-def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, nprocs: int = 1,
-               progress: bool = True, hard_exit: bool = False, overrides: dict | None = None,
-               keep_restarts: bool = False) -> Path:
-    """Prepare and run an impact in `outdir`; returns the folder.  `status.json` is written
+def run_scene(scenario: Scene, packing: Packing, outdir: str | Path, nprocs: int = 1,
+              progress: bool = True, hard_exit: bool = False, overrides: dict | None = None,
+              keep_restarts: bool = False) -> Path:
+    """Prepare and run a scene in `outdir`; returns the folder.  `status.json` is written
     last, with "finished": true only when LAMMPS completed.
 
     Ctrl-C (from the main thread) stops the run cleanly (see the module's notes) and raises
@@ -300,15 +300,18 @@ def run_impact(scenario: ImpactScenario, packing: Packing, outdir: str | Path, n
     return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit, {}, keep_restarts=keep_restarts)
 
 
-def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, dt: float, nprocs: int,
+#: the name the impact's runner had first (scripts and bench/ use it)
+run_impact = run_scene
+
+
+def _execute(scenario: Scene, shown: Path, outdir: Path, infile: Path, dt: float, nprocs: int,
              progress: bool, hard_exit: bool, extra: dict, log_arg: str = "log.lammps",
              keep_restarts: bool = False) -> Path:
     """Run `infile` in `outdir` (in-process or under mpirun) with the progress bar, Ctrl-C
-    handling and status.json (with `extra` in it) of run_impact.  The restart files of a run
+    handling and status.json (with `extra` in it) of run_scene.  The restart files of a run
     that finished are removed (they are for continuing a cut-off one) unless `keep_restarts`."""
     total = scenario.total_steps(dt)
-    vn = scenario.velocity * np.cos(np.radians(scenario.angle))
-    t0 = scenario.gap / vn
+    t0 = scenario.time_origin()
     log = outdir / "log.lammps"
     status = {"finished": False, "nprocs": nprocs, "started": time.time(), **extra}
     stop = threading.Event()
@@ -335,7 +338,7 @@ def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, 
         status["finished"] = False
         finish(False, True, _reached_step(log))
         sys.stdout.flush()
-        print(f"\ntbbm impact: {RunInterrupted(shown, status, status['last_step'] * dt - t0)} "
+        print(f"\ntbbm {scenario.name}: {RunInterrupted(shown, status, status['last_step'] * dt - t0)} "
               "(quit before LAMMPS stopped: the dumps may end in an incomplete frame, which tbbm report skips)",
               file=sys.stderr, flush=True)
         os._exit(EXIT_INTERRUPTED)
@@ -366,7 +369,9 @@ def _execute(scenario: ImpactScenario, shown: Path, outdir: Path, infile: Path, 
                 if rc != 0 and not stopper.requested.is_set():
                     raise RuntimeError(f"tbbm run: mpirun -np {nprocs} lmp failed (exit {rc}); see {log}\n{tail}")
                 input_completed = rc == 0 and not killed
-        status["finished"] = input_completed and reached >= total
+        # a scene that stops on its outcome is finished when its input completed on its own
+        status["finished"] = input_completed and (reached >= total or (scenario.stops_on_outcome and
+                                                                      not stopper.requested.is_set()))
     finally:
         stop.set()
         watcher.join()
@@ -401,28 +406,20 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
     the run went past it (a later thermo row or atom frame)."""
     from .analysis import thermo  # noqa: PLC0415
     from .errors import UserError  # noqa: PLC0415
-    from .scenarios import BondParams, ContactMaterial, PairOptions  # noqa: PLC0415
-    from .packing import PackingParams  # noqa: PLC0415
 
     shown = Path(outdir)
     outdir = shown.resolve()
     try:
         params = json.loads((outdir / "params.json").read_text())
     except FileNotFoundError:
-        raise UserError(f"{shown} is not a run folder of tbbm impact (no params.json)") from None
+        raise UserError(f"{shown} is not a run folder of tbbm (no params.json)") from None
     try:
         status = json.loads((outdir / STATUS).read_text())
     except (FileNotFoundError, ValueError):    # killed before it could write one
         status = {"finished": False, "killed": True}
     if status.get("finished"):
         raise UserError(f"{shown} is finished; nothing to continue")
-    d = dict(params["scenario"])
-    sections = {"particle": ContactMaterial, "wall": ContactMaterial, "bonds": BondParams, "pair": PairOptions,
-                "packing": PackingParams}
-    for k, cls in sections.items():
-        if k in d:
-            d[k] = cls(**d[k])
-    scenario = ImpactScenario(**d)
+    scenario = scene_from_params(params)
     dt = float(params["timestep"])
     try:
         th_last = float(thermo(outdir / "log.lammps")["Step"].max())
@@ -444,7 +441,10 @@ def continue_impact(outdir: str | Path, nprocs: int = 1, progress: bool = True, 
         with open(outdir / name, "r+b") as fh:
             fh.truncate(end)
     infile = outdir / "in.continue"
-    infile.write_text(scenario.render_continue(restart.name, dt, step))
+    try:
+        infile.write_text(scenario.render_continue(restart.name, dt, step))
+    except ValueError as exc:
+        raise UserError(f"{shown}: {exc}") from None
     return _execute(scenario, shown, outdir, infile, dt, nprocs, progress, hard_exit,
                     {"continued_from": step, "earlier": status}, log_arg="none", keep_restarts=keep_restarts)
 
@@ -477,7 +477,7 @@ def check_restart_belongs(restart: Path, dump: Path, step: int, shown: Path) -> 
                         "continue from an earlier restart file, or rerun")
 
 
-EXAMPLE_HEADER = """# SPDX-License-Identifier: GPL-2.0-only
+EXAMPLE_HEADER = {"impact": """# SPDX-License-Identifier: GPL-2.0-only
 # The paper's case (Chen et al. 2022, section 3): 4104 glass spheres bonded by a binder hit a
 # steel plane at 4 m/s; parameters of Tables 3-5.  Written by `tbbm example` from
 # tbbm.scenarios.ImpactScenario(), the input `tbbm impact` runs (do not edit: regenerate).
@@ -485,27 +485,33 @@ EXAMPLE_HEADER = """# SPDX-License-Identifier: GPL-2.0-only
 #   lmp -in in.impact                      (the paper's 4 ms after first contact)
 #   mpirun -np 2 lmp -in in.impact
 #   lmp -in in.impact -var steps 1000      (a short look)
-"""
+""", "crush": """# SPDX-License-Identifier: GPL-2.0-only
+# The paper's agglomerate (Chen et al. 2022, Tables 3-5) crushed between two steel platens.
+# Written by `tbbm example --scene crush` from tbbm.crush.CrushScenario(), the input `tbbm crush`
+# runs (do not edit: regenerate).  From this folder:
+#   lmp -in in.crush                       (until the force fell by half after its peak)
+#   lmp -in in.crush -var steps 20000      (at most 20000 steps)
+"""}
 
 
-def write_example(folder: str | Path, scenario: ImpactScenario | None = None) -> tuple[Path, Path]:
-    """Write `scenario`'s (default: the paper's) input and data file into `folder` as a plain
-    LAMMPS example: in.impact (the run's length a `steps` index variable) and
-    agglomerate.data.  Returns their paths."""
-    import shutil  # noqa: PLC0415
-
+def write_example(folder: str | Path, scenario: Scene | None = None, packing: Packing | None = None
+                  ) -> tuple[Path, Path]:
+    """Write `scenario`'s (default: the paper's impact) input and data file into `folder` as a
+    plain LAMMPS example: its input (the run's length a `steps` index variable) and
+    agglomerate.data, of `packing` (default: the scenario's, packed).  Returns their paths."""
     from .packing import pack  # noqa: PLC0415
 
     scenario = scenario or ImpactScenario()
-    if scenario.impacts != 1:
+    if getattr(scenario, "impacts", 1) != 1:
         raise ValueError("write_example: only a scenario of one impact (impacts = 1)")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="tbbm-example-") as tmp:
-        infile, dt, steps = prepare(scenario, pack(scenario.packing), Path(tmp) / "run")
-        text, n = re.subn(r"^run (\d+)$", r"variable steps index \1\nrun ${steps}", infile.read_text(), count=1,
-                          flags=re.M)
-        assert n == 1
-        (folder / "in.impact").write_text(EXAMPLE_HEADER + text)
-        shutil.copyfile(infile.parent / "agglomerate.data", folder / "agglomerate.data")
-    return folder / "in.impact", folder / "agglomerate.data"
+    packing = packing or pack(scenario.packing)
+    data = folder / "agglomerate.data"
+    x = write_agglomerate(scenario, packing, data)
+    dt = scenario.timestep(packing)
+    text = scenario.render(data.name, dt, steps="${steps}", **scenario.render_extra(x, packing.radii))
+    infile = folder / scenario.input_file
+    infile.write_text(EXAMPLE_HEADER.get(scenario.name, f"# tbbm {scenario.name} (written by tbbm example)\n")
+                      + f"variable steps index {scenario.steps(dt)}\n" + text)
+    return infile, data

@@ -2,8 +2,9 @@
 """Scenarios: dataclasses of parameters (defaults = the paper's Tables 3-5) that
 render plain LAMMPS inputs for the tbbm styles.
 
-So far: the agglomerate impact on a plane (normal or oblique).  The input it
-renders runs with ``lmp -in`` alone, next to its data file.
+Here the materials, the bond and pair options, the paper's time step and the agglomerate impact
+on a plane (normal or oblique); the crushing scene is in :mod:`tbbm.crush`.  The inputs they
+render run with ``lmp -in`` alone, next to their data file.
 """
 
 from __future__ import annotations
@@ -11,10 +12,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from .packing import Packing, PackingParams, bond_pairs, check_seed
+from .scene import Scene, register
 
 
 @dataclass
@@ -198,8 +201,9 @@ STOP_CHECK_EVERY = 100
 STOP_FILE = "tbbm.stop"
 
 
+@register
 @dataclass
-class ImpactScenario:
+class ImpactScenario(Scene):
     """A bonded agglomerate hitting a steel plane (the paper's case by default).
 
     ``angle`` is the impact angle from the plane's normal (0 = normal impact).  Time
@@ -241,6 +245,23 @@ class ImpactScenario:
     pair: PairOptions = field(default_factory=PairOptions)
     packing: PackingParams = field(default_factory=PackingParams)    # the agglomerate to pack
 
+    name: ClassVar[str] = "impact"
+    title: ClassVar[str] = "agglomerate impact on a steel plane"
+    input_file: ClassVar[str] = "in.impact"
+    QUICK: ClassVar[dict] = {"packing.n_particles": 400, "packing.porosity": 0.45, "duration": 0.2e-3,
+                             "dump_every": 0.02e-3, "bond_dump_every": 0.06e-3}
+    flags: ClassVar[tuple] = (
+        ("--velocity", "velocity", float, f"impact speed, m/s, in (0, {VELOCITY_MAX:g}] (default 4)"),
+        ("--angle", "angle", float, "angle from the plane's normal, degrees [0, 90)"),
+        ("--duration", "duration", float, "simulated time after first contact, s (default 4e-3, 2e-4 with "
+                                          "--quick); at least one atom-dump interval (1e-4 s, 2e-5 s with --quick)"),
+        ("--impacts", "impacts", int, "repeated impacts, each relaunched from the gap (>= 1)"))
+    THERMO: ClassVar[dict] = {"time": "v_t", "kinetic": "KinEng", "rotational": "c_rot", "intact": "c_bonds[1]",
+                              "broken_tension": "c_bonds[2]", "broken_shear": "c_bonds[3]",
+                              "broken_compression": "c_bonds[4]", "near_tensile": "c_bonds[5]",
+                              "near_shear": "c_bonds[6]", "wall_force_z": "f_wall[3]"}
+    main_force: ClassVar[tuple] = ("wall_force_z", "wall force z (N)")
+
     def __post_init__(self) -> None:
         if isinstance(self.thermo_every, bool) or not (isinstance(self.thermo_every, int) and self.thermo_every >= 1):
             raise ValueError(f"ImpactScenario: thermo_every must be an integer >= 1 (steps), got {self.thermo_every}")
@@ -278,38 +299,9 @@ class ImpactScenario:
         if not isinstance(self.energy, bool):
             raise ValueError(f"ImpactScenario: energy must be yes or no (a bool), got {self.energy!r}")
 
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-    def with_overrides(self, overrides, source="--set") -> "ImpactScenario":
-        """A copy with `overrides` ({key: value}, keys as `tbbm impact --set`: field names, flat
-        where unique, or dotted paths such as ``bonds.sigma_s``; values typed or strings) applied;
-        a ``UserError`` (one line) for an unknown key, a bad value or a value out of range."""
-        from .overrides import apply_overrides  # noqa: PLC0415
-
-        return apply_overrides(self, overrides, source)
-
-    @classmethod
-    def from_toml(cls, path, base: "ImpactScenario | None" = None) -> "ImpactScenario":
-        """The scenario of a TOML file (keys as `with_overrides`; tables for the sections, e.g.
-        ``[bonds] sigma_s = 20e6``) applied to `base` (default: the paper's case)."""
-        from .overrides import read_toml  # noqa: PLC0415
-
-        return (base or cls()).with_overrides(read_toml(path), source=str(path))
-
-    @property
-    def packing_seed(self) -> int:
-        return self.packing.seed
-
-    @property
-    def strength_seed(self) -> int:
-        return self.bonds.seed
-
-    def timestep(self, packing: Packing) -> float:
-        return self.dt_fraction * critical_step(packing, self.density, self.particle, self.bonds)
-
-    def dump_steps(self, dt: float) -> int:
-        return max(1, int(round(self.dump_every / dt)))
+    def time_origin(self) -> float:
+        """First contact: the fall through the gap at the normal speed."""
+        return self.gap / (self.velocity * math.cos(math.radians(self.angle)))
 
     def steps(self, dt: float) -> int:
         """Steps from the start to at least `duration` after first contact, a whole number of
@@ -324,17 +316,8 @@ class ImpactScenario:
         return self.steps(dt) * self.impacts
 
     def simulated_time(self) -> float:
-        """Simulated seconds of one impact: the fall through the gap, then `duration`."""
-        return self.gap / (self.velocity * math.cos(math.radians(self.angle))) + self.duration
-
-    def max_timestep(self, packing_params) -> float:
-        """An upper bound of `timestep` before packing: `dt_fraction` of the Rayleigh step of the
-        largest sphere the size distribution allows (d_max / 2)."""
-        return self.dt_fraction * rayleigh_step(0.5 * packing_params.d_max, self.density, self.particle)
-
-    def min_total_steps(self, packing_params) -> int:
-        """A lower bound of `total_steps` before packing (from `max_timestep`)."""
-        return int(self.simulated_time() / self.max_timestep(packing_params)) * self.impacts
+        """Simulated seconds of the whole run: per impact the fall through the gap, then `duration`."""
+        return (self.time_origin() + self.duration) * self.impacts
 
     def place(self, packing: Packing) -> np.ndarray:
         """Positions with the agglomerate centred in x, y and its lowest point `gap` above z = 0."""
@@ -342,17 +325,37 @@ class ImpactScenario:
         x[:, 2] += self.gap - (x[:, 2] - packing.radii).min()
         return x
 
-    def restart_steps(self, dt: float) -> int:
-        """Steps between restart files: `restart_every` rounded to whole atom-dump intervals (0: none)."""
-        if self.restart_every <= 0:
-            return 0
-        k = self.dump_steps(dt)
-        return max(1, int(round(self.restart_every / (k * dt)))) * k
+    def box(self, x: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """From the plane z = 0 to 1 mm beyond the largest sphere."""
+        b = super().box(x, radii)
+        b[2, 0] = 0.0
+        return b
 
-    def render(self, data_file: str, dt: float, steps: int | None = None) -> str:
+    def headline(self, run):
+        from .report import headline  # noqa: PLC0415
+
+        return headline(run)
+
+    def numbers(self, run):
+        from .report import numbers  # noqa: PLC0415
+
+        return numbers(run)
+
+    def figures(self, run, outdir, options):
+        from .report import figures  # noqa: PLC0415
+
+        return figures(run, outdir, rose_time=options.get("rose_time"))
+
+    def report_sections(self, run, figs, options):
+        from .report import impact_sections  # noqa: PLC0415
+
+        return impact_sections(run, figs, options.get("rose_time"))
+
+    def render(self, data_file: str, dt: float, steps: int | str | None = None) -> str:
         """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
         with time step `dt` (normally `timestep(packing)`), for `steps` time steps if given (a
-        benchmark's fixed count) instead of `duration` after first contact."""
+        benchmark's fixed count, or a LAMMPS variable such as ``${steps}``) instead of
+        `duration` after first contact."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
         t0 = self.gap / vn
@@ -458,10 +461,10 @@ variable tbbm_stop equal is_file({STOP_FILE})
 fix tbbm_stop all halt {STOP_CHECK_EVERY} v_tbbm_stop > 0.5 error soft message yes
 """
 
-    def _runs(self, dt: float, vt: float, vn: float, steps: int | None = None) -> str:
+    def _runs(self, dt: float, vt: float, vn: float, steps: int | str | None = None) -> str:
         """One run per impact; before each later one, every particle is lifted so that the lowest
         is `gap` above the plane and launched again (spins and bond state kept)."""
-        n = self.steps(dt) if steps is None else int(steps)
+        n = self.steps(dt) if steps is None else steps if isinstance(steps, str) else int(steps)
         if self.impacts == 1:
             return f"run {n}\n"
         return f"""variable zr atom z-radius

@@ -124,8 +124,8 @@ def _cli(args: List[str], log: Path) -> int:
         return subprocess.run([sys.executable, "-m", "tbbm.cli", *args], stdout=fh, stderr=subprocess.STDOUT).returncode
 
 
-def run_point(sweep_dir: Path, point: Point, base_args: List[str]) -> Tuple[str, int]:
-    """Run (or finish) one point; returns (name, exit status)."""
+def run_point(sweep_dir: Path, point: Point, base_args: List[str], scene: str = "impact") -> Tuple[str, int]:
+    """Run (or finish) one point of a sweep of `scene`; returns (name, exit status)."""
     folder = sweep_dir / "runs" / point.name
     log = sweep_dir / "logs" / f"{point.name}.log"
     state = status_of(folder)
@@ -141,7 +141,7 @@ def run_point(sweep_dir: Path, point: Point, base_args: List[str]) -> Tuple[str,
         else:
             shutil.rmtree(folder)
     if state in ("missing", "unfinished"):
-        rc = _cli(["impact", "--out", str(folder), "--no-progress", "--no-report", *base_args,
+        rc = _cli([scene, "--out", str(folder), "--no-progress", "--no-report", *base_args,
                    *_set_args(point.overrides)], log)
         if rc != 0:
             return point.name, rc
@@ -172,7 +172,8 @@ def run_sweep(sweep_dir: Path, points: List[Point], base_args: List[str], jobs: 
     results: List[Tuple[str, int]] = []
     t0 = time.time()
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        for k, (name, rc) in enumerate(pool.map(lambda p: run_point(sweep_dir, p, base_args), todo), 1):
+        scene = manifest["plan"].get("scene", "impact")
+        for k, (name, rc) in enumerate(pool.map(lambda p: run_point(sweep_dir, p, base_args, scene), todo), 1):
             results.append((name, rc))
             print(f"tbbm sweep: [{k}/{len(todo)}] {name}: " + ("done" if rc == 0 else f"FAILED (exit {rc}; see "
                   f"{sweep_dir / 'logs' / (name + '.log')})") + f" ({time.time() - t0:.0f} s)", flush=True)
@@ -298,16 +299,17 @@ def _series_figure(path: Path, sweep_dir: Path, keys, order, groups) -> Path:
         for j, r in enumerate(groups[g]):
             run = Run.open(sweep_dir / "runs" / r["name"])
             th = run.thermo()
-            t = (th["Step"] * run.dt - run.t0) * 1e3
-            broken = th["c_bonds[2]"] + th["c_bonds[3]"] + th["c_bonds[4]"]
-            created = broken[0] + th["c_bonds[1]"][0]
+            t = run.time() * 1e3
+            broken = sum(run.column(k) for k in ("broken_tension", "broken_shear", "broken_compression"))
+            created = broken[0] + run.column("intact")[0]
             label = (", ".join(f"{kk}={v}" for kk, v in zip(keys, g)) or "base") if j == 0 else None
             ax[0].plot(t, broken / max(created, 1), color=c, alpha=0.6, lw=1, label=label)
-            ax[1].plot(t, th["KinEng"] * 1e3, color=c, alpha=0.6, lw=1)
-            ax[2].plot(t, th["f_wall[3]"], color=c, alpha=0.6, lw=1)
+            ax[1].plot(t, run.column("kinetic") * 1e3, color=c, alpha=0.6, lw=1)
+            force, force_label = run.scene.main_force
+            ax[2].plot(t, run.column(force), color=c, alpha=0.6, lw=1)
     ax[0].set(xlabel="time after first contact (ms)", ylabel="broken / created bonds", title="bond damage")
     ax[1].set(xlabel="time after first contact (ms)", ylabel="translational kinetic energy (mJ)")
-    ax[2].set(xlabel="time after first contact (ms)", ylabel="wall force z (N)")
+    ax[2].set(xlabel="time after first contact (ms)", ylabel=force_label)
     ax[0].legend(fontsize=7)
     fig.suptitle("every run overlaid (one colour per grid point, one line per seed)", fontsize=10)
     fig.tight_layout()
