@@ -285,3 +285,26 @@ def test_impact_refuses_a_run_without_dumps(tmp_path):
     err = one_line_error(run_cli("impact", "--quick", "--out", str(tmp_path / "r"), "--set", "dumps=no",
                                  cwd=tmp_path))
     assert "dumps=no is for timing runs" in err and not (tmp_path / "r" / "in.impact").exists()
+
+
+def test_impact_of_your_own_packing(tmp_path):
+    """--packing FILE: the run uses the file's particles (placed by the scene: the same shape,
+    translated), params.json names the file; a file it cannot use is refused in one line."""
+    import numpy as np  # noqa: PLC0415
+
+    from tbbm.lammps_data import read_data  # noqa: PLC0415
+
+    proc = run_cli("pack", "mine.data", "--n", "60", "--porosity", "0.5", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("impact", "--quick", "--packing", "mine.data", "--set", "duration=2e-5", "--set",
+                   "dump_every=1e-5", "--out", "run", "--no-progress", "--no-report", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    params = json.loads((tmp_path / "run" / "params.json").read_text())
+    assert params["packing_source"].endswith("mine.data") and params["packing"]["shape"] == "file"
+    mine, used = read_data(tmp_path / "mine.data"), read_data(tmp_path / "run" / "agglomerate.data")
+    shift = used.positions - mine.positions
+    np.testing.assert_allclose(shift, np.broadcast_to(shift[0], shift.shape), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(used.diameters, mine.diameters)
+    (tmp_path / "bad.txt").write_text("x y z r\n0 0 0 0.001\n0.003 0 0 -0.001\n")
+    err = one_line_error(run_cli("impact", "--quick", "--packing", "bad.txt", "--out", "r2", cwd=tmp_path))
+    assert "bad.txt:3: radius -0.001 must be > 0" in err and not (tmp_path / "r2").exists()

@@ -322,28 +322,7 @@ def _run_args(p: argparse.ArgumentParser, cls) -> None:
                         "a cut-off run)")
     _rose_time(p)
     p.set_defaults(scene=cls.name)
-
-
-def _impact_args(p: argparse.ArgumentParser) -> None:
-    from .scenarios import ImpactScenario  # noqa: PLC0415
-
-    _run_args(p, ImpactScenario)
-    p.epilog = ("Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then "
-                "--set, each over the one before. Everything is checked before packing; the run's step count is "
-                "printed before it starts. "
-                "Ctrl-C stops a run within a second (LAMMPS checks every 100 steps): exit status 130, status.json "
-                "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, "
-                "marked partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
-
-
-def _crush_args(p: argparse.ArgumentParser) -> None:
-    from .crush import CrushScenario  # noqa: PLC0415
-
-    _run_args(p, CrushScenario)
-    p.epilog = ("The agglomerate between a fixed bottom platen and a top one closing at --speed (docs/crush.md): "
-                "the run stops at --max-strain of its height or once the platen force fell by --drop of its peak "
-                "after a bond broke. Parameters as tbbm impact: --quick, --scenario, the flags, --set. "
-                "Ctrl-C stops it cleanly (exit status 130); a crush run cannot be continued.")
+    p.epilog = cls.epilog
 
 
 def overrides_of(args: argparse.Namespace, sources: Optional[Dict[str, str]] = None) -> Dict[str, object]:
@@ -427,18 +406,9 @@ def _over_budget(steps: str, args: argparse.Namespace) -> UserError:
                      "--duration, or add --force to run it anyway")
 
 
-@subcommand("impact", "run an agglomerate impact on a steel plane (the paper's case by default)", _impact_args)
-def _impact(args: argparse.Namespace) -> int:
-    return _run_scene(args)
-
-
-@subcommand("crush", "crush the agglomerate slowly between two platens (force-displacement, fracture)", _crush_args)
-def _crush(args: argparse.Namespace) -> int:
-    return _run_scene(args)
-
-
 def _run_scene(args: argparse.Namespace) -> int:
-    """tbbm <scene>: check everything, pack (or read --packing), run, report."""
+    """tbbm <scene> (every registered scene, tbbm.scene): check everything, pack (or read
+    --packing), run, report."""
     import dataclasses  # noqa: PLC0415
     import shutil  # noqa: PLC0415
     import time as _time  # noqa: PLC0415
@@ -647,18 +617,17 @@ def _analyze(args: argparse.Namespace) -> int:
     import json  # noqa: PLC0415
 
     from .analysis import Run  # noqa: PLC0415
-    from .report import headline, numbers  # noqa: PLC0415
 
     run = Run.open(args.run_dir, partial=True)
     try:
-        rows = headline(run)
+        rows = run.scene.headline(run)
     except (ValueError, IndexError) as exc:    # a file of the folder empty or cut (older runs record no sizes)
         raise UserError(f"{args.run_dir}: its output cannot be read ({exc}); was a file emptied or cut?") from None
     width = max(len(k) for k, _ in rows)
     for k, v in rows:
         print(f"{k:<{width}}  {v}")
     out = dict(rows)
-    out["numbers"] = numbers(run)
+    out["numbers"] = run.scene.numbers(run)
     out["params_sha256"] = params_digest(run.path)    # ties the numbers to this run (tbbm sweep checks it)
     (run.path / "analysis.json").write_text(json.dumps(out, indent=2))
     return 0
@@ -730,7 +699,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name, (help_text, configure, handler) in SUBCOMMANDS.items():
+    commands = list(SUBCOMMANDS.items())
+    after = [n for n, _ in commands].index("pack") + 1
+    # every scene is a command of its own, after tbbm pack
+    scenes = [(cls.name, (cls.summary, lambda p, cls=cls: _run_args(p, cls), _run_scene))
+              for cls in _scene_classes().values()]
+    for name, (help_text, configure, handler) in commands[:after] + scenes + commands[after:]:
         p = sub.add_parser(name, help=help_text, description=help_text)
         configure(p)
         p.set_defaults(_handler=handler)

@@ -75,6 +75,12 @@ class CrushScenario(Scene):
     name: ClassVar[str] = "crush"
     title: ClassVar[str] = "agglomerate crushed between two platens"
     input_file: ClassVar[str] = "in.crush"
+    summary: ClassVar[str] = "crush the agglomerate slowly between two platens (force-displacement, fracture)"
+    epilog: ClassVar[str] = (
+        "The agglomerate between a fixed bottom platen and a top one closing at --speed (docs/crush.md): the run "
+        "stops at --max-strain of its height or once the platen force fell by --drop of its peak after a bond "
+        "broke. Parameters as tbbm impact: --quick, then --scenario, the flags, --set. Ctrl-C stops it cleanly "
+        "(exit status 130); a crush run cannot be continued.")
     QUICK: ClassVar[dict] = {"packing.n_particles": 400, "packing.porosity": 0.45, "speed": 0.2,
                              "dump_every": 0.2e-3, "bond_dump_every": 1e-3, "thermo_every": 100}
     flags: ClassVar[tuple] = (
@@ -87,6 +93,17 @@ class CrushScenario(Scene):
                               "force_top": "f_top[4]", "force_bottom": "f_bottom[4]"}
     main_force: ClassVar[tuple] = ("force_top", "top platen force (N)")
     stops_on_outcome: ClassVar[bool] = True
+    NUMBERS: ClassVar[dict] = {
+        "peak_force_N": "peak (fracture) force (N)", "peak_displacement_um": "displacement at the peak (um)",
+        "first_failure_force_N": "first-failure force (N)",
+        "first_failure_displacement_um": "displacement at the first failure (um)",
+        "work_to_fracture_mJ": "work to fracture (mJ)", "stiffness_N_per_m": "initial secant stiffness (N/m)",
+        "platen_imbalance": "platens' largest force difference up to the peak / peak force",
+        "bonds_created": "bonds created", "broken_bonds": "broken bonds (all modes)",
+        "bond_damage": "bond damage: broken / created bonds", "fragments": "fragments (intact-bond clusters)",
+        "largest_fraction": "largest fragment (mass fraction)"}
+    SHOWN: ClassVar[tuple] = ("peak_force_N", "peak_displacement_um", "work_to_fracture_mJ", "stiffness_N_per_m",
+                              "bond_damage", "largest_fraction")
 
     def __post_init__(self) -> None:
         if not 0 < self.speed <= SPEED_MAX:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import ENERGY_TERMS, EnergyLedger, EnergyPartition, Run
+from .scenarios import IMPACT_NUMBERS
 
 
 def _plt():
@@ -35,7 +36,7 @@ def figures(run: Run, outdir: Path, rose_time: float | None = None) -> dict[str,
     fig, ax = plt.subplots(2, 3, figsize=(13, 6.4))
     ax[0, 0].plot(ts, ser["damage"], "o-", ms=3)
     ax[0, 0].set(xlabel="time after first contact (ms)", ylabel="mean damage ratio", title="damage (Fig 13a)")
-    ax[0, 1].plot(t_ms, th["KinEng"] * 1e3)
+    ax[0, 1].plot(t_ms, run.column("kinetic") * 1e3)
     ax[0, 1].set(xlabel="time after first contact (ms)", ylabel="translational kinetic energy (mJ)",
                  title="translational energy (Fig 13b)")
     ax[0, 2].plot(ts, ser["vz"], label="mean vertical velocity")
@@ -47,7 +48,7 @@ def figures(run: Run, outdir: Path, rose_time: float | None = None) -> dict[str,
     rate = np.gradient(ser["damage"], ser["t"]) if len(ts) > 2 else np.zeros_like(ts)
     ax[1, 1].plot(ser["displacement"] * 1e3, rate, "o-", ms=3)
     ax[1, 1].set(xlabel="displacement of the centre of mass (mm)", ylabel="damage rate (1/s)", title="Fig 14")
-    ax[1, 2].plot(t_ms, th["c_rot"] * 1e6, color="tab:orange")
+    ax[1, 2].plot(t_ms, run.column("rotational") * 1e6, color="tab:orange")
     ax[1, 2].set(xlabel="time after first contact (ms)", ylabel="rotational kinetic energy (uJ)",
                  title="rotational energy (Fig 13c)")
     fig.tight_layout()
@@ -56,13 +57,13 @@ def figures(run: Run, outdir: Path, rose_time: float | None = None) -> dict[str,
     plt.close(fig)
 
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-    ax[0].plot(t_ms, th["c_bonds[2]"], label="tension")
-    ax[0].plot(t_ms, th["c_bonds[3]"], label="shear")
-    ax[0].plot(t_ms, th["c_bonds[4]"], label="compression")
+    ax[0].plot(t_ms, run.column("broken_tension"), label="tension")
+    ax[0].plot(t_ms, run.column("broken_shear"), label="shear")
+    ax[0].plot(t_ms, run.column("broken_compression"), label="compression")
     ax[0].set(xlabel="time after first contact (ms)", ylabel="broken bonds", title="failures by mode (Fig 17)")
     ax[0].legend()
-    ax[1].plot(t_ms, th["c_bonds[5]"], label="above 80 % of tensile strength")
-    ax[1].plot(t_ms, th["c_bonds[6]"], label="above 80 % of shear strength")
+    ax[1].plot(t_ms, run.column("near_tensile"), label="above 80 % of tensile strength")
+    ax[1].plot(t_ms, run.column("near_shear"), label="above 80 % of shear strength")
     ax[1].set(xlabel="time after first contact (ms)", ylabel="intact bonds", title="highly loaded bonds (Fig 18)")
     ax[1].legend()
     fig.tight_layout()
@@ -338,10 +339,10 @@ def headline(run: Run) -> list[tuple[str, str]]:
         ("mean particle damage ratio at the end (Fig 13a: per particle broken / initial bonds, averaged)",
          f"{dmg[-1]:.4f}" if len(dmg) else "none"),
         ("first failure after contact", f"{(brk.time.min() - run.t0) * 1e6:.2f} us" if len(brk) else "none"),
-        ("peak bonds above 80 % of tensile strength", _peak(t, th["c_bonds[5]"], ".0f")),
-        ("peak bonds above 80 % of shear strength", _peak(t, th["c_bonds[6]"], ".0f")),
-        ("peak wall force (normal)", _peak(t, th["f_wall[3]"], ".4g", absolute=True, unit="N")),
-        ("peak rotational kinetic energy", _peak(t, th["c_rot"], ".4g", 1e6, unit="uJ")),
+        ("peak bonds above 80 % of tensile strength", _peak(t, run.column("near_tensile"), ".0f")),
+        ("peak bonds above 80 % of shear strength", _peak(t, run.column("near_shear"), ".0f")),
+        ("peak wall force (normal)", _peak(t, run.column("wall_force_z"), ".4g", absolute=True, unit="N")),
+        ("peak rotational kinetic energy", _peak(t, run.column("rotational"), ".4g", 1e6, unit="uJ")),
     ]
     if len(td) > 1:    # between frames: the rate over each dump interval, at its middle
         rate = np.diff(dmg) / np.diff(td)
@@ -351,7 +352,7 @@ def headline(run: Run) -> list[tuple[str, str]]:
         ("fragments (intact-bond clusters)", f"{fr.count}"),
         ("largest survived cluster (mass fraction)", f"{fr.largest_fraction:.4f}"),
         ("t10 (mass fraction below 1/10 of the parent size)", f"{fr.t10():.4f}"),
-        ("translational kinetic energy: start / end", f"{th['KinEng'][0] * 1e3:.3f} / {th['KinEng'][-1] * 1e3:.3f} mJ"),
+        ("translational kinetic energy: start / end", f"{run.column('kinetic')[0] * 1e3:.3f} / {run.column('kinetic')[-1] * 1e3:.3f} mJ"),
     ]
     z = run.fracture_zone()
     rows += [
@@ -367,13 +368,15 @@ def write_series_csv(run: Run, outdir: Path) -> list[Path]:
     bond counts, wall force) and `frames.csv` (every atom-dump frame: the Fig 13 series)."""
     th = run.thermo()
     t = th["Step"] * run.dt - run.t0
-    names = {"Step": "step", "KinEng": "translational_ke_J", "c_rot": "rotational_ke_J", "c_bonds[1]": "intact_bonds",
-             "c_bonds[2]": "broken_tension", "c_bonds[3]": "broken_shear", "c_bonds[4]": "broken_compression",
-             "c_bonds[5]": "near_tensile_strength", "c_bonds[6]": "near_shear_strength", "f_wall[3]": "wall_force_z_N"}
-    cols = [k for k in names if k in th]
-    a = np.column_stack([t] + [th[k] for k in cols])
+    names = {"kinetic": "translational_ke_J", "rotational": "rotational_ke_J", "intact": "intact_bonds",
+             "broken_tension": "broken_tension", "broken_shear": "broken_shear",
+             "broken_compression": "broken_compression", "near_tensile": "near_tensile_strength",
+             "near_shear": "near_shear_strength", "wall_force_z": "wall_force_z_N"}
+    cols = [k for k in names if run.scene.THERMO.get(k) in th]
+    a = np.column_stack([t, th["Step"]] + [run.column(k) for k in cols])
     p1 = outdir / "thermo.csv"
-    np.savetxt(p1, a, delimiter=",", header=",".join(["time_s"] + [names[k] for k in cols]), comments="", fmt="%.10g")
+    np.savetxt(p1, a, delimiter=",", header=",".join(["time_s", "step"] + [names[k] for k in cols]), comments="",
+               fmt="%.10g")
     ser = run.series()
     keys = ("t", "damage", "vz", "vh", "z_com", "displacement")
     heads = ("time_s", "mean_particle_damage", "mean_vz_m_s", "mean_horizontal_speed_m_s", "z_com_m",
@@ -384,25 +387,8 @@ def write_series_csv(run: Run, outdir: Path) -> list[Path]:
     return [p1, p2]
 
 
-#: the numbers of `numbers` a sweep compares, with what each is
-NUMBERS = {
-    "bonds_created": "bonds created",
-    "broken_bonds": "broken bonds (all modes)",
-    "broken_tension": "broken bonds in tension",
-    "broken_shear": "broken bonds in shear",
-    "broken_compression": "broken bonds in compression",
-    "bond_damage": "bond damage: broken / created bonds",
-    "particle_damage": "mean particle damage ratio at the end (Fig 13a)",
-    "first_failure_us": "first failure after contact (us)",
-    "peak_near_tensile": "peak bonds above 80 % of tensile strength",
-    "peak_near_tensile_t_ms": "time of that peak after first contact (ms)",
-    "peak_wall_force_N": "peak normal wall force (N, magnitude)",
-    "peak_wall_force_t_ms": "time of that peak after first contact (ms)",
-    "fragments": "fragments (intact-bond clusters)",
-    "largest_fraction": "largest survived cluster (mass fraction)",
-    "t10": "t10 (mass fraction below 1/10 of the parent size)",
-    "ke_end_mJ": "translational kinetic energy at the end (mJ)",
-}
+#: the numbers of `numbers` a sweep compares, with what each is (the impact's)
+NUMBERS = IMPACT_NUMBERS
 #: the energy partition at the end (EnergyPartition, summed over impacts), in `numbers` of a run
 #: with a ledger: each as % of the initial kinetic energy
 ENERGY_NUMBERS = {
@@ -433,14 +419,14 @@ def numbers(run: Run) -> dict[str, float]:
         "bond_damage": (created - int(b.intact.sum())) / max(created, 1),
         "particle_damage": float(dmg[-1]) if len(dmg) else 0.0,
         "first_failure_us": float((brk.time.min() - run.t0) * 1e6) if len(brk) else float("nan"),
-        "peak_near_tensile": float(th["c_bonds[5]"].max()),
-        "peak_near_tensile_t_ms": float(t[int(np.argmax(th["c_bonds[5]"]))] * 1e3),
-        "peak_wall_force_N": float(np.abs(th["f_wall[3]"]).max()),
-        "peak_wall_force_t_ms": float(t[int(np.argmax(np.abs(th["f_wall[3]"])))] * 1e3),
+        "peak_near_tensile": float(run.column("near_tensile").max()),
+        "peak_near_tensile_t_ms": float(t[int(np.argmax(run.column("near_tensile")))] * 1e3),
+        "peak_wall_force_N": float(np.abs(run.column("wall_force_z")).max()),
+        "peak_wall_force_t_ms": float(t[int(np.argmax(np.abs(run.column("wall_force_z"))))] * 1e3),
         "fragments": float(fr.count),
         "largest_fraction": fr.largest_fraction,
         "t10": fr.t10(),
-        "ke_end_mJ": float(th["KinEng"][-1] * 1e3),
+        "ke_end_mJ": float(run.column("kinetic")[-1] * 1e3),
     }
     part = energy_partition(run)
     if part is not None:

@@ -201,6 +201,26 @@ STOP_CHECK_EVERY = 100
 STOP_FILE = "tbbm.stop"
 
 
+#: the numbers of an impact a sweep compares (tbbm.report.numbers), with what each is
+IMPACT_NUMBERS = {
+    "bonds_created": "bonds created",
+    "broken_bonds": "broken bonds (all modes)",
+    "broken_tension": "broken bonds in tension",
+    "broken_shear": "broken bonds in shear",
+    "broken_compression": "broken bonds in compression",
+    "bond_damage": "bond damage: broken / created bonds",
+    "particle_damage": "mean particle damage ratio at the end (Fig 13a)",
+    "first_failure_us": "first failure after contact (us)",
+    "peak_near_tensile": "peak bonds above 80 % of tensile strength",
+    "peak_near_tensile_t_ms": "time of that peak after first contact (ms)",
+    "peak_wall_force_N": "peak normal wall force (N, magnitude)",
+    "peak_wall_force_t_ms": "time of that peak after first contact (ms)",
+    "fragments": "fragments (intact-bond clusters)",
+    "largest_fraction": "largest survived cluster (mass fraction)",
+    "t10": "t10 (mass fraction below 1/10 of the parent size)",
+    "ke_end_mJ": "translational kinetic energy at the end (mJ)",
+}
+
 @register
 @dataclass
 class ImpactScenario(Scene):
@@ -248,6 +268,13 @@ class ImpactScenario(Scene):
     name: ClassVar[str] = "impact"
     title: ClassVar[str] = "agglomerate impact on a steel plane"
     input_file: ClassVar[str] = "in.impact"
+    summary: ClassVar[str] = "run an agglomerate impact on a steel plane (the paper's case by default)"
+    epilog: ClassVar[str] = (
+        "Parameters: defaults are the paper's (Tables 3-5); --quick, then --scenario, then the flags, then --set, each "
+        "over the one before. Everything is checked before packing; the run's step count is printed before it "
+        "starts. Ctrl-C stops a run within a second (LAMMPS checks every 100 steps): exit status 130, status.json "
+        "unfinished with the last complete frame, and `tbbm report RUN_DIR` reports the finished part, marked "
+        "partial; `tbbm continue RUN_DIR` goes on from its last restart file.")
     QUICK: ClassVar[dict] = {"packing.n_particles": 400, "packing.porosity": 0.45, "duration": 0.2e-3,
                              "dump_every": 0.02e-3, "bond_dump_every": 0.06e-3}
     flags: ClassVar[tuple] = (
@@ -261,6 +288,9 @@ class ImpactScenario(Scene):
                               "broken_compression": "c_bonds[4]", "near_tensile": "c_bonds[5]",
                               "near_shear": "c_bonds[6]", "wall_force_z": "f_wall[3]"}
     main_force: ClassVar[tuple] = ("wall_force_z", "wall force z (N)")
+    NUMBERS: ClassVar[dict] = IMPACT_NUMBERS
+    SHOWN: ClassVar[tuple] = ("bond_damage", "particle_damage", "broken_bonds", "fragments", "largest_fraction",
+                              "t10")
 
     def __post_init__(self) -> None:
         if isinstance(self.thermo_every, bool) or not (isinstance(self.thermo_every, int) and self.thermo_every >= 1):

@@ -14,8 +14,8 @@ subclasses :class:`Scene` and declares
 * ``headline``, ``numbers`` and ``figures``: its outcome, for ``tbbm analyze`` and reports.
 
 ``register`` makes a scene known to the CLI and to :func:`scene_from_params`, which rebuilds the
-scene of a run folder.  A new scene is one class and one ``register`` (README, "A scene of your
-own").
+scene of a run folder.  A new scene is one class with ``@register`` in a module named in
+``BUILTIN`` (docs/scenes.md).
 """
 
 from __future__ import annotations
@@ -64,9 +64,15 @@ def register(cls: Type["Scene"]) -> Type["Scene"]:
     return cls
 
 
-def scene_class(name: str) -> Type["Scene"]:
-    from . import crush, scenarios  # noqa: F401,PLC0415  (they register themselves)
+#: the modules of tbbm that hold scenes (importing one registers its scenes)
+BUILTIN = ("scenarios", "crush")
 
+
+def scene_class(name: str) -> Type["Scene"]:
+    import importlib  # noqa: PLC0415
+
+    for module in BUILTIN:
+        importlib.import_module(f"{__package__}.{module}")
     try:
         return SCENES[name]
     except KeyError:
@@ -98,6 +104,9 @@ class Scene:
 
     name: ClassVar[str] = ""
     title: ClassVar[str] = ""
+    #: the command's one-line help and the text after its options (tbbm <name> --help)
+    summary: ClassVar[str] = ""
+    epilog: ClassVar[str] = ""
     input_file: ClassVar[str] = "in.lammps"
     #: what --quick sets (keys as --set)
     QUICK: ClassVar[Dict[str, Any]] = {}
@@ -105,6 +114,9 @@ class Scene:
     flags: ClassVar[Tuple[Tuple[str, str, type, str], ...]] = ()
     #: thermo columns: meaning -> LAMMPS expression as it heads the log's column
     THERMO: ClassVar[Dict[str, str]] = {}
+    #: what each key of `numbers` is (a sweep's comparison), and those its table and figure show
+    NUMBERS: ClassVar[Dict[str, str]] = {}
+    SHOWN: ClassVar[Tuple[str, ...]] = ()
     #: the THERMO column of the force a sweep overlays, and its axis label
     main_force: ClassVar[Tuple[str, str]] = ("", "")
     #: whether a run may end before total_steps on its own (an outcome reached): finished then

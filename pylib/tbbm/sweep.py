@@ -190,6 +190,14 @@ def _num(v: str):
         return v
 
 
+def _plan(sweep_dir: Path) -> dict:
+    """The plan of sweep.json ({} when it cannot be read: an impact sweep)."""
+    try:
+        return json.loads((sweep_dir / "sweep.json").read_text()).get("plan", {})
+    except (OSError, ValueError, AttributeError):
+        return {}
+
+
 def collect(sweep_dir: Path) -> Tuple[List[str], List[dict]]:
     """(varied keys, one row per analysed run: {"values", "strength_seed", "packing_seed", "numbers"})."""
     manifest = json.loads((sweep_dir / "sweep.json").read_text())
@@ -205,8 +213,11 @@ def collect(sweep_dir: Path) -> Tuple[List[str], List[dict]]:
 
 def comparison(sweep_dir: Path) -> Dict[str, Path]:
     """comparison.csv, comparison.md, outcome.png and series.png of the analysed runs."""
-    from .report import ENERGY_NUMBERS, NUMBERS  # noqa: PLC0415
+    from .report import ENERGY_NUMBERS  # noqa: PLC0415
+    from .scene import scene_class  # noqa: PLC0415
 
+    scene = scene_class(_plan(sweep_dir).get("scene", "impact"))
+    NUMBERS, shown = scene.NUMBERS, list(scene.SHOWN)
     keys, rows = collect(sweep_dir)
     groups: Dict[Tuple[str, ...], List[dict]] = {}
     for r in rows:
@@ -234,8 +245,7 @@ def comparison(sweep_dir: Path) -> Dict[str, Path]:
     csv.write_text("\n".join(lines) + "\n")
     out["csv"] = csv
     md = sweep_dir / "comparison.md"
-    shown = ["bond_damage", "particle_damage", "broken_bonds", "fragments", "largest_fraction", "t10"]
-    text = ["# tbbm sweep: comparison", "",
+    text = [f"# tbbm sweep of {scene.name}: comparison", "",
             "Mean and standard deviation (over seeds: strength draw, and packing where varied) of each outcome.", ""]
     text += ["| " + " | ".join(keys + ["runs"] + [NUMBERS[n] for n in shown]) + " |",
              "|" + "---|" * (len(keys) + 1 + len(shown))]
@@ -253,13 +263,13 @@ def comparison(sweep_dir: Path) -> Dict[str, Path]:
     md.write_text("\n".join(text))
     out["md"] = md
     if rows:
-        out["outcome"] = _outcome_figure(sweep_dir / "outcome.png", keys, order, stats, shown)
+        out["outcome"] = _outcome_figure(sweep_dir / "outcome.png", keys, order, stats, shown, NUMBERS)
         out["series"] = _series_figure(sweep_dir / "series.png", sweep_dir, keys, order, groups)
     return out
 
 
-def _outcome_figure(path: Path, keys, order, stats, shown) -> Path:
-    from .report import NUMBERS, _plt  # noqa: PLC0415
+def _outcome_figure(path: Path, keys, order, stats, shown, NUMBERS) -> Path:
+    from .report import _plt  # noqa: PLC0415
 
     plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.4))
