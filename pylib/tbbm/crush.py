@@ -167,8 +167,9 @@ class CrushScenario(Scene):
         return x
 
     def box(self, x: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """From the bottom platen z = 0 (or the lowest sphere's round-off below it) up."""
         b = super().box(x, radii)
-        b[2, 0] = 0.0
+        b[2, 0] = min(0.0, float((x[:, 2] - radii).min()))
         return b
 
     def render_extra(self, x: np.ndarray, radii: np.ndarray) -> dict:
