@@ -53,6 +53,7 @@ void ComputeTBBMBondLocal::compute_local()
   invoked_local = update->ntimestep;
   const double cs = pair->shear_factor();
   const BeamOptions &opt = pair->beam_options();
+  const BondLaw &law = pair->bond_law();
   int *mask = atom->mask;
   tagint *tag = atom->tag;
 
@@ -73,32 +74,38 @@ void ComputeTBBMBondLocal::compute_local()
     if (!(mask[i] & groupbit)) continue;
     const BondSlots b = pair->bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
-      double s[slot::NVALUES];
+      double s[MAX_BOND_WIDTH];
       b.get(k, s);
-      double ma[3], mb[3];
-      beam_moments(s, opt, ma, mb);
-      const BeamStress st = beam_stress(s, ma, mb, cs);
+      double ma[3], mb[3], axis[3] = {0.0, 0.0, 0.0};
+      const BeamStress st = law_stress(law, s, opt, cs, ma, mb);
+      // the truss's axis from the positions (a partner out of reach: 0)
+      const int j = law.id == LAW_TRUSS ? pair->find_atom(b.partner(k)) : -1;
+      if (law.id != LAW_TRUSS || j >= 0) {
+        double d[3];
+        for (int c = 0; c < 3; c++) d[c] = j >= 0 ? atom->x[j][c] - atom->x[i][c] : 0.0;
+        law_axis(law, s, d, axis);
+      }
       double *r = rows[m++];
       r[0] = tag[i];
       r[1] = b.partner(k);
-      r[2] = s[slot::LPREV];
-      r[3] = s[slot::N];
-      r[4] = beam_shear_force(s, ma, mb);
+      r[2] = s[law.lprev];
+      r[3] = s[law.n];
+      r[4] = law.id == LAW_TRUSS ? 0.0 : beam_shear_force(s, ma, mb);
       r[5] = std::fabs(ma[0]);
       r[6] = beam_bending_moment(ma, mb);
       r[7] = st.tension;
       r[8] = st.shear;
       r[9] = st.compression;
-      r[10] = s[slot::STR_T];
-      r[11] = s[slot::STR_S];
-      r[12] = s[slot::STR_C];
+      r[10] = s[law.str_t];
+      r[11] = law_value(law, s, law.str_s);
+      r[12] = s[law.str_c];
       r[13] = b.state(k);
       for (int c = 0; c < 3; c++) {
-        r[14 + c] = s[slot::X + c];
+        r[14 + c] = axis[c];
         r[17 + c] = ma[c];
         r[20 + c] = mb[c];
       }
-      r[23] = beam_energy(s, opt);
+      r[23] = law_energy(law, s, opt);
     }
   }
 }

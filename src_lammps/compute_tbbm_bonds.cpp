@@ -67,14 +67,14 @@ void ComputeTBBMBonds::compute_vector()
       local[6] += 1.0;
       const int state = b.state(k);
       if (state == INTACT) {
-        double s[slot::NVALUES];
+        const BondLaw &law = pair->bond_law();
+        double s[MAX_BOND_WIDTH];
         b.get(k, s);
         double ma[3], mb[3];
-        beam_moments(s, pair->beam_options(), ma, mb);
-        const BeamStress st = beam_stress(s, ma, mb, cs);
+        const BeamStress st = law_stress(law, s, pair->beam_options(), cs, ma, mb);
         local[0] += 1.0;
-        if (st.tension >= near_fraction * s[slot::STR_T]) local[4] += 1.0;
-        if (st.shear >= near_fraction * s[slot::STR_S]) local[5] += 1.0;
+        if (st.tension >= near_fraction * s[law.str_t]) local[4] += 1.0;
+        if (law.str_s >= 0 && st.shear >= near_fraction * s[law.str_s]) local[5] += 1.0;
       } else if (state == BROKEN_TENSION)
         local[1] += 1.0;
       else if (state == BROKEN_SHEAR)

@@ -267,8 +267,8 @@ bool CreateTBBMBonds::add_bond(int i, int j, double rb)
   const Strengths str = draw_strengths(rng, v[C_SIGMA_C], v[C_SIGMA_T], v[C_SIGMA_S], v[C_COV_C], v[C_COV_T],
                                        v[C_COV_S], shared);
   const BeamStiffness kb = beam_stiffness(v[C_BOND_E], v[C_BOND_NU], rb, L0, pair->timoshenko());
-  double s[slot::NVALUES];
-  beam_init(s, d, rb, kb, str.c, str.t, str.s);
+  double s[MAX_BOND_WIDTH];
+  law_init(pair->bond_law(), s, d, rb, kb, str.c, str.t, str.s);
   pair->bond_store()->add_bond(i, tag[j], INTACT, s);
   return true;
 }

@@ -4,7 +4,7 @@
 
    Per-atom record, for exchange and restart (doubles):
      nbonds ncontacts selfid nbond0
-     nbonds x (partner state v_0 .. v_{NVALUES-1})
+     nbonds x (partner state v_0 .. v_{width-1})      (width: the bond law's)
      ncontacts x (partner xi_x xi_y xi_z)
    A restart record is preceded by its length.
 ------------------------------------------------------------------------- */
@@ -17,18 +17,24 @@
 #include "memory.h"
 #include "pair_tbbm.h"
 
+#include "tbbm_beam_batch.h"
+
 #include <algorithm>
+#include <cstring>
 
 using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
 constexpr int HEAD = 4;    // nbonds ncontacts selfid nbond0
-constexpr int BOND_WIDTH = 2 + slot::NVALUES;
 constexpr int CONTACT_WIDTH = 4;
-// doubles of one atom's exchange record
-int record_doubles(int nbonds, int ncontacts) { return HEAD + nbonds * BOND_WIDTH + ncontacts * CONTACT_WIDTH; }
 }    // namespace
+
+// doubles of one atom's exchange record
+int FixTBBMStore::record_doubles(int nbonds, int ncontacts) const
+{
+  return HEAD + nbonds * (2 + width) + ncontacts * CONTACT_WIDTH;
+}
 
 /* ---------------------------------------------------------------------- */
 
@@ -36,7 +42,11 @@ FixTBBMStore::FixTBBMStore(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), selfid(nullptr), nbond0(nullptr), fb0(nullptr), nb0(nullptr), fb1(nullptr), nb1(nullptr),
     fc(nullptr), nc(nullptr)
 {
-  if (narg != 3) error->all(FLERR, "fix tbbm/store takes no arguments (pair_style tbbm creates it)");
+  if (narg != 5 || strcmp(arg[3], "law") != 0 || !bond_law_named(arg[4]))
+    error->all(FLERR, "fix tbbm/store takes 'law beam' or 'law truss' after the group (pair_style tbbm creates it)");
+  law = bond_law_named(arg[4]);
+  width = law->width;
+  col.resize(width);
   restart_peratom = 1;
   create_attribute = 1;    // atoms created later start without bonds
   maxexchange_dynamic = 1;    // records vary in length: Comm sizes its buffers by maxexchange
@@ -141,7 +151,7 @@ int FixTBBMStore::pack_exchange(int i, double *buf)
     const int r = bond_record(i, k);
     buf[m++] = ptag[r];
     buf[m++] = pstate[r];
-    for (int v = 0; v < slot::NVALUES; v++) buf[m++] = col[v][r];
+    for (int v = 0; v < width; v++) buf[m++] = col[v][r];
   }
   for (int k = 0; k < nc[i]; k++) {
     const int r = fc[i] + k;
@@ -163,7 +173,7 @@ int FixTBBMStore::unpack_exchange(int nlocal, double *buf)
     const int r = first + k;
     ptag[r] = (tagint) buf[m++];
     pstate[r] = (int) buf[m++];
-    for (int v = 0; v < slot::NVALUES; v++) col[v][r] = buf[m++];
+    for (int v = 0; v < width; v++) col[v][r] = buf[m++];
   }
   fb0[nlocal] = first;
   nb0[nlocal] = n;

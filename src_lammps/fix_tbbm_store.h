@@ -5,7 +5,7 @@
 
    Each pair's state lives once, on its lower-tag atom (the keeper).  The
    records sit in pools, as many per atom as the atom keeps (no fixed slots):
-   bonds in columns (one array per tbbm::slot value, so that the batched
+   bonds in columns (one array per slot of the bond law, so that the batched
    kernel loads lanes with plain vector loads), contacts as (ID, xi[3]).
    An atom names its records by ranges into the pools; records move with
    their atom between ranks (exchange) and into restart files.  compact()
@@ -18,8 +18,7 @@
 
 #include "fix.h"
 
-#include "tbbm_beam.h"
-#include "tbbm_beam_batch.h"
+#include "tbbm_bond_law.h"
 
 #include <vector>
 
@@ -53,12 +52,16 @@ class FixTBBMStore : public Fix {
   void set_value(int r, int v, double x) { col[v][r] = x; }
   void get(int r, double *s) const
   {
-    for (int v = 0; v < tbbm::slot::NVALUES; v++) s[v] = col[v][r];
+    for (int v = 0; v < width; v++) s[v] = col[v][r];
   }
   void put(int r, const double *s)
   {
-    for (int v = 0; v < tbbm::slot::NVALUES; v++) col[v][r] = s[v];
+    for (int v = 0; v < width; v++) col[v][r] = s[v];
   }
+  // the bond law whose records the store holds (fix tbbm/store ... law NAME), and their width
+  const tbbm::BondLaw &bond_law() const { return *law; }
+  // bond and contact records held on this rank
+  bigint records() const { return (bigint) nrec + ncrec; }
   // append a bond to atom i's records (moves them to the pool's end unless already there)
   void add_bond(int i, tagint partner, int state, const double *s);
   // keep only atom i's bonds whose `keep` flag (in view order) is set
@@ -100,7 +103,9 @@ class FixTBBMStore : public Fix {
   // bond pool: size nrec + BATCH (padding the kernel may read past the last record)
   std::vector<tagint> ptag;
   std::vector<int> pstate;
-  std::vector<double> col[tbbm::slot::NVALUES];
+  const tbbm::BondLaw *law;
+  int width;
+  std::vector<std::vector<double>> col;    // width columns
   int nrec = 0, nintact = 0;
   // contact pool and the previous one
   std::vector<tagint> ctag, old_ctag;
@@ -116,10 +121,11 @@ class FixTBBMStore : public Fix {
   void clear_atom(int i);
   void resize_pool(int n);
   int record_size(int i) const;
+  int record_doubles(int nbonds, int ncontacts) const;
 };
 
 // The bonds of one local atom, as every style reads them: count, partner ID,
-// state (tbbm::BondState) and the tbbm::slot values of bond k = 0 .. count() - 1.
+// state (tbbm::BondState) and the values (the store's bond law's layout) of bond k = 0 .. count() - 1.
 class BondSlots {
  public:
   BondSlots(FixTBBMStore *store, int i) : st_(store), i_(i) {}

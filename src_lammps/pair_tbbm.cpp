@@ -49,7 +49,8 @@ constexpr double BIG = 1.0e300;
 // (end rotations, docs/model.md section 2b, in fix tbbm/store); files of the incremental law
 // start with 0 or 1, those of the fixed slots in fix property/atom with ..02,
 // those from before the keywords handover and guard_every with ..03 (read: paper, 0)
-constexpr int RESTART_MAGIC = 0x7bb20004;
+constexpr int RESTART_MAGIC = 0x7bb20005;
+constexpr int RESTART_MAGIC_BEFORE_LAW = 0x7bb20004;    // (files without the bond law: beam)
 constexpr int RESTART_MAGIC_BEFORE_0_4 = 0x7bb20003;
 constexpr int RESTART_MAGIC_SLOTS = 0x7bb20002;
 
@@ -195,8 +196,9 @@ void PairTBBM::settings(int narg, char **arg)
   shear_fac = 4.0 / 3.0;
   dt_check = 2;
   guard_every = 0;
+  const BondLaw *asked = &tbbm::bond_law(LAW_BEAM);
 
-  static const char *const known[] = {"beam", "bending", "twisting", "rolling", "contacts", "clamp",
+  static const char *const known[] = {"law", "beam", "bending", "twisting", "rolling", "contacts", "clamp",
                                       "handover", "shear_factor", "dt_check", "guard_every"};
   int iarg = 0;
   while (iarg < narg) {
@@ -210,12 +212,15 @@ void PairTBBM::settings(int narg, char **arg)
     for (const char *k : known) is_known = is_known || key == k;
     if (!is_known)
       error->all(FLERR,
-                 "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
+                 "pair_style tbbm: unknown keyword {} (allowed: law, beam, bending, twisting, rolling, contacts, "
                  "clamp, handover, shear_factor, dt_check, guard_every)",
                  key);
     if (iarg + 2 > narg) error->all(FLERR, "pair_style tbbm: keyword {} needs a value", key);
     const char *val = arg[iarg + 1];
-    if (key == "beam") {
+    if (key == "law") {
+      asked = bond_law_named(val);
+      if (!asked) error->all(FLERR, "pair_style tbbm: keyword law must be beam or truss, got {}", val);
+    } else if (key == "beam") {
       if (strcmp(val, "timoshenko") == 0)
         beam_timoshenko = true;
       else if (strcmp(val, "euler") == 0)
@@ -264,12 +269,24 @@ void PairTBBM::settings(int narg, char **arg)
       guard_every = utils::inumeric(FLERR, val, false, lmp);
     } else {
       error->all(FLERR,
-                 "pair_style tbbm: unknown keyword {} (allowed: beam, bending, twisting, rolling, contacts, "
+                 "pair_style tbbm: unknown keyword {} (allowed: law, beam, bending, twisting, rolling, contacts, "
                  "clamp, handover, shear_factor, dt_check, guard_every)",
                  key);
     }
     iarg += 2;
   }
+  // the store holds records of one law: another law needs a store without bonds
+  if (store && store->bond_law().id != asked->id) {
+    bigint n = store->records(), total = 0;
+    MPI_Allreduce(&n, &total, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+    if (total > 0)
+      error->all(FLERR, "pair_style tbbm: law {} asked for, but the store holds {} bonds and contacts of law {}; "
+                 "choose the law before creating bonds", asked->name, total, store->bond_law().name);
+  }
+  blaw = asked;
+  if (asked->id == LAW_TRUSS && (!beam_opt.bending || !beam_opt.twisting || !beam_timoshenko))
+    error->all(FLERR, "pair_style tbbm: keywords beam, bending and twisting are for law beam; a truss has no bending "
+               "or twisting");
   // per-type arrays need the number of atom types, known once the box exists
   if (!allocated && domain->box_exist) allocate();
 }
@@ -356,7 +373,13 @@ FixTBBMStore *PairTBBM::ensure_storage()
   if (fix && strcmp(fix->style, "tbbm/store") != 0)
     error->all(FLERR, "pair_style tbbm: fix {} is a fix {}, not the bond store fix tbbm/store; use another ID for "
                "that fix", STORE_ID, fix->style);
-  if (!fix) fix = modify->add_fix(fmt::format("{} all tbbm/store", STORE_ID));
+  if (fix && static_cast<FixTBBMStore *>(fix)->bond_law().id != blaw->id) {
+    // an empty store of another law (pair_style tbbm law ... before any bond): made anew
+    modify->delete_fix(STORE_ID);
+    fix = nullptr;
+    store = nullptr;
+  }
+  if (!fix) fix = modify->add_fix(fmt::format("{} all tbbm/store law {}", STORE_ID, blaw->name));
   store = static_cast<FixTBBMStore *>(fix);
   return store;
 }
@@ -528,7 +551,7 @@ void PairTBBM::init_style()
   for (int i = 0; i < atom->nlocal; i++) {
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++)
-      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.value(k, slot::LPREV));
+      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.value(k, blaw->lprev));
   }
   double allmax;
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -643,7 +666,7 @@ void PairTBBM::check_timestep()
       const int j = find_atom(b.partner(k));
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
-      local_kmax = MAX(local_kmax, b.value(k, slot::KA));
+      local_kmax = MAX(local_kmax, b.value(k, blaw->ka));
     }
   }
   double all_min[2], kmax;
@@ -776,17 +799,14 @@ void PairTBBM::compute(int eflag, int vflag)
 }
 
 /* ----------------------------------------------------------------------
-   bonds: list the intact bonds of local keepers (partners found by tag),
-   then step them BATCH at a time with the vectorised kernel; lanes outside
-   its small-rotation regime are redone by the scalar kernel
+   the intact bonds of local keepers with their partners' local or ghost
+   indices (found by tag), for either law's loop
 ------------------------------------------------------------------------- */
 
-void PairTBBM::compute_bonds(bool increment)
+void PairTBBM::bond_partners()
 {
-  double **x = atom->x, **omega = atom->omega;
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
-  const double dt = update->dt;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
 
   // the store keeps the intact bonds first, in keeper order (compact); the partners'
@@ -811,7 +831,7 @@ void PairTBBM::compute_bonds(bool increment)
                      "follow a partner that is gone; delete bonded atoms between runs with delete_atoms ... compress "
                      "no, which removes their bonds), or the bond, {:.4g} m long now, outgrew the ghost cutoff "
                      "(raise comm_modify cutoff above it)",
-                     b.partner(k), tag[i], b.value(k, slot::LPREV));
+                     b.partner(k), tag[i], b.value(k, blaw->lprev));
         if (periodic) j = domain->closest_image(i, j);
         list_i[b.record(k)] = i;
         list_j[b.record(k)] = j;
@@ -821,6 +841,75 @@ void PairTBBM::compute_bonds(bool increment)
     bonds_nlocal = nlocal;
     bonds_layout = store->layout();
   }
+}
+
+/* ----------------------------------------------------------------------
+   the truss law (tbbm_truss.h): the axial force of each intact bond; at a
+   run's setup, bonds whose atoms moved take their new length (a truss has
+   no frame to carry)
+------------------------------------------------------------------------- */
+
+void PairTBBM::compute_truss_bonds(bool increment)
+{
+  bond_partners();
+  const double *xf = atom->x[0];
+  const int nlocal = atom->nlocal;
+  double *ff = fout;
+  const int nb = store->intact_end();
+  double s[MAX_BOND_WIDTH], d[3], fa[3];
+  double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  for (int r = 0; r < nb; r++) {
+    if (store->state(r) != INTACT) continue;    // broke since the last compact
+    const int i = list_i[r], j = list_j[r];
+    for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
+    store->get(r, s);
+    const double before = s[truss_slot::LPREV];
+    if (!truss_update(s, d)) {
+      store->set_state(r, BROKEN_FLIP);
+      record_break(i, j, s, BROKEN_FLIP);
+      continue;
+    }
+    const BeamStress st = truss_stress(s);
+    if (!increment && std::fabs(s[truss_slot::LPREV] - before) > 1e-12 * s[truss_slot::L0]) {
+      moved[0] += 1.0;
+      moved[1] = std::fmax(moved[1], std::fabs(s[truss_slot::LPREV] - before) / s[truss_slot::L0]);
+      if (truss_failure(s, st) != INTACT) moved[3] += 1.0;
+    }
+    store->put(r, s);
+    if (increment) {
+      const int mode = truss_failure(s, st);
+      if (mode != INTACT) {
+        store->set_state(r, mode);
+        record_break(i, j, s, mode);
+        continue;
+      }
+    }
+    truss_particle_force(s, d, fa);
+    for (int c = 0; c < 3; c++) {
+      ff[3 * i + c] += fa[c];
+      ff[3 * j + c] -= fa[c];
+    }
+    if (evflag)
+      ev_tally_xyz(i, j, nlocal, 1, eflag_either ? truss_energy(s) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0], -d[1],
+                   -d[2]);
+  }
+  if (!increment) report_moved_bonds(moved);
+}
+
+/* ----------------------------------------------------------------------
+   the beam law: the bonds' loads (and, with increment, their state advanced
+   one step): the partner lists (bond_partners), then the batched kernel
+   BATCH bonds at a time; lanes outside its small-rotation regime are redone
+   by the scalar kernel
+------------------------------------------------------------------------- */
+
+void PairTBBM::compute_bonds(bool increment)
+{
+  if (blaw->id == LAW_TRUSS) return compute_truss_bonds(increment);
+  bond_partners();
+  double **x = atom->x, **omega = atom->omega;
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
@@ -956,13 +1045,13 @@ void PairTBBM::report_moved_bonds(const double *moved)
 
 double PairTBBM::bond_energy_local()
 {
-  double u = 0.0, s[slot::NVALUES];
+  double u = 0.0, s[MAX_BOND_WIDTH];
   for (int i = 0; i < atom->nlocal; i++) {
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
       if (b.state(k) != INTACT) continue;
       b.get(k, s);
-      u += beam_energy(s, beam_opt);
+      u += law_energy(*blaw, s, beam_opt);
     }
   }
   return u;
@@ -1020,8 +1109,7 @@ void PairTBBM::trim_break_log()
 void PairTBBM::record_break(int i, int j, const double *s, int mode)
 {
   double ma[3], mb[3];
-  beam_moments(s, beam_opt, ma, mb);
-  const BeamStress st = beam_stress(s, ma, mb, shear_fac);    // the stresses the bond broke at
+  const BeamStress st = law_stress(*blaw, s, beam_opt, shear_fac, ma, mb);    // the stresses the bond broke at
   TBBMBreak b;
   b.step = update->ntimestep;
   b.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
@@ -1046,24 +1134,25 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   if (ledger) {
     // the energy the bond held, and half the work its loads would have done over this step,
     // which the trapezoidal sum of the ledger counts for the step and the bond no longer does
-    double fa[3], ta[3], tb[3];
-    beam_particle_loads(s, ma, mb, fa, ta, tb);
+    double fa[3], ta[3], tb[3], d[3];
+    for (int c = 0; c < 3; c++) d[c] = atom->x[j][c] - atom->x[i][c];
+    law_particle_loads(*blaw, s, d, ma, mb, fa, ta, tb);
     double **v = atom->v, **w = atom->omega;
     const double dt = update->dt;
     double half_work = 0.0;
     for (int c = 0; c < 3; c++)
       half_work += fa[c] * (v[i][c] - v[j][c]) + ta[c] * w[i][c] + tb[c] * w[j][c];
-    ledger->add_event(FixTBBMEnergy::RELEASED, beam_energy(s, beam_opt) + 0.5 * dt * half_work);
+    ledger->add_event(FixTBBMEnergy::RELEASED, law_energy(*blaw, s, beam_opt) + 0.5 * dt * half_work);
   }
   broke_now.emplace_back(i, atom->tag[j]);
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
-  const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[slot::LPREV];
+  const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[blaw->lprev];
   if (contacts && delta > 0.0 && handover == HANDOVER_PAPER) {
     const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
     const double hertz = l.normal_energy(Ra * Rb / (Ra + Rb), delta);
-    const double gain = hertz - beam_energy(s, beam_opt);
+    const double gain = hertz - law_energy(*blaw, s, beam_opt);
     if (gain > 0.0) {
       handover_gain[0] += 1.0;
       handover_gain[1] += gain;
@@ -1203,8 +1292,8 @@ void PairTBBM::compute_contacts(bool increment)
       const int k = bs.find(tag[b]);
       if (k >= 0 && bs.state(k) != INTACT) {
         // a contact that did not touch last step starts at plain Hertz unless its bond broke now
-        const double lref = continued || broke ? MIN(MAX(bs.value(k, slot::LPREV), r), radsum) : radsum;
-        store->set_value(bs.record(k), slot::LPREV, lref);
+        const double lref = continued || broke ? MIN(MAX(bs.value(k, blaw->lprev), r), radsum) : radsum;
+        store->set_value(bs.record(k), blaw->lprev, lref);
         delta = lref - r;
         if (delta <= CONTINUOUS_ROUNDOFF * radsum) {    // at or off its reference: no force until pressed beyond
           hist[0] = hist[1] = hist[2] = 0.0;
@@ -1278,6 +1367,7 @@ void PairTBBM::write_restart(FILE *fp)
   fwrite(&dt_check, sizeof(int), 1, fp);
   fwrite(&guard_every, sizeof(int), 1, fp);
   fwrite(&shear_fac, sizeof(double), 1, fp);
+  fwrite(&blaw->id, sizeof(int), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     const int set = material[i].set;
@@ -1299,7 +1389,7 @@ void PairTBBM::read_restart(FILE *fp)
 {
   if (!allocated) allocate();
   const int me = comm->me;
-  int iset[7] = {0, 0, 0, 0, 0, 0, HANDOVER_PAPER}, magic = 0;
+  int iset[7] = {0, 0, 0, 0, 0, 0, HANDOVER_PAPER}, magic = 0, law_id = LAW_BEAM;
   if (me == 0) utils::sfread(FLERR, &magic, sizeof(int), 1, fp, nullptr, error);
   MPI_Bcast(&magic, 1, MPI_INT, 0, world);
   if (magic == RESTART_MAGIC_SLOTS)
@@ -1308,7 +1398,7 @@ void PairTBBM::read_restart(FILE *fp)
                       "it. Carry the state over with write_tbbm_bonds (in the old version) and read_tbbm_bonds "
                       "(in this one), whose file format is unchanged, or rerun the input that wrote the restart");
   const int nset = magic == RESTART_MAGIC_BEFORE_0_4 ? 6 : 7;
-  if (magic != RESTART_MAGIC && magic != RESTART_MAGIC_BEFORE_0_4)
+  if (magic != RESTART_MAGIC && magic != RESTART_MAGIC_BEFORE_LAW && magic != RESTART_MAGIC_BEFORE_0_4)
     error->all(FLERR, "pair_style tbbm: this restart file was written by tbbm 0.1, before the energy-consistent "
                       "bond law; its per-bond state (end moments) cannot be read as end rotations. Regenerate "
                       "it by rerunning the input that wrote it with this version (or start from the data file "
@@ -1317,9 +1407,12 @@ void PairTBBM::read_restart(FILE *fp)
     utils::sfread(FLERR, iset, sizeof(int), nset, fp, nullptr, error);
     utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
     guard_every = 0;    // files from before guard_every: the guard checked at neighbor builds only
-    if (magic == RESTART_MAGIC) utils::sfread(FLERR, &guard_every, sizeof(int), 1, fp, nullptr, error);
+    if (magic != RESTART_MAGIC_BEFORE_0_4) utils::sfread(FLERR, &guard_every, sizeof(int), 1, fp, nullptr, error);
     utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
+    if (magic == RESTART_MAGIC) utils::sfread(FLERR, &law_id, sizeof(int), 1, fp, nullptr, error);
   }
+  MPI_Bcast(&law_id, 1, MPI_INT, 0, world);
+  blaw = &tbbm::bond_law(law_id);
   MPI_Bcast(iset, 7, MPI_INT, 0, world);
   MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
   MPI_Bcast(&guard_every, 1, MPI_INT, 0, world);

@@ -12,7 +12,7 @@
 #include "pair.h"
 
 #include "fix_tbbm_store.h"
-#include "tbbm_beam.h"
+#include "tbbm_bond_law.h"
 #include "tbbm_cells.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
@@ -63,6 +63,8 @@ class PairTBBM : public Pair {
   static constexpr const char *STORE_ID = "tbbm_store";
   double shear_factor() const { return shear_fac; }
   const tbbm::BeamOptions &beam_options() const { return beam_opt; }
+  // the bond law (pair_style tbbm law beam|truss), whose records the store holds
+  const tbbm::BondLaw &bond_law() const { return *blaw; }
   // the bonds of local atom i (valid until the store changes: bonds added, atoms moved)
   BondSlots bonds_of(int i) const { return BondSlots(store, i); }
   // the bond and contact state (fix tbbm/store, ID tbbm_store), created if missing
@@ -140,6 +142,7 @@ class PairTBBM : public Pair {
   bool beam_timoshenko, rolling, contacts, clamp;
   int handover;    // Handover
   tbbm::BeamOptions beam_opt;
+  const tbbm::BondLaw *blaw = &tbbm::bond_law(tbbm::LAW_BEAM);
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
   double shear_fac;
   int dt_check;       // 0 off, 1 warn, 2 error, 3 error at the stability limit only (eqs 18-21 warn)
@@ -180,7 +183,9 @@ class PairTBBM : public Pair {
   void build_candidates();
 
   void allocate();
+  void bond_partners();
   void compute_bonds(bool increment);
+  void compute_truss_bonds(bool increment);
   void compute_contacts(bool increment);
   void check_timestep();
   void choose_beam_kernel();

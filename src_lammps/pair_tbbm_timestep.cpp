@@ -93,12 +93,12 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
       const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, slot::L0) > 0.0))
+      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, blaw->l0) > 0.0))
         continue;    // degenerate: compute_bonds breaks it
-      BondElem e{i, j, {d[0], d[1], d[2]},
-                 {b.value(k, slot::KA), beam_opt.twisting ? b.value(k, slot::KT) : 0.0,
-                  beam_opt.bending ? b.value(k, slot::K4) : 0.0, beam_opt.bending ? b.value(k, slot::K2) : 0.0,
-                  b.value(k, slot::L0)}};
+      double s[MAX_BOND_WIDTH];
+      b.get(k, s);
+      const BeamStiffness kb = law_stiffness(*blaw, s, beam_opt);
+      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[blaw->l0]}};
       const double top =
           bond_element_top(e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
       sums[i] += top;

@@ -5,8 +5,9 @@
    File format (text, one record per line, numbers at full precision):
      # comment lines
      version 2                                   (the bond-state layout)
+     law beam|truss                              (the bond law; absent: beam)
      bonds NB
-     id_a id_b state  v_0 ... v_{NVALUES-1}     (tbbm::slot layout)
+     id_a id_b state  v_0 ... v_{width-1}       (the law's layout, tbbm_bond_law.h)
      contacts NC
      id_a id_b xi_x xi_y xi_z
      wall FIX-ID NW                              (one section per fix tbbm/wall)
@@ -28,7 +29,7 @@
 #include "update.h"
 #include "utils.h"
 
-#include "tbbm_vec.h"
+#include "tbbm_bond_law.h"
 
 #include <algorithm>
 #include <cmath>
@@ -84,11 +85,12 @@ std::vector<size_t> sorted_order(const std::vector<double> &v, int w)
 
 // Read a bond file: records of each section with their line numbers.  Returns the
 // problem ("" if none).
-std::string parse(const char *path, std::vector<double> &bonds, std::vector<long> &bond_line,
+std::string parse(const char *path, const BondLaw &law, std::vector<double> &bonds, std::vector<long> &bond_line,
                   std::vector<double> &contacts, std::vector<long> &contact_line, std::vector<std::string> &walls,
                   std::vector<double> &wall_rec, std::vector<long> &wall_line)
 {
-  const int wb = 3 + slot::NVALUES, wc = 5;
+  const int wb = 3 + law.width, wc = 5;
+  const BondLaw *file_law = &bond_law(LAW_BEAM);
   FILE *fp = fopen(path, "r");
   if (!fp) return fmt::format("cannot open file {}", path);
   std::string problem;
@@ -109,6 +111,20 @@ std::string parse(const char *path, std::vector<double> &bonds, std::vector<long
       if (version != BOND_FILE_VERSION)
         problem = fmt::format("line {}: version {} is not the bond-state layout {} of this tbbm", lineno,
                               words.size() == 2 ? words[1] : std::string("?"), BOND_FILE_VERSION);
+      continue;
+    }
+    if (words[0] == "law") {
+      file_law = words.size() == 2 ? bond_law_named(words[1].c_str()) : nullptr;
+      if (!file_law)
+        problem = fmt::format("line {}: expected 'law beam' or 'law truss'", lineno);
+      else if (file_law->id != law.id)
+        problem = fmt::format("line {}: the file holds bonds of law {}, the pair style's law is {} "
+                              "(pair_style tbbm law {})", lineno, file_law->name, law.name, file_law->name);
+      continue;
+    }
+    if (words[0] == "bonds" && file_law->id != law.id && problem.empty()) {
+      problem = fmt::format("line {}: the file holds bonds of law beam (no 'law' line), the pair style's law is {}",
+                            lineno, law.name);
       continue;
     }
     if ((words[0] == "bonds" || words[0] == "contacts") && version < 0) {
@@ -177,7 +193,7 @@ std::string parse(const char *path, std::vector<double> &bonds, std::vector<long
 }
 
 // Every record must be a state the pair style can have produced.
-std::string check_records(const std::vector<double> &bonds, const std::vector<long> &bond_line,
+std::string check_records(const BondLaw &law, const std::vector<double> &bonds, const std::vector<long> &bond_line,
                           const std::vector<double> &contacts, const std::vector<long> &contact_line,
                           const std::vector<double> &wall_rec, const std::vector<long> &wall_line)
 {
@@ -191,8 +207,7 @@ std::string check_records(const std::vector<double> &bonds, const std::vector<lo
     if (!on_wall.insert({v[0], v[1]}).second)
       return fmt::format("line {}: atom {} is listed twice for this wall", wall_line[r], (long) v[1]);
   }
-  const int wb = 3 + slot::NVALUES, wc = 5;
-  const double pi = 3.14159265358979323846;
+  const int wb = 3 + law.width, wc = 5;
   auto is_id = [](double v) { return v >= 1.0 && v == std::floor(v) && v < 9.0e15; };
   std::set<std::pair<double, double>> bonded, intact, touching;
   for (size_t r = 0; r < bonds.size() / wb; r++) {
@@ -208,22 +223,7 @@ std::string check_records(const std::vector<double> &bonds, const std::vector<lo
     if (!bonded.insert({v[0], v[1]}).second)
       return fmt::format("line {}: bond {} {} is listed twice", line, (long) v[0], (long) v[1]);
     if (v[2] == INTACT) intact.insert({v[0], v[1]});
-    const char *bad = nullptr;
-    if (!(s[slot::L0] > 0.0)) bad = "L0 must be > 0";
-    else if (!(s[slot::LPREV] > 0.0)) bad = "the length must be > 0";
-    else if (!(s[slot::RB] > 0.0)) bad = "R_B must be > 0";
-    else if (!(s[slot::KA] > 0.0) || !(s[slot::KT] > 0.0) || !(s[slot::K4] > std::fabs(s[slot::K2])))
-      bad = "stiffness constants must have k_a > 0, k_t > 0, k_4 > |k_2|";
-    else if (!(s[slot::STR_C] > 0.0) || !(s[slot::STR_T] > 0.0) || !(s[slot::STR_S] > 0.0))
-      bad = "strengths must be > 0";
-    else if (std::fabs(s[slot::INV_A] * pi * s[slot::RB] * s[slot::RB] - 1.0) > 1e-9 ||
-             std::fabs(s[slot::RB_I] * pi * s[slot::RB] * s[slot::RB] * s[slot::RB] / 4.0 - 1.0) > 1e-9)
-      bad = "1/A and R_B/I do not match R_B";
-    else if (std::fabs(norm3(s + slot::X) - 1.0) > 1e-9 || std::fabs(norm3(s + slot::Y) - 1.0) > 1e-9 ||
-             std::fabs(dot3(s + slot::X, s + slot::Y)) > 1e-9)
-      bad = "the frame x, y is not orthonormal";
-    else if (norm3(s + slot::TA) > pi + 1e-9 || norm3(s + slot::TB) > pi + 1e-9)
-      bad = "an end rotation exceeds pi";
+    const char *bad = law_check(law, s);
     if (bad) return fmt::format("line {}: bond {} {}: {}", line, (long) v[0], (long) v[1], bad);
   }
   for (size_t r = 0; r < contacts.size() / wc; r++) {
@@ -251,7 +251,8 @@ void WriteTBBMBonds::command(int narg, char **arg)
   PairTBBM *pair = PairTBBM::require(lmp, "write_tbbm_bonds");
   lmp->init();
   FixTBBMStore *store = pair->bond_store();
-  const int wb = 3 + slot::NVALUES, wc = 5;
+  const BondLaw &law = pair->bond_law();
+  const int wb = 3 + law.width, wc = 5;
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
 
@@ -280,10 +281,11 @@ void WriteTBBMBonds::command(int narg, char **arg)
   if (!ok) error->all(FLERR, "write_tbbm_bonds: cannot open file {} for writing", arg[0]);
   if (fp) {
     fmt::print(fp, "# tbbm bond state written by write_tbbm_bonds at timestep {}\n", update->ntimestep);
-    fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip) L0 Lprev "
-                   "x[3] y[3] N theta_a[3] theta_b[3] RB ka kt k4 k2 str_c str_t str_s inv_A RB_over_I\n");
-    fmt::print(fp, "# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
+    fmt::print(fp, "# per bond: id_a id_b state(0 intact,1 tension,2 shear,3 compression,4 flip)");
+    for (int m = 0; m < law.width; m++) fmt::print(fp, " {}", law.names[m]);
+    fmt::print(fp, "\n# per contact: id_a id_b xi[3]; per wall contact (fix tbbm/wall ID): id xi[3]\n");
     fmt::print(fp, "version {}\n", BOND_FILE_VERSION);
+    if (law.id != LAW_BEAM) fmt::print(fp, "law {}\n", law.name);
   }
   constexpr tagint CHUNK = 2048;    // keeper IDs per round (some 2 MB of records)
   for (int section = 0; section < 2; section++) {
@@ -299,7 +301,7 @@ void WriteTBBMBonds::command(int narg, char **arg)
             mine.push_back(tag[i]);
             mine.push_back(b.partner(k));
             mine.push_back(b.state(k));
-            for (int m = 0; m < slot::NVALUES; m++) mine.push_back(b.value(k, m));
+            for (int m = 0; m < law.width; m++) mine.push_back(b.value(k, m));
           }
         } else {
           for (int k = 0; k < store->contact_count(i); k++) {
@@ -359,7 +361,8 @@ void ReadTBBMBonds::command(int narg, char **arg)
   if (narg != 1) error->all(FLERR, "read_tbbm_bonds: expected one file name");
   PairTBBM *pair = PairTBBM::require(lmp, "read_tbbm_bonds");
   lmp->init();
-  const int wb = 3 + slot::NVALUES, wc = 5;
+  const BondLaw &law = pair->bond_law();
+  const int wb = 3 + law.width, wc = 5;
 
   // rank 0 parses and checks every record; everyone gets the records.  Nothing
   // is changed until the whole file has passed.
@@ -368,8 +371,9 @@ void ReadTBBMBonds::command(int narg, char **arg)
   std::string problem;
   if (comm->me == 0) {
     std::vector<long> bond_line, contact_line, wall_line;
-    problem = parse(arg[0], bonds, bond_line, contacts, contact_line, walls, wall_rec, wall_line);
-    if (problem.empty()) problem = check_records(bonds, bond_line, contacts, contact_line, wall_rec, wall_line);
+    problem = parse(arg[0], law, bonds, bond_line, contacts, contact_line, walls, wall_rec, wall_line);
+    if (problem.empty())
+      problem = check_records(law, bonds, bond_line, contacts, contact_line, wall_rec, wall_line);
     for (size_t w = 0; problem.empty() && w < walls.size(); w++) {
       Fix *fix = modify->get_fix_by_id(walls[w]);
       if (!fix || strcmp(fix->style, "tbbm/wall") != 0)

@@ -13,7 +13,7 @@ import tempfile
 from typing import Iterable, Sequence
 
 import numpy as np
-from tbbm.layout import BOND_COLUMNS, NVALUES, SLOT  # noqa: F401  (one definition, tests/test_layout.py)
+from tbbm.layout import BOND_COLUMNS, NVALUES, SLOT, TRUSS_NVALUES  # noqa: F401  (one definition, tests/test_layout.py)
 
 HEADER = """
 units si
@@ -88,9 +88,13 @@ def read_state_file(path) -> tuple[dict[tuple[int, int], np.ndarray], dict[tuple
     with open(path) as fh:
         lines = fh.read().splitlines()
     bonds, contacts, section = {}, {}, None
+    width = NVALUES
     for line in lines:
         w = line.split()
         if not w or w[0].startswith("#") or w[0] == "version":
+            continue
+        if w[0] == "law":    # the truss's records: its own layout (TRUSS_NVALUES values)
+            width = TRUSS_NVALUES if w[1] == "truss" else NVALUES
             continue
         if w[0] in ("bonds", "contacts", "wall"):
             section = w[0]
@@ -99,7 +103,7 @@ def read_state_file(path) -> tuple[dict[tuple[int, int], np.ndarray], dict[tuple
             continue
         key = (int(w[0]), int(w[1]))
         if section == "bonds":
-            assert len(w) == 3 + NVALUES
+            assert len(w) == 3 + width
             bonds[key] = np.array([float(v) for v in w[3:]] + [float(w[2])])
         elif section == "contacts":
             contacts[key] = np.array([float(v) for v in w[2:5]])

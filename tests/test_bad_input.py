@@ -660,7 +660,7 @@ def test_timestep_check_no(tmp_path):
 # ---------------------------------------------------------------------------
 
 BAD_PAIR_STYLE = [
-    ("foo 1", "pair_style tbbm: unknown keyword foo (allowed: beam, bending, twisting, rolling, contacts, clamp, "
+    ("foo 1", "pair_style tbbm: unknown keyword foo (allowed: law, beam, bending, twisting, rolling, contacts, clamp, "
               "handover, shear_factor, dt_check, guard_every)"),
     ("handover sideways", "pair_style tbbm: keyword handover must be paper, parallel or continuous, got sideways"),
     ("shear_factor 0", "pair_style tbbm: keyword shear_factor must be > 0, got 0"),
@@ -907,7 +907,7 @@ def test_restart_of_the_slot_layout_is_refused(tmp_path):
     A.command(f"write_restart {path}")
     A.close()
     raw = bytearray(path.read_bytes())
-    new, old = (0x7bb20004).to_bytes(4, "little"), (0x7bb20002).to_bytes(4, "little")
+    new, old = (0x7bb20005).to_bytes(4, "little"), (0x7bb20002).to_bytes(4, "little")
     assert raw.count(new) == 1
     path.write_bytes(bytes(raw.replace(new, old)))
     B = tbbm.new_lammps()
@@ -939,9 +939,10 @@ def test_bond_survives_restart(tmp_path, options):
 
 
 def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
-    """dt_check and guard_every are in the restart file (magic 0x7bb20004); a file of the layout
-    before guard_every (magic 0x7bb20003, no guard_every after dt_check) is still read, with
-    guard_every 0: the file is made by this version, its magic patched and guard_every cut out."""
+    """dt_check and guard_every are in the restart file (magic 0x7bb20005); files of the layouts
+    before the bond law (0x7bb20004: read as beam) and before guard_every (0x7bb20003, no
+    guard_every after dt_check: guard_every 0) are still read: the files are made by this
+    version, their magic patched and the newer values cut out."""
     A = tbbm.new_lammps()
     two_spheres(A, "dt_check stability guard_every 7")
     A.command("create_tbbm_bonds all")
@@ -963,13 +964,19 @@ def test_guard_settings_survive_restart_and_old_files_are_read(tmp_path):
 
     assert "; checked at the setup and 0 neighbor builds and 2 more steps (guard_every 7): " in guard_line(path)
     raw = bytearray(path.read_bytes())
-    new = (0x7bb20004).to_bytes(4, "little")
+    new = (0x7bb20005).to_bytes(4, "little")
     assert raw.count(new) == 1
     at = raw.index(new)
-    # magic, 7 switches (the last: handover), dt_check (3: stability), then guard_every (7); a file
-    # of 0x7bb20003 has neither handover nor guard_every
+    # magic, 7 switches (the last: handover), dt_check (3: stability), guard_every (7), the shear
+    # factor (8 bytes), then the bond law (0: beam); a file of 0x7bb20004 has no law, one of
+    # 0x7bb20003 neither handover nor guard_every
     assert raw[at + 32:at + 40] == (3).to_bytes(4, "little") + (7).to_bytes(4, "little")
-    old = raw[:at] + (0x7bb20003).to_bytes(4, "little") + raw[at + 4:at + 28] + raw[at + 32:at + 36] + raw[at + 40:]
+    assert raw[at + 48:at + 52] == (0).to_bytes(4, "little")
+    before_law = raw[:at] + (0x7bb20004).to_bytes(4, "little") + raw[at + 4:at + 48] + raw[at + 52:]
+    (tmp_path / "before_law.restart").write_bytes(bytes(before_law))
+    assert "(guard_every 7): " in guard_line(tmp_path / "before_law.restart")
+    old = (raw[:at] + (0x7bb20003).to_bytes(4, "little") + raw[at + 4:at + 28] + raw[at + 32:at + 36]
+           + raw[at + 40:at + 48] + raw[at + 52:])
     (tmp_path / "old.restart").write_bytes(bytes(old))
     assert "; checked at the setup and 0 neighbor builds: " in guard_line(tmp_path / "old.restart")
 

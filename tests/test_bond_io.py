@@ -141,7 +141,7 @@ def test_restart_of_the_old_layout_is_refused(tmp_path):
     A.command(f"write_restart {tmp_path / 'new.restart'}")
     A.close()
     data = (tmp_path / "new.restart").read_bytes()
-    marker = struct.pack("<i", 0x7BB20004)
+    marker = struct.pack("<i", 0x7BB20005)
     assert data.count(marker) == 1
     (tmp_path / "old.restart").write_bytes(data.replace(marker, struct.pack("<i", 1)))
     B = tbbm.new_lammps()

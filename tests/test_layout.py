@@ -8,17 +8,21 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from tbbm.layout import BOND_COLUMNS, BREAK_COLUMNS, NVALUES, SLOT
+import pytest
+
+from tbbm.layout import BOND_COLUMNS, BREAK_COLUMNS, NVALUES, SLOT, TRUSS_NVALUES, TRUSS_SLOT
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def test_slots_match_the_header():
-    text = (ROOT / "src_lammps" / "tbbm_beam.h").read_text()
-    body = re.search(r"namespace slot \{\s*enum : int \{(.*?)\};", text, re.S).group(1)
+@pytest.mark.parametrize("header_file,namespace,slots,nvalues", [
+    ("tbbm_beam.h", "slot", SLOT, NVALUES), ("tbbm_truss.h", "truss_slot", TRUSS_SLOT, TRUSS_NVALUES)])
+def test_slots_match_the_header(header_file, namespace, slots, nvalues):
+    text = (ROOT / "src_lammps" / header_file).read_text()
+    body = re.search(rf"namespace {namespace} \{{\s*enum : int \{{(.*?)\}};", text, re.S).group(1)
     header = {name: int(value) for name, value in re.findall(r"\b([A-Z][A-Z0-9_]*)\s*=\s*(\d+)", body)}
-    assert header.pop("NVALUES") == NVALUES
-    assert header == SLOT
+    assert header.pop("NVALUES") == nvalues
+    assert header == slots
 
 
 def _doc_rows(page: str) -> int:

@@ -371,6 +371,8 @@ def read_bonds(path: str | Path) -> BondTable:
             if version != BOND_FILE_VERSION:
                 raise ValueError(f"{path}: bond file version {version}, this tbbm reads {BOND_FILE_VERSION}")
             continue
+        if words[0] == "law":    # (the values' layout: the bond law's, tbbm.layout)
+            continue
         if words[0] in ("bonds", "contacts"):
             if version is None:
                 raise ValueError(f"{path}: no 'version' line: written by tbbm 0.1 before the energy-consistent "

@@ -12,6 +12,9 @@ from __future__ import annotations
 SLOT = dict(L0=0, LPREV=1, X=2, Y=5, N=8, TA=9, TB=12, RB=15, KA=16, KT=17, K4=18, K2=19,
             STR_C=20, STR_T=21, STR_S=22, INV_A=23, RB_I=24)
 NVALUES = 25
+#: the same for the truss law (``tbbm::truss_slot`` in src_lammps/tbbm_truss.h): axial force only
+TRUSS_SLOT = dict(L0=0, LPREV=1, N=2, RB=3, KA=4, STR_C=5, STR_T=6, INV_A=7)
+TRUSS_NVALUES = 8
 
 #: columns of compute tbbm/bond/local (docs/compute_tbbm_bond_local.md), in order
 BOND_COLUMNS = ("id_a", "id_b", "length", "N", "shear", "twist", "bend", "sigma_t", "sigma_s", "sigma_c",

@@ -107,8 +107,14 @@ class PairOptions:
     shear_factor: float = 4.0 / 3.0
     dt_check: str = "error"
     guard_every: int = 0
+    law: str = "beam"               # the bond law: beam (Timoshenko) or truss (axial force only)
 
     def __post_init__(self) -> None:
+        if self.law not in ("beam", "truss"):
+            raise ValueError(f"PairOptions: law must be beam or truss, got {self.law!r}")
+        if self.law == "truss" and (self.beam != "timoshenko" or not self.bending or not self.twisting):
+            raise ValueError("PairOptions: beam, bending and twisting are for law beam; a truss has no bending or "
+                             "twisting")
         if self.beam not in ("timoshenko", "euler"):
             raise ValueError(f"PairOptions: beam must be timoshenko or euler, got {self.beam!r}")
         if self.handover not in ("paper", "parallel", "continuous"):
