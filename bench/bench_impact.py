@@ -455,12 +455,22 @@ def main(argv=None) -> int:
     return 0
 
 
-SWITCHES = ("", "rolling no", "beam euler", "twisting no", "bending no", "contacts no")
+SWITCHES = ("", "rolling no", "beam euler", "twisting no", "bending no", "bending no twisting no", "law truss",
+            "contacts no")
+
+
+def bytes_per_bond(options: str) -> int:
+    """Memory of one intact bond: its state (the law's doubles), partner ID (8) and state flag
+    (4) in fix tbbm/store, and its two entries of the pair style's partner lists (2 x 4)."""
+    from tbbm.layout import NVALUES, TRUSS_NVALUES  # noqa: PLC0415
+
+    width = TRUSS_NVALUES if "law truss" in options else NVALUES
+    return 8 * width + 8 + 4 + 2 * 4
 
 
 def switches_table(args, work: Path, nr: int) -> str:
-    """What each pair_style switch saves in step cost and changes in the outcome (broken bonds
-    after the same steps), fastest of --repeat runs each."""
+    """What each pair_style switch (and the truss law) saves in step cost and memory and changes
+    in the outcome (broken bonds after the same steps), fastest of --repeat runs each."""
     rows = []
     for options in SWITCHES:
         scenario = tbbm_scenario(args, max(1, args.steps // 4), options)
@@ -471,16 +481,22 @@ def switches_table(args, work: Path, nr: int) -> str:
             info = parse_log(run_lammps(work, name, script, nr, args.timeout))
             th = info["thermo"]
             broken = int(round(th[0]["c_bonds[1]"])) - int(round(th[-1]["c_bonds[1]"]))
+            pair_s = info["sections"].get("Pair", {}).get("avg", float("nan"))
             if best is None or info["loop_s"] < best[0]:
-                best = (info["loop_s"], broken, info["cpu_pct"])
-        rows.append((options or "(default)", *best))
-        print(f"# tbbm {options or '(default)'}: loop {best[0]:.3f} s, broken {best[1]}")
-    base_s, base_broken = rows[0][1], rows[0][2]
-    lines = [f"### pair_style tbbm switches ({nr} rank(s), {args.steps} steps)", "",
-             "| switch | loop (s) | step cost vs default | broken bonds | vs default | CPU use % |",
-             "|---|---:|---:|---:|---:|---:|"]
-    for name, loop_s, broken, cpu in rows:
-        lines.append(f"| {name} | {loop_s:.3f} | {loop_s / base_s:.3f} | {broken} | "
+                best = (info["loop_s"], pair_s, broken, info["cpu_pct"])
+        rows.append((options or "(default)", *best, bytes_per_bond(options)))
+        print(f"# tbbm {options or '(default)'}: loop {best[0]:.3f} s, Pair {best[1]:.3f} s, broken {best[2]}")
+    base_s, base_pair, base_broken, base_bytes = rows[0][1], rows[0][2], rows[0][3], rows[0][5]
+    lines = [f"### pair_style tbbm switches and bond laws ({nr} rank(s), {args.steps} steps)", "",
+             "Step cost: the whole loop and the Pair section (bonds and contacts) against the default (the "
+             "beam law with every switch on); bytes per bond: the bond's state, partner and flag in the store "
+             "and its partner-list entries.", "",
+             "| switch | loop (s) | step cost vs default | Pair (s) | Pair vs default | bytes per bond | vs default "
+             "| broken bonds | vs default | CPU use % |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, loop_s, pair_s, broken, cpu, nbytes in rows:
+        lines.append(f"| {name} | {loop_s:.3f} | {loop_s / base_s:.3f} | {pair_s:.3f} | {pair_s / base_pair:.3f} | "
+                     f"{nbytes} | {nbytes / base_bytes:.2f} | {broken} | "
                      f"{(broken - base_broken) / max(base_broken, 1):+.1%} | {cpu:.0f} |")
     return "\n".join(lines) + "\n"
 
