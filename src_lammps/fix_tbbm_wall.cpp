@@ -226,7 +226,8 @@ void FixTBBMWall::post_force(int /*vflag*/)
     law[type[i]].force(n, delta, R, m, a, b, dt, increment, history[i], res);
     // rolling: what the particle contacts (and walls before this one) left of the cap I |w| / dt
     double roll[3] = {0.0, 0.0, 0.0};
-    pair->add_rolling_applied(i, rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, pair->rolling_applied(i), roll));
+    RollingBudget &budget = pair->rolling_budget();
+    budget.spend(i, rolling_torque(res.roll, R, 0.4 * m * R * R, omega[i], dt, budget.used(i), roll));
     for (int c = 0; c < 3; c++) {
       f[i][c] += res.fa[c];
       torque[i][c] += res.ta[c] + roll[c];

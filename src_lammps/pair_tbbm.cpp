@@ -776,7 +776,7 @@ void PairTBBM::compute(int eflag, int vflag)
   if (contacts)
     compute_contacts(increment);
   else
-    roll_applied.assign(atom->nlocal, 0.0);
+    roll_budget.open(atom->nlocal);
 
   // the stability guard: a run continued with pre no has had no setup check, so its record
   // starts from the latest estimate; then a check at each neighbor build (and every
@@ -1070,38 +1070,15 @@ bool PairTBBM::intact_bond(int a, tagint tb) const
 }
 
 /* ----------------------------------------------------------------------
-   the break log's readers: a reader has read every break before its cursor;
-   what all readers have read is dropped
+   forget the break log's readers whose compute was deleted (uncompute)
 ------------------------------------------------------------------------- */
 
-void PairTBBM::set_break_reader(const std::string &id, bigint cursor)
-{
-  break_readers[id] = cursor;
-  trim_break_log();
-}
-
-// forget readers whose compute was deleted (uncompute), then trim
 void PairTBBM::prune_break_readers()
 {
-  for (auto it = break_readers.begin(); it != break_readers.end();) {
-    Compute *c = modify->get_compute_by_id(it->first);
-    if (c && strcmp(c->style, "tbbm/breaks") == 0)
-      ++it;
-    else
-      it = break_readers.erase(it);
-  }
-  trim_break_log();
-}
-
-// drop the breaks every reader has passed (all of them when there is no reader)
-void PairTBBM::trim_break_log()
-{
-  bigint least = breaks_end();
-  for (const auto &r : break_readers) least = MIN(least, r.second);
-  if (least > breaks_first) {
-    breaks.erase(breaks.begin(), breaks.begin() + (least - breaks_first));
-    breaks_first = least;
-  }
+  break_log.prune([this](const std::string &id) {
+    Compute *c = modify->get_compute_by_id(id);
+    return c && strcmp(c->style, "tbbm/breaks") == 0;
+  });
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1121,10 +1098,7 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.compression = st.compression;
   b.shear = st.shear;
   prune_break_readers();
-  if (break_readers.empty())
-    breaks_first++;    // nobody reads it: count it only
-  else
-    breaks.push_back(b);
+  break_log.record(b);    // (only counted when nobody reads it)
   // the pair is a contact candidate from now on (compute_contacts); with contacts beside the
   // bonds it is one already, if it can touch before the next neighbor build
   if (contacts && handover != HANDOVER_PARALLEL) {
@@ -1225,7 +1199,7 @@ void PairTBBM::compute_contacts(bool increment)
   const double *xf = atom->x[0];
 
   roll_sum.assign(nlocal + atom->nghost, 0.0);
-  roll_applied.assign(nlocal, 0.0);
+  roll_budget.open(nlocal);
 
   // the candidate pairs, kept until the next neighbor build, with the pairs of bonds that
   // broke since appended (record_break)
@@ -1348,8 +1322,9 @@ void PairTBBM::apply_rolling()
   for (int i = 0; i < atom->nlocal; i++) {
     const double R = radius[i];
     double t[3] = {0.0, 0.0, 0.0};
-    roll_applied[i] = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
-    if (roll_applied[i] == 0.0) continue;    // no contact, or no spin: most atoms
+    const double spent = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
+    if (spent == 0.0) continue;    // no contact, or no spin: most atoms
+    roll_budget.spend(i, spent);
     for (int c = 0; c < 3; c++) tout[3 * i + c] += t[c];
     if (ledger) ledger->add_rolling(i, t);
   }
@@ -1454,9 +1429,9 @@ void PairTBBM::read_restart(FILE *fp)
 
 double PairTBBM::memory_usage()
 {
-  double bytes = Pair::memory_usage() + breaks.capacity() * sizeof(TBBMBreak);
+  double bytes = Pair::memory_usage() + break_log.bytes();
   bytes += (double) (list_i.capacity() + list_j.capacity() + cand_a.capacity() + cand_b.capacity() +
                      touching.capacity() + touch_count.capacity()) * sizeof(int);
-  bytes += (double) (roll_sum.capacity() + roll_applied.capacity()) * sizeof(double);
+  bytes += (double) roll_sum.capacity() * sizeof(double) + roll_budget.bytes();
   return bytes;
 }

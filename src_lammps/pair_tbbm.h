@@ -13,6 +13,8 @@
 
 #include "fix_tbbm_store.h"
 #include "tbbm_bond_law.h"
+#include "tbbm_break_log.h"
+#include "tbbm_rolling_budget.h"
 #include "tbbm_cells.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
@@ -98,21 +100,14 @@ class PairTBBM : public Pair {
   enum Handover { HANDOVER_PAPER, HANDOVER_PARALLEL, HANDOVER_CONTINUOUS };
   int handover_rule() const { return handover; }
   bool clamp_enabled() const { return clamp; }
-  // rolling torque the contacts already applied to local atom i (fix tbbm/wall adds at most
-  // the rest of the cap I |omega| / dt)
-  double rolling_applied(int i) const { return i < (int) roll_applied.size() ? roll_applied[i] : 0.0; }
-  // a wall adds what it applied, so that the next wall sees the whole
-  void add_rolling_applied(int i, double mag)
-  {
-    if (roll_applied.size() < (size_t) atom->nlocal) roll_applied.resize(atom->nlocal, 0.0);
-    roll_applied[i] += mag;
-  }
-  // the break log: this rank's failures that some compute tbbm/breaks has not read yet.
-  // Breaks are numbered from 0 since the pair style was defined; each reader (by compute ID)
-  // has a cursor, and what every reader has passed is dropped (nothing is kept without one).
-  bigint breaks_end() const { return breaks_first + (bigint) breaks.size(); }
-  const TBBMBreak &break_number(bigint n) const { return breaks[n - breaks_first]; }
-  void set_break_reader(const std::string &id, bigint cursor);
+  // the rolling budget of this step (tbbm_rolling_budget.h): opened and spent on by the
+  // contacts in compute(), then spent on by each fix tbbm/wall
+  tbbm::RollingBudget &rolling_budget() { return roll_budget; }
+  // the break log (tbbm_break_log.h): this rank's failures that some compute tbbm/breaks has
+  // not read yet, numbered from 0 since the pair style was defined
+  bigint breaks_end() const { return (bigint) break_log.end(); }
+  const TBBMBreak &break_number(bigint n) const { return break_log.number(n); }
+  void set_break_reader(const std::string &id, bigint cursor) { break_log.set_reader(id, cursor); }
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
   struct TimestepLimits {
@@ -206,7 +201,8 @@ class PairTBBM : public Pair {
   int comm_width = 6;
   // contacts' rolling resistance: per atom the sum of mu_r F_el over its contacts (local and
   // ghost, summed on the owner), and the magnitude of the capped torque applied
-  std::vector<double> roll_sum, roll_applied;
+  std::vector<double> roll_sum;
+  tbbm::RollingBudget roll_budget;
   double handover_gain[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations, const std::function<bool(double)> &wanted);
   std::vector<class FixTBBMWall *> walls;    // the walls' contacts enter the estimate
@@ -231,12 +227,9 @@ class PairTBBM : public Pair {
   void guard_record(double limit, double omega, bool at_setup);
   void guard_report();
   void record_break(int i, int j, const double *s, int mode);
-  std::vector<TBBMBreak> breaks;    // breaks numbered breaks_first, breaks_first + 1, ...
-  bigint breaks_first = 0;
-  std::map<std::string, bigint> break_readers;
+  tbbm::BreakLog<TBBMBreak> break_log;
   void prune_break_readers();
-  void trim_break_log();
-  double break_log_size = 0.0;    // breaks.size() at the last extract("break_log")
+  double break_log_size = 0.0;    // breaks kept at the last extract("break_log")
 };
 
 }    // namespace LAMMPS_NS

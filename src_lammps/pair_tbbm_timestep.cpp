@@ -403,7 +403,7 @@ void *PairTBBM::extract(const char *str, int &dim)
   if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
   if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
   if (strcmp(str, "break_log") == 0) {    // breaks kept for readers
-    break_log_size = (double) breaks.size();
+    break_log_size = (double) break_log.kept();
     return (void *) &break_log_size;
   }
   return nullptr;

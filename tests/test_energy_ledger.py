@@ -173,8 +173,8 @@ def test_sliding_sphere_loses_the_coulomb_work():
     spring0 = ledger(L)["wall_tangential_elastic"]
     L.command(f"run {int(1.5 * v0 / (3.5 * 0.5 * G) / 1e-7)}")
     d = ledger(L)
-    w = L.numpy.extract_atom("omega")[0]
-    v = L.numpy.extract_atom("v")[0]
+    w = np.array(L.numpy.extract_atom("omega")[0])    # copies: the views die with the instance
+    v = np.array(L.numpy.extract_atom("v")[0])
     L.close()
     assert v[0] == pytest.approx(w[1] * R, rel=1e-3), "not rolling at the end"
     k0 = 0.5 * MASS * v0 ** 2
@@ -249,7 +249,7 @@ def test_failing_bond_takes_its_elastic_energy():
     L = pulled_doublet(5.0)
     L.command("run 2000")
     d = ledger(L)
-    br = L.numpy.extract_compute("br", 2, 2)
+    br = np.array(L.numpy.extract_compute("br", 2, 2))    # a copy: the view dies with the instance
     L.close()
     assert br.shape[0] == 1 and d["bond_elastic"] == 0.0
     rb = 0.45 * R

@@ -65,3 +65,9 @@ def test_fit_rotation(tmp_path):
     """A particle's rigid turn recovered from its bond directions (tbbm_fit_rotation.h) to
     1e-13 over 2000 random turns and bond sets; parallel directions are refused."""
     build_and_run(tmp_path, "test_fit_rotation", timeout=60)
+
+
+def test_break_log(tmp_path):
+    """The break log's bookkeeping (tbbm_break_log.h): counted without readers, kept until every
+    reader passed, a deleted reader holds nothing back."""
+    build_and_run(tmp_path, "test_break_log", timeout=60)

@@ -33,9 +33,9 @@ def test_report_has_every_part_and_a_verdict_per_claim(quick):
     text = (out / "validation.md").read_text()
     for title in ("## 1. Calibration", "## 2. The paper's case", "### 2.1 Why the 80 % count", "## 3. The Appendix",
                   "## 4. Speed against error", "## 5. Only what the scene needs", "## 6. LAMMPS' BPM peer",
-                  "## 7. Hard cases"):
+                  "## 7. Hard cases", "## 8. Crushing between two platens"):
         assert title in text
-    figs = {"calibration", "paper_series", "force_rose", "fields", "appendix", "work_precision"}
+    figs = {"calibration", "paper_series", "force_rose", "fields", "appendix", "work_precision", "crush"}
     assert figs <= {p.stem for p in (out / "validation").glob("*.png")}
     assert len(data["claims"]) >= 18
     for c in data["claims"]:
@@ -212,3 +212,16 @@ def test_paired_difference():
     b = {(1, 1): 0.5, (2, 1): 1.5, (3, 1): 2.5, (4, 1): 9.0}
     d, se, n = paired(a, b)
     assert n == 3 and d == pytest.approx(2.0 / 3) and se == pytest.approx(np.std([0.5, 0.5, 1.0], ddof=1) / 3 ** 0.5)
+
+
+def test_crush_record_per_speed(quick):
+    """The crushing record: per speed the seeds' peak force and work to fracture (mean of the
+    runs' own numbers), and the quasi-static reading as a yes or no."""
+    _, data, _ = quick
+    crush = data["numbers"]["crush"]
+    for v, runs in crush["runs"].items():
+        assert len(runs) == 2
+        peaks = [r["peak_force_N"] for r in runs]
+        assert crush["stats"][v]["peak_force_N"][0] == pytest.approx(np.mean(peaks), rel=1e-12)
+        assert all(p > 0 for p in peaks) and all(r["work_to_fracture_mJ"] > 0 for r in runs)
+    assert isinstance(crush["quasi_static"], bool)

@@ -672,7 +672,7 @@ def _validate_args(p: argparse.ArgumentParser) -> None:
                    help="folder of the runs, reused when started again (default runs/validate[-quick]/work)")
     p.add_argument("--jobs", type=int, default=None, help="runs at once, one rank each (default: the core count)")
     p.add_argument("--only", action="append", default=[], metavar="PART",
-                   help="run only this part (repeatable): calibration, paper, studies, speed, hard")
+                   help="run only this part (repeatable): calibration, paper, studies, speed, hard, crush")
 
 
 @subcommand("validate", "regenerate the validation report: the paper's claims, studies, speed and hard cases",

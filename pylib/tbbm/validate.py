@@ -59,6 +59,8 @@ class Plan:
     probe_duration: float              # fine sampling of the first part of the paper's run (s)
     probe_every: float                 # per-bond samples of the probe (s)
     chain_cluster: bool                # run bench/work_precision.py's chain and cluster measures
+    crush_speeds: Tuple[str, ...]      # platen speeds of the crushing record (m/s), each half the one before
+    crush_seeds: int                   # strength seeds per speed
 
 
 SWITCHES = (("rolling no", {"rolling": "no"}), ("beam euler", {"beam": "euler"}),
@@ -66,9 +68,9 @@ SWITCHES = (("rolling no", {"rolling": "no"}), ("beam euler", {"beam": "euler"})
             ("contacts no", {"contacts": "no"}))
 
 FULL = Plan("full", {}, 4e-3, 2, 1.5e-3, 5, 2, 0.01, (0.03, 0.06, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0), SWITCHES,
-            (1.0, 4.0, 10.0, 20.0, 50.0), 0.5e-3, 1000.0, (1, 2, 4), 0.8e-3, 10e-6, True)
+            (1.0, 4.0, 10.0, 20.0, 50.0), 0.5e-3, 1000.0, (1, 2, 4), 0.8e-3, 10e-6, True, ("0.05", "0.025"), 5)
 QUICK = Plan("quick", {"n_particles": "300", "porosity": "0.46"}, 0.4e-3, 1, 0.25e-3, 2, 1, 0.05, (0.1, 0.3),
-             SWITCHES[:1], (1.0, 20.0), 0.1e-3, 1000.0, (1, 2), 0.2e-3, 20e-6, False)
+             SWITCHES[:1], (1.0, 20.0), 0.1e-3, 1000.0, (1, 2), 0.2e-3, 20e-6, False, ("0.2", "0.1"), 2)
 
 #: the Appendix studies: (key, values, the paper's value)
 STUDIES = (("dt_fraction", ("0.2", "0.1", "0.06"), "0.1"),
@@ -121,6 +123,7 @@ class Spec:
     strength_seed: int = PAPER_SEED
     packing_seed: int = PAPER_SEED
     ranks: int = 1
+    scene: str = "impact"
 
 
 def _base_values(ctx: Context, duration: float) -> Dict[str, str]:
@@ -146,7 +149,7 @@ def run_specs(ctx: Context, specs: Sequence[Spec], jobs: Optional[int] = None) -
     def one(s: Spec) -> Tuple[str, int]:
         args = ["--np", str(s.ranks), "--max-steps", "20000000", "--force"]
         t = time.time()
-        name, rc = run_point(ctx.work, Point(s.name, s.values, s.strength_seed, s.packing_seed), args)
+        name, rc = run_point(ctx.work, Point(s.name, s.values, s.strength_seed, s.packing_seed), args, s.scene)
         log = ctx.work / "logs" / f"{name}.log"
         if rc != 0:
             (ctx.work / "runs" / f"{name}.failed").write_text(f"exit {rc}: {_failure(log)}\n")
@@ -1050,6 +1053,83 @@ falls below the step (contacts that form in the impact are stiffer than any at s
 """)
 
 
+# --------------------------------------------------------------------------------------
+# 8. crushing between two platens (a record, and whether the default speed is quasi-static)
+# --------------------------------------------------------------------------------------
+CRUSH_NUMBERS = (("peak_force_N", "peak force (N)", ".4g"), ("peak_displacement_um", "at displacement (um)", ".4g"),
+                 ("work_to_fracture_mJ", "work to fracture (mJ)", ".4g"),
+                 ("first_failure_force_N", "first-failure force (N)", ".3g"),
+                 ("stiffness_N_per_m", "secant stiffness (N/m)", ".4g"), ("bond_damage", "bond damage", ".3f"),
+                 ("largest_fraction", "largest fragment", ".3f"), ("platen_imbalance", "platen imbalance", ".3f"))
+
+
+def crushing(ctx: Context) -> None:
+    from .analysis import Run  # noqa: PLC0415
+    from .crush import curve  # noqa: PLC0415
+
+    plan = ctx.plan
+    ctx.say("crushing between two platens")
+    seeds = [PAPER_SEED + k for k in range(plan.crush_seeds)]
+    specs = {v: [Spec(f"crush_speed={v}_ss{ss}_ps{PAPER_SEED}", {**plan.packing, "speed": v}, ss, scene="crush")
+                 for ss in seeds] for v in plan.crush_speeds}
+    done = run_specs(ctx, [s for group in specs.values() for s in group])
+    stats, rows, nums = {}, [], {}
+    path, img = _fig(ctx, "crush")
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 4))
+    for k, (v, group) in enumerate(specs.items()):
+        got = [outcome(done[s.name]) for s in group if s.name in done]
+        nums[v] = got
+        stats[v] = {key: (float(np.mean([g[key] for g in got])), float(np.std([g[key] for g in got], ddof=1))
+                          if len(got) > 1 else 0.0) for key, _, _ in CRUSH_NUMBERS} if got else {}
+        for j, s in enumerate(group):
+            if s.name in done:
+                c = curve(Run.open(done[s.name]))
+                ax.plot(c.displacement * 1e6, c.force_top, color=f"C{k}", lw=0.8, alpha=0.7,
+                        label=f"{v} m/s" if j == 0 else None)
+        if got:
+            rows.append(f"| {v} | {len(got)} | " + " | ".join(f"{stats[v][key][0]:{f}} ± {stats[v][key][1]:.2g}"
+                                                              for key, _, f in CRUSH_NUMBERS) + " |")
+    ax.set(xlabel="platen displacement (um)", ylabel="top platen force (N)",
+           title="the paper's agglomerate crushed, every seed")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    ctx.numbers["crush"] = {"stats": stats, "runs": nums}
+    fast, slow = plan.crush_speeds[0], plan.crush_speeds[-1]
+    verdict = ""
+    if stats.get(fast) and stats.get(slow):
+        lines, within = [], True
+        for key in ("peak_force_N", "work_to_fracture_mJ", "stiffness_N_per_m"):
+            (m1, s1), (m2, s2) = stats[fast][key], stats[slow][key]
+            se = math.hypot(s1, s2) / math.sqrt(plan.crush_seeds)    # of the difference of the means
+            within = within and se > 0 and abs(m2 - m1) <= 2 * se
+            lines.append(f"{key} {m2 - m1:+.3g} ({(m2 - m1) / m1:+.1%}, "
+                         + (f"{abs(m2 - m1) / se:.1f} standard errors)" if se > 0 else "no spread)"))
+        ctx.numbers["crush"]["quasi_static"] = within
+        verdict = (f"Halving the speed from {fast} to {slow} m/s changes the means by " + "; ".join(lines) + ". "
+                   + ("Each change is within 2 standard errors of the difference of the means: at these speeds "
+                      "the curve does not depend on the speed beyond the seed spread (quasi-static)."
+                      if within else "Not every change is within 2 standard errors of the difference of the "
+                      "means: the faster speed is not quasi-static for this agglomerate."))
+    heads = " | ".join(label for _, label, _ in CRUSH_NUMBERS)
+    ctx.sections.append(f"""## 8. Crushing between two platens (a record)
+
+`tbbm crush` (docs/crush.md): the agglomerate{' of this plan' if plan.packing else ' of the paper'} between a fixed steel
+platen and one closing at the speed below, until the platen force fell by half after its peak;
+{plan.crush_seeds} strength seeds per speed, one packing. Mean ± standard deviation over the seeds:
+
+| speed (m/s) | runs | {heads} |
+|---|---:|{'---|' * len(CRUSH_NUMBERS)}
+{chr(10).join(rows)}
+
+{verdict}
+
+{img}
+""")
+
+
 def _guard_stop(log: Path) -> Optional[Tuple[int, float, float]]:
     """(step, timestep, limit) where the stability guard of pair_style tbbm stopped the run of
     this log, or None."""
@@ -1136,7 +1216,7 @@ def find_repo(start: Path) -> Optional[Path]:
     return None
 
 
-PARTS = ("calibration", "paper", "studies", "speed", "hard")
+PARTS = ("calibration", "paper", "studies", "speed", "hard", "crush")
 
 
 def validate(quick: bool = False, out: Optional[Path] = None, work: Optional[Path] = None,
@@ -1173,6 +1253,8 @@ def validate(quick: bool = False, out: Optional[Path] = None, work: Optional[Pat
         bpm(ctx, base_runs)
     if "hard" in parts:
         hard_cases(ctx)
+    if "crush" in parts:
+        crushing(ctx)
     path = write(ctx, started)
     ctx.say(f"report {path} ({(time.time() - started) / 60:.1f} min)")
     return path

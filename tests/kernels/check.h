@@ -19,7 +19,7 @@ static void check(bool ok, const char *what, double got, double want)
   }
 }
 
-static void close(double got, double want, double rtol, const char *what, double atol = 0.0)
+[[maybe_unused]] static void close(double got, double want, double rtol, const char *what, double atol = 0.0)
 {
   check(std::fabs(got - want) <= rtol * std::fabs(want) + atol, what, got, want);
 }
