@@ -99,6 +99,7 @@ class CrushScenario(Scene):
         "first_failure_displacement_um": "displacement at the first failure (um)",
         "work_to_fracture_mJ": "work to fracture (mJ)", "stiffness_N_per_m": "initial secant stiffness (N/m)",
         "platen_imbalance": "platens' largest force difference up to the peak / peak force",
+        "platen_imbalance_mean": "platens' mean force difference up to the peak / peak force",
         "bonds_created": "bonds created", "broken_bonds": "broken bonds (all modes)",
         "bond_damage": "bond damage: broken / created bonds", "fragments": "fragments (intact-bond clusters)",
         "largest_fraction": "largest fragment (mass fraction)"}
@@ -267,7 +268,8 @@ write_tbbm_bonds final.bonds
              if c.first_failure_displacement == c.first_failure_displacement else "none"),
             ("work to fracture (area up to the peak)", f"{c.work_to_fracture * 1e3:.4g} mJ"),
             ("initial stiffness (secant, 10 % to 40 % of the peak force)", f"{c.stiffness:.4g} N/m"),
-            ("platens' forces up to the peak: largest difference / peak force", f"{c.imbalance:.3g}"),
+            ("platens' forces up to the peak: largest / mean difference over the peak force (the bonds are "
+             "undamped: failures make the agglomerate ring)", f"{c.imbalance:.3g} / {c.imbalance_mean:.3g}"),
             ("bonds created", f"{n_bonds}"),
             ("broken bonds: tension / shear / compression / flip", " / ".join(str(m) for m in modes)),
             ("bond damage (broken / created bonds)", f"{sum(modes) / max(n_bonds, 1):.4f}"),
@@ -288,7 +290,8 @@ write_tbbm_bonds final.bonds
                 "first_failure_force_N": c.first_failure_force,
                 "first_failure_displacement_um": c.first_failure_displacement * 1e6,
                 "work_to_fracture_mJ": c.work_to_fracture * 1e3, "stiffness_N_per_m": c.stiffness,
-                "platen_imbalance": c.imbalance, "bonds_created": float(created),
+                "platen_imbalance": c.imbalance, "platen_imbalance_mean": c.imbalance_mean,
+                "bonds_created": float(created),
                 "broken_bonds": float(created - int(b.intact.sum())),
                 "bond_damage": (created - int(b.intact.sum())) / max(created, 1),
                 "fragments": float(fr.count), "largest_fraction": fr.largest_fraction}
@@ -320,6 +323,7 @@ class CrushCurve:
     work_to_fracture: float         # J
     stiffness: float                # N/m
     imbalance: float                # largest |F_top - F_bottom| / peak force, up to the peak
+    imbalance_mean: float           # mean of the same over the thermo rows up to the peak
 
 
 def curve(run) -> CrushCurve:
@@ -338,8 +342,10 @@ def curve(run) -> CrushCurve:
     work = float(np.trapezoid(ft[: k + 1], d[: k + 1])) if k > 0 else 0.0
     stiffness = _secant(d[: k + 1], ft[: k + 1], peak)
     # on the loading branch (after the peak the fragments' own motion parts the two forces)
-    imbalance = float(np.abs(ft[: k + 1] - fb[: k + 1]).max() / peak) if peak > 0 else float("nan")
-    return CrushCurve(d, ft, fb, broken, height, peak, dpeak, ff, fd, work, stiffness, imbalance)
+    diff = np.abs(ft[: k + 1] - fb[: k + 1])
+    imbalance = float(diff.max() / peak) if peak > 0 else float("nan")
+    imbalance_mean = float(diff.mean() / peak) if peak > 0 else float("nan")
+    return CrushCurve(d, ft, fb, broken, height, peak, dpeak, ff, fd, work, stiffness, imbalance, imbalance_mean)
 
 
 def _placed_height(run) -> float:

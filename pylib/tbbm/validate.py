@@ -1060,7 +1060,8 @@ CRUSH_NUMBERS = (("peak_force_N", "peak force (N)", ".4g"), ("peak_displacement_
                  ("work_to_fracture_mJ", "work to fracture (mJ)", ".4g"),
                  ("first_failure_force_N", "first-failure force (N)", ".3g"),
                  ("stiffness_N_per_m", "secant stiffness (N/m)", ".4g"), ("bond_damage", "bond damage", ".3f"),
-                 ("largest_fraction", "largest fragment", ".3f"), ("platen_imbalance", "platen imbalance", ".3f"))
+                 ("largest_fraction", "largest fragment", ".3f"), ("platen_imbalance", "platen imbalance: largest", ".3f"),
+                 ("platen_imbalance_mean", "mean", ".3f"))
 
 
 def crushing(ctx: Context) -> None:
