@@ -57,12 +57,9 @@ run 12000
     np.testing.assert_array_equal(v, [2, 1, 0, 0, 0, 0, 3, 0])
 
 
-def test_break_log_is_bounded_by_its_readers(lmp):
-    """The pair keeps a failure only until every compute tbbm/breaks has read it: without a
-    reader nothing is kept; what all readers have read is dropped; a deleted reader holds
-    nothing back; each reader reports every failure once.  The chain's bonds stretch at 0.3,
-    0.1 and 0.4 m/s, so 3-4 breaks near step 2875, 1-2 near 3833, 2-3 near 11500."""
-    L = lmp
+def pulled_chain(L, outputs: str, steps: int = 12000) -> None:
+    """chain4 with its ends and atom 3 moving apart (see test_break_log_is_bounded_by_its_readers),
+    with `outputs` (computes, dumps) before the run."""
     chain4(L)
     L.commands_string("""
 group a id 1
@@ -71,8 +68,16 @@ group d id 4
 fix m1 a move linear -0.3 0 0
 fix m3 c move linear 0.1 0 0
 fix m4 d move linear 0.5 0 0
-run 100
-""")
+""" + outputs + f"\nrun {steps}\n")
+
+
+def test_break_log_is_bounded_by_its_readers(lmp):
+    """The pair keeps a failure only until every compute tbbm/breaks has read it: without a
+    reader nothing is kept; what all readers have read is dropped; a deleted reader holds
+    nothing back; each reader reports every failure once.  The chain's bonds stretch at 0.3,
+    0.1 and 0.4 m/s, so 3-4 breaks near step 2875, 1-2 near 3833, 2-3 near 11500."""
+    L = lmp
+    pulled_chain(L, "", steps=100)
     assert L.extract_pair("break_log") == 0.0
     L.commands_string("compute br1 all tbbm/breaks\ncompute br2 all tbbm/breaks\nrun 3000")
 
@@ -239,16 +244,7 @@ run 50000
     assert n0 == 2 and dmg == 2
 
 
-def pulled_chain(L, log_dumps: str) -> None:
-    chain4(L)
-    L.commands_string("""
-group a id 1
-group c id 3
-group d id 4
-fix m1 a move linear -0.3 0 0
-fix m3 c move linear 0.1 0 0
-fix m4 d move linear 0.5 0 0
-""" + log_dumps + "\nrun 12000\n")
+
 
 
 def dumped_breaks(path) -> int:

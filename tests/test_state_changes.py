@@ -18,19 +18,23 @@ from mpi_runner import mpi_run, needs_mpi
 R = 0.75e-3
 
 
-def spinning_triplet(L) -> None:
-    """Three bonded spheres, each with its own velocity and spin: every bond component moves."""
-    scenes.box(L, -0.01, 0.01)
-    scenes.spheres(L, [(0, 0, 0), (2 * R, 0, 0), (0, 2 * R, 0)], 2 * R)
-    scenes.pair(L, "contacts no", scenes.PAPER_COEFFS)
-    L.commands_string("""create_tbbm_bonds all multiplier 1.2
+#: bonds, then each of three atoms its own velocity and spin: every bond component moves
+SPINNING = """create_tbbm_bonds all multiplier 1.2
 set atom 1 vx 0.01 vy 0.02 omega 100 -50 80
 set atom 2 vx -0.01 vz 0.015 omega -30 60 20
 set atom 3 vy -0.02 omega 10 20 -90
 fix integ all nve/sphere
 timestep 1e-7
 thermo_style custom step
-""")    # (no pe on thermo: LAMMPS itself refuses it after reset_timestep + run pre no)
+"""
+
+
+def spinning_triplet(L) -> None:
+    """Three bonded spheres, each with its own velocity and spin: every bond component moves."""
+    scenes.box(L, -0.01, 0.01)
+    scenes.spheres(L, [(0, 0, 0), (2 * R, 0, 0), (0, 2 * R, 0)], 2 * R)
+    scenes.pair(L, "contacts no", scenes.PAPER_COEFFS)
+    L.commands_string(SPINNING)    # (no pe on thermo: LAMMPS itself refuses it after reset_timestep + run pre no)
 
 
 def final_state(L) -> dict[str, np.ndarray]:
@@ -191,14 +195,7 @@ create_atoms 1 single 0.00175 0.0012990381056766581 0 units box
 set group all diameter 0.0015 density 2650
 pair_style tbbm contacts no
 pair_coeff * * {coeffs}
-create_tbbm_bonds all multiplier 1.2
-set atom 1 vx 0.01 vy 0.02 omega 100 -50 80
-set atom 2 vx -0.01 vz 0.015 omega -30 60 20
-set atom 3 vy -0.02 omega 10 20 -90
-fix integ all nve/sphere
-timestep 1e-7
-thermo_style custom step
-run 200
+""" + SPINNING + """run 200
 unfix integ
 velocity all set 0 0 0 units box
 set group all omega 0 0 0

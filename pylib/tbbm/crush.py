@@ -26,8 +26,8 @@ from typing import ClassVar
 import numpy as np
 
 from .packing import Mould, Packing, PackingParams
-from .scenarios import (HEADER, STOP_CHECK_EVERY, STOP_FILE, BondParams, ContactMaterial, PairOptions, glass,
-                        steel)
+from .scenarios import (STOP_CHECK_EVERY, STOP_FILE, BondParams, ContactMaterial, PairOptions, bonded_agglomerate,
+                        glass, steel)
 from .scene import Scene, register, thermo_keywords
 
 #: closing speeds above this are refused: the test is no longer slow (a 1.5 mm sphere's Hertz
@@ -201,16 +201,7 @@ dump_modify bnd format float %.10g
         return f"""# tbbm crush scenario (rendered by tbbm.crush.CrushScenario)
 # top platen closes at {self.speed} m/s; t = 0 at its first contact (t0 = {t0:.6g} s); stops at
 # {self.max_strain} of the height ({self.max_displacement(top):.6g} m) or a drop of {self.drop} of the peak force
-{HEADER}boundary    m m m
-neighbor    0.2e-3 bin
-
-read_data   {data_file}
-
-pair_style  tbbm{(" " + self.pair.keywords()) if self.pair.keywords() else ""}
-pair_coeff  * * {self.particle.keywords()} &
-            {self.bonds.keywords()}
-create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
-
+{bonded_agglomerate(self, data_file)}
 fix bottom all tbbm/wall plane 0 0 0 0 0 1 {self.platen.keywords()}
 fix top all tbbm/wall plane 0 0 {top + self.gap:.17g} 0 0 -1 {self.platen.keywords()} velocity 0 0 {-self.speed:.17g}
 {grav}fix integ all nve/sphere

@@ -166,6 +166,22 @@ pair_coeff  * * {glass().keywords()} {bond.keywords()}
 """
 
 
+def bonded_agglomerate(scene, data_file: str) -> str:
+    """The input lines every agglomerate scene starts with: the settings, the data file, the pair
+    style with the scene's particle and bond coefficients, and the bonds."""
+    pair = scene.pair.keywords()
+    return f"""{HEADER}boundary    m m m
+neighbor    0.2e-3 bin
+
+read_data   {data_file}
+
+pair_style  tbbm{(" " + pair) if pair else ""}
+pair_coeff  * * {scene.particle.keywords()} &
+            {scene.bonds.keywords()}
+create_tbbm_bonds all multiplier {scene.bonds.multiplier:.17g} seed {scene.bonds.seed}
+"""
+
+
 def rayleigh_step(radius, density: float, particle: ContactMaterial):
     """The Rayleigh critical step of spheres of `radius` (eq 18): pi R sqrt(rho / G) / (0.1631 nu + 0.8766)."""
     return math.pi * radius * math.sqrt(density / particle.G) / (0.1631 * particle.nu + 0.8766)
@@ -397,16 +413,7 @@ class ImpactScenario(Scene):
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
-{HEADER}boundary    m m m
-neighbor    0.2e-3 bin
-
-read_data   {data_file}
-
-pair_style  tbbm{(" " + self.pair.keywords()) if self.pair.keywords() else ""}
-pair_coeff  * * {self.particle.keywords()} &
-            {self.bonds.keywords()}
-create_tbbm_bonds all multiplier {self.bonds.multiplier:.17g} seed {self.bonds.seed}
-
+{bonded_agglomerate(self, data_file)}
 {self._setup(dt)}
 {self._launch(vt, vn)}
 {self._runs(dt, vt, vn, steps)}write_tbbm_bonds final.bonds
