@@ -856,42 +856,50 @@ void PairTBBM::compute_truss_bonds(bool increment)
   const int nlocal = atom->nlocal;
   double *ff = fout;
   const int nb = store->intact_end();
-  double s[MAX_BOND_WIDTH], d[3], fa[3];
+  // the columns a truss step reads and writes (the rest of the record is read at a break)
+  const double *l0 = store->column(truss_slot::L0), *ka = store->column(truss_slot::KA),
+               *inv_a = store->column(truss_slot::INV_A), *str_t = store->column(truss_slot::STR_T),
+               *str_c = store->column(truss_slot::STR_C);
+  double *lprev = store->column(truss_slot::LPREV), *axial = store->column(truss_slot::N);
+  double s[MAX_BOND_WIDTH], d[3];
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int r = 0; r < nb; r++) {
     if (store->state(r) != INTACT) continue;    // broke since the last compact
     const int i = list_i[r], j = list_j[r];
     for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
-    store->get(r, s);
-    const double before = s[truss_slot::LPREV];
-    if (!truss_update(s, d)) {
+    const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(L > 0.0)) {    // coincident centres: degenerate
+      store->get(r, s);
       store->set_state(r, BROKEN_FLIP);
       record_break(i, j, s, BROKEN_FLIP);
       continue;
     }
-    const BeamStress st = truss_stress(s);
-    if (!increment && std::fabs(s[truss_slot::LPREV] - before) > 1e-12 * s[truss_slot::L0]) {
+    if (!increment && std::fabs(L - lprev[r]) > 1e-12 * l0[r]) {    // atoms moved between runs
       moved[0] += 1.0;
-      moved[1] = std::fmax(moved[1], std::fabs(s[truss_slot::LPREV] - before) / s[truss_slot::L0]);
-      if (truss_failure(s, st) != INTACT) moved[3] += 1.0;
+      moved[1] = std::fmax(moved[1], std::fabs(L - lprev[r]) / l0[r]);
     }
-    store->put(r, s);
-    if (increment) {
-      const int mode = truss_failure(s, st);
-      if (mode != INTACT) {
+    const double n = ka[r] * (L - l0[r]);
+    lprev[r] = L;
+    axial[r] = n;
+    const double stress = n * inv_a[r];
+    if (stress >= str_t[r] || -stress >= str_c[r]) {
+      if (increment) {
+        store->get(r, s);
+        const int mode = truss_failure(s, truss_stress(s));
         store->set_state(r, mode);
         record_break(i, j, s, mode);
         continue;
       }
+      moved[3] += 1.0;    // moved so far that it breaks at the first step
     }
-    truss_particle_force(s, d, fa);
+    const double f = n / L;
     for (int c = 0; c < 3; c++) {
-      ff[3 * i + c] += fa[c];
-      ff[3 * j + c] -= fa[c];
+      ff[3 * i + c] += f * d[c];
+      ff[3 * j + c] -= f * d[c];
     }
     if (evflag)
-      ev_tally_xyz(i, j, nlocal, 1, eflag_either ? truss_energy(s) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0], -d[1],
-                   -d[2]);
+      ev_tally_xyz(i, j, nlocal, 1, eflag_either ? 0.5 * n * n / ka[r] : 0.0, 0.0, f * d[0], f * d[1], f * d[2],
+                   -d[0], -d[1], -d[2]);
   }
   if (!increment) report_moved_bonds(moved);
 }
