@@ -8,8 +8,9 @@ first contact, so the platen displacement is ``speed * t``.  The run stops at ``
 agglomerate's height, or once the platen force, averaged over each check interval, has fallen
 below ``(1 - drop)`` of its peak after a bond broke, whichever comes first.
 
-Quasi-static by default: at 0.05 m/s a 30 mm agglomerate is loaded over ~10 ms, hundreds of
-elastic wave transits (``tests/test_crush.py`` halves the speed and compares).  The outcome:
+The default speed, 0.05 m/s, loads a 30 mm agglomerate to its peak over ~7 ms.  Whether that is
+slow enough is measured, not assumed (docs/validation.md section 8: halving it moves the peak
+force by 1.4 standard errors but the first-failure force by 20 %).  The outcome:
 the force-displacement curve (both platens: their difference is printed), first-failure and peak
 force, the displacement at the peak, the work to fracture (the area under the curve up to the
 peak), the initial stiffness (the secant between 10 % and 40 % of the peak force on the loading
