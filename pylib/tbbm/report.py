@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .analysis import ENERGY_TERMS, EnergyLedger, EnergyPartition, Run
+from .layout import BOND_COLUMNS
 from .scenarios import IMPACT_NUMBERS
 
 
@@ -125,8 +126,9 @@ def force_rose_figure(run: Run, path: Path, rose_time: float | None = None) -> P
     fig, axes = plt.subplots(1, len(snaps), figsize=(max(5.0, 3.4 * len(snaps)), 3.6), squeeze=False,
                              subplot_kw={"projection": "polar"})
     for ax, (t, a) in zip(axes[0], snaps):
-        intact = a[:, 13] == 0
-        centres, mt, mc = elevation_rose(a[intact][:, 14:17], a[intact][:, 3])
+        col = BOND_COLUMNS.index
+        intact = a[:, col("state")] == 0
+        centres, mt, mc = elevation_rose(a[intact][:, col("nx"):col("nz") + 1], a[intact][:, col("N")])
         width = 0.5 * np.pi / len(centres)
         ax.bar(centres, mt, width=width, color="tab:red", alpha=0.7, label="tension")
         ax.bar(centres, mc, width=width, color="tab:blue", alpha=0.5, label="compression")
