@@ -34,6 +34,10 @@ import numpy as np
 from . import claims
 from .analysis import Run
 from .errors import UserError
+from .scenarios import ImpactScenario
+
+#: the impact's thermo columns by meaning (in the runs' logs and the probes')
+COL = ImpactScenario.THERMO
 
 PAPER_SEED = 12345
 
@@ -346,25 +350,25 @@ def paper(ctx: Context) -> Optional[Path]:
     soft = _probe(ctx, "probe-soft-wall", {"wall.G": "8.1e9"})
     pth = thermo(probe / "log.lammps")
     pt = pth["Step"] * run.dt - run.t0
-    energy = claims.energy_history(t, th["KinEng"], th["c_rot"])
-    energy_fine = claims.energy_history(pt, pth["KinEng"], pth["c_rot"], window=15)
-    broken = pth["c_bonds[2]"] + pth["c_bonds[3]"] + pth["c_bonds[4]"]
+    energy = claims.energy_history(t, th[COL["kinetic"]], th[COL["rotational"]])
+    energy_fine = claims.energy_history(pt, pth[COL["kinetic"]], pth[COL["rotational"]], window=15)
+    broken = pth[COL["broken_tension"]] + pth[COL["broken_shear"]] + pth[COL["broken_compression"]]
     rate = claims.damage_rate_vs_displacement(pt, broken, pth["v_zc"], modes["created"], window=21)
     nums.update(energy=energy, energy_fine=energy_fine,
                 damage_rate={k: v for k, v in rate.items() if not isinstance(v, np.ndarray)})
 
     # Fig 18: the 80 % count, sampled as the reports do, finely, and under other readings
-    coarse = claims.peaks(t, th["c_bonds[5]"])
-    fine = claims.peaks(pt, pth["c_bonds[5]"], window=15)
+    coarse = claims.peaks(t, th[COL["near_tensile"]])
+    fine = claims.peaks(pt, pth[COL["near_tensile"]], window=15)
     sth = thermo(soft / "log.lammps")
-    soft_pk = claims.peaks(sth["Step"] * run.dt - run.t0, sth["c_bonds[5]"], window=15)
+    soft_pk = claims.peaks(sth["Step"] * run.dt - run.t0, sth[COL["near_tensile"]], window=15)
     samples = [(s * run.dt - run.t0, a) for s, a in read_local_dump(probe / "probe.dump")]
     readings = claims.near_strength_counts(samples, 0.8, mean_strength=23e6)
     read_pk = {k: claims.peaks(readings["t"], readings[k]) for k in ("own", "mean", "ever")}
     sub = {}
     for every in (50e-6, 100e-6):     # what a coarser sampling (e.g. the paper's plot) would show
         step = max(1, int(round(every / (10 * run.dt))))
-        sub[f"{every * 1e6:.0f}us"] = claims.peaks(pt[::step], pth["c_bonds[5]"][::step])
+        sub[f"{every * 1e6:.0f}us"] = claims.peaks(pt[::step], pth[COL["near_tensile"]][::step])
     nums["near80"] = {"thermo": coarse, "fine": fine, "soft_wall": soft_pk, "readings": read_pk,
                       "subsampled": sub}
     rose = claims.rose_at(run, 0.26e-3)
@@ -420,29 +424,29 @@ def paper(ctx: Context) -> Optional[Path]:
     fig, ax = plt.subplots(2, 3, figsize=(13, 7))
     tm = t * 1e3
     cr = modes["created"]
-    ax[0, 0].plot(tm, (th["c_bonds[2]"] + th["c_bonds[3]"] + th["c_bonds[4]"]) / cr, label="broken / created")
+    ax[0, 0].plot(tm, (th[COL["broken_tension"]] + th[COL["broken_shear"]] + th[COL["broken_compression"]]) / cr, label="broken / created")
     td, dmg = run.damage()
     ax[0, 0].plot(td * 1e3, dmg, "o-", ms=3, label="mean particle damage")
     ax[0, 0].set(xlabel="t (ms)", ylabel="damage", title="damage (Figs 13a, 21)")
     ax[0, 0].legend(fontsize=8)
-    ax[0, 1].plot(tm, th["KinEng"] * 1e3, label="translational")
+    ax[0, 1].plot(tm, th[COL["kinetic"]] * 1e3, label="translational")
     a2 = ax[0, 1].twinx()
-    a2.plot(tm, th["c_rot"] * 1e3, color="tab:orange", label="rotational")
-    a2.plot(pt * 1e3, claims.smooth(pth["c_rot"], 15) * 1e3, color="tab:red", lw=0.8, label="rotational, fine")
+    a2.plot(tm, th[COL["rotational"]] * 1e3, color="tab:orange", label="rotational")
+    a2.plot(pt * 1e3, claims.smooth(pth[COL["rotational"]], 15) * 1e3, color="tab:red", lw=0.8, label="rotational, fine")
     ax[0, 1].set(xlabel="t (ms)", ylabel="translational KE (mJ)", title="kinetic energy (Fig 13b-c)")
     a2.set_ylabel("rotational KE (mJ)")
     a2.legend(fontsize=7, loc="center right")
     ax[0, 2].plot(rate["displacement"] * 1e3, rate["rate"])
     ax[0, 2].set(xlabel="displacement of the centre of mass (mm)", ylabel="bond damage rate (1/s)",
                  title="damage rate (Fig 14)")
-    for k, lab in ((2, "tension"), (3, "shear"), (4, "compression")):
-        ax[1, 0].plot(tm, th[f"c_bonds[{k}]"], label=lab)
+    for k, lab in (("broken_tension", "tension"), ("broken_shear", "shear"), ("broken_compression", "compression")):
+        ax[1, 0].plot(tm, th[COL[k]], label=lab)
     ax[1, 0].set(xlabel="t (ms)", ylabel="broken bonds", title="failures by mode (Fig 17)")
     ax[1, 0].legend(fontsize=8)
-    ax[1, 1].plot(pt * 1e3, pth["c_bonds[5]"], color="0.7", lw=0.5, label="every 10 steps")
-    ax[1, 1].plot(pt * 1e3, claims.smooth(pth["c_bonds[5]"], 15), label="smoothed (150 steps)")
-    ax[1, 1].plot(tm, th["c_bonds[5]"], "k.", ms=3, label="report thermo")
-    ax[1, 1].plot(sth["Step"] * run.dt * 1e3 - run.t0 * 1e3, claims.smooth(sth["c_bonds[5]"], 15),
+    ax[1, 1].plot(pt * 1e3, pth[COL["near_tensile"]], color="0.7", lw=0.5, label="every 10 steps")
+    ax[1, 1].plot(pt * 1e3, claims.smooth(pth[COL["near_tensile"]], 15), label="smoothed (150 steps)")
+    ax[1, 1].plot(tm, th[COL["near_tensile"]], "k.", ms=3, label="report thermo")
+    ax[1, 1].plot(sth["Step"] * run.dt * 1e3 - run.t0 * 1e3, claims.smooth(sth[COL["near_tensile"]], 15),
                   label="wall G / 10, smoothed")
     ax[1, 1].axvline(0.26, color="k", ls=":", lw=0.8)
     ax[1, 1].set(xlim=(0, plan.probe_duration * 1e3), xlabel="t (ms)", ylabel="bonds >= 80 % of sigma_T,b",
@@ -944,7 +948,7 @@ def bpm(ctx: Context, base_runs: dict) -> None:
     folder = ctx.work / "bpm"
     _bench_impact_once(ctx, mod, folder, ["--steps", str(steps), "--ranks", "1", "--timeout", "3600"])
     res = {}
-    for engine, intact_col in (("bpm", "v_intact"), ("tbbm", "c_bonds[1]")):
+    for engine, intact_col in (("bpm", "v_intact"), ("tbbm", COL["intact"])):
         log = folder / f"log.{engine}.np1"
         if not log.exists():
             continue
@@ -1018,8 +1022,8 @@ def hard_cases(ctx: Context) -> None:
         run = Run.open(done[s.name])
         o = outcome(done[s.name])
         th = run.thermo()
-        e0 = th["KinEng"][0] + th["c_rot"][0]
-        e_max = float(np.max(th["KinEng"] + th["c_rot"]))
+        e0 = th[COL["kinetic"]][0] + th[COL["rotational"]][0]
+        e_max = float(np.max(th[COL["kinetic"]] + th[COL["rotational"]]))
         n_atoms = re.findall(r"with (\d+) atoms", (done[s.name] / "log.lammps").read_text())
         lost = len(set(n_atoms)) > 1
         finite = all(np.isfinite(v).all() for v in th.values())
