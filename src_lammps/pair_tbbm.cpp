@@ -844,31 +844,44 @@ void PairTBBM::bond_partners()
 }
 
 /* ----------------------------------------------------------------------
-   the truss law (tbbm_truss.h): the axial force of each intact bond; at a
-   run's setup, bonds whose atoms moved take their new length (a truss has
-   no frame to carry)
+   bonds that carry an axial force only: the truss law (tbbm_truss.h), and
+   beam records with bending and twisting off, which need nothing else of
+   the beam (their frame axis follows the chord, kept orthonormal, and their
+   end rotations rest: no moment reads them).  At a run's setup, bonds whose
+   atoms moved take their new length.
 ------------------------------------------------------------------------- */
 
-void PairTBBM::compute_truss_bonds(bool increment)
+void PairTBBM::compute_axial_bonds(bool increment)
 {
   bond_partners();
   const double *xf = atom->x[0];
   const int nlocal = atom->nlocal;
   double *ff = fout;
   const int nb = store->intact_end();
-  // the columns a truss step reads and writes (the rest of the record is read at a break)
-  const double *l0 = store->column(truss_slot::L0), *ka = store->column(truss_slot::KA),
-               *inv_a = store->column(truss_slot::INV_A), *str_t = store->column(truss_slot::STR_T),
-               *str_c = store->column(truss_slot::STR_C);
-  double *lprev = store->column(truss_slot::LPREV), *axial = store->column(truss_slot::N);
-  double s[MAX_BOND_WIDTH], d[3];
+  const BondLaw &bl = *blaw;
+  // the columns an axial step reads and writes (the rest of the record is read at a break)
+  const double *l0 = store->column(bl.l0), *ka = store->column(bl.ka), *inv_a = store->column(bl.inv_a),
+               *str_t = store->column(bl.str_t), *str_c = store->column(bl.str_c);
+  double *lprev = store->column(bl.lprev), *axial = store->column(bl.n);
+  const bool frame = bl.id == LAW_BEAM;
+  double *xc[3] = {nullptr, nullptr, nullptr}, *yc[3] = {nullptr, nullptr, nullptr};
+  if (frame)
+    for (int c = 0; c < 3; c++) {
+      xc[c] = store->column(slot::X + c);
+      yc[c] = store->column(slot::Y + c);
+    }
+  double s[MAX_BOND_WIDTH], d[3], ma[3], mb[3];
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int r = 0; r < nb; r++) {
     if (store->state(r) != INTACT) continue;    // broke since the last compact
     const int i = list_i[r], j = list_j[r];
     for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
     const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    if (!(L > 0.0)) {    // coincident centres: degenerate
+    // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
+    // (the beam kernel compares with the axis carried by the mean spin; here, without moments,
+    // the last axis)
+    const bool flipped = !(L > 0.0) || (frame && increment && xc[0][r] * d[0] + xc[1][r] * d[1] + xc[2][r] * d[2] <= 0.0);
+    if (flipped) {
       store->get(r, s);
       store->set_state(r, BROKEN_FLIP);
       record_break(i, j, s, BROKEN_FLIP);
@@ -881,11 +894,24 @@ void PairTBBM::compute_truss_bonds(bool increment)
     const double n = ka[r] * (L - l0[r]);
     lprev[r] = L;
     axial[r] = n;
+    if (frame) {
+      double x[3], y[3];
+      for (int c = 0; c < 3; c++) {
+        x[c] = d[c] / L;
+        y[c] = yc[c][r];
+      }
+      axpy3(-dot3(y, x), x, y);
+      scale3(1.0 / norm3(y), y, y);
+      for (int c = 0; c < 3; c++) {
+        xc[c][r] = x[c];
+        yc[c][r] = y[c];
+      }
+    }
     const double stress = n * inv_a[r];
     if (stress >= str_t[r] || -stress >= str_c[r]) {
       if (increment) {
         store->get(r, s);
-        const int mode = truss_failure(s, truss_stress(s));
+        const int mode = law_failure(bl, s, law_stress(bl, s, beam_opt, shear_fac, ma, mb));
         store->set_state(r, mode);
         record_break(i, j, s, mode);
         continue;
@@ -913,7 +939,8 @@ void PairTBBM::compute_truss_bonds(bool increment)
 
 void PairTBBM::compute_bonds(bool increment)
 {
-  if (blaw->id == LAW_TRUSS) return compute_truss_bonds(increment);
+  // what carries only an axial force needs only the axial step
+  if (blaw->id == LAW_TRUSS || (!beam_opt.bending && !beam_opt.twisting)) return compute_axial_bonds(increment);
   bond_partners();
   double **x = atom->x, **omega = atom->omega;
   const int nlocal = atom->nlocal;

@@ -180,7 +180,7 @@ class PairTBBM : public Pair {
   void allocate();
   void bond_partners();
   void compute_bonds(bool increment);
-  void compute_truss_bonds(bool increment);
+  void compute_axial_bonds(bool increment);
   void compute_contacts(bool increment);
   void check_timestep();
   void choose_beam_kernel();

@@ -175,3 +175,47 @@ run 5000
     start, residual = e[20], e[21]
     assert start > 0 and abs(residual) < 1e-9 * start
     assert e[2] > 0    # the bonds hold elastic energy
+
+
+def tumbling_cluster(L, options: str) -> None:
+    """A bonded 13-sphere FCC cluster thrown apart: bonds stretch, turn and break."""
+    scenes.box(L, -0.02, 0.02)
+    scenes.spheres(L, scenes.fcc_ball(2 * R, 2.05 * R, 0.0, 1), 2 * R)
+    scenes.pair(L, f"{options} contacts no", scenes.PAPER_COEFFS.replace("cov 0", "cov 0.3"))
+    L.commands_string("""create_tbbm_bonds all multiplier 1.2 seed 3
+velocity all create 1e-12 4 dist gaussian mom no rot no loop local
+variable vx atom 12*x/0.002
+variable vy atom 9*y/0.002
+variable vz atom -6*z/0.002
+velocity all set v_vx v_vy v_vz
+set atom 1 omega 300 0 -200
+fix integ all nve/sphere
+timestep 1e-8
+run 3000
+""")
+
+
+def test_beam_without_bending_and_twisting_is_the_truss(tmp_path):
+    """`bending no twisting no` keeps the beam's records but needs only the axial step: it gives
+    the truss law's positions, velocities and breaks bit for bit on a cluster whose bonds turn,
+    and its frames stay orthonormal (its bond file reads back)."""
+    out = {}
+    for options in ("law truss", "bending no twisting no"):
+        L = tbbm.new_lammps()
+        try:
+            tumbling_cluster(L, options)
+            out[options] = {k: scenes.by_id(L, k) for k in ("x", "v", "f")}
+            state = scenes.bond_state(L)
+            out[options]["broken"] = sorted(k for k, v in state.items() if v[-1] != 0)
+            if options.startswith("bending"):
+                L.command(f"write_tbbm_bonds {tmp_path / 'b.bonds'}")
+                L.command(f"read_tbbm_bonds {tmp_path / 'b.bonds'}")
+                for v in state.values():
+                    x, y = v[scenes.SLOT["X"]:scenes.SLOT["X"] + 3], v[scenes.SLOT["Y"]:scenes.SLOT["Y"] + 3]
+                    assert abs(np.dot(x, y)) < 1e-12 and abs(np.linalg.norm(y) - 1) < 1e-12
+        finally:
+            L.close()
+    a, b = out["law truss"], out["bending no twisting no"]
+    assert a["broken"] and a["broken"] == b["broken"]
+    for k in ("x", "v", "f"):
+        np.testing.assert_array_equal(a[k], b[k])
