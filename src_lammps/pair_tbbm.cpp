@@ -29,6 +29,7 @@
 
 #include "fix_tbbm_energy.h"
 #include "tbbm_beam_batch.h"
+#include "tbbm_cells.h"
 #include "tbbm_fit_rotation.h"
 #include "tbbm_kernel_targets.h"
 #include "tbbm_strength.h"
@@ -141,6 +142,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   comm_reverse = tbbm::FIT_WIDTH;    // and the moved bonds' fit (pair_tbbm_moved.cpp)
   comm_vec = nullptr;
   kernel = nullptr;
+  cells = std::make_unique<CellPairs>();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -1206,7 +1208,7 @@ void PairTBBM::build_candidates()
   tagint *tag = atom->tag;
   cand_a.clear();
   cand_b.clear();
-  cells.build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
+  cells->build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
     const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
     // with contacts beside the bonds, bonded pairs are candidates too
     if (a >= nlocal || tag[a] == tag[b] || (handover != HANDOVER_PARALLEL && intact_bond(a, tag[b]))) return;

@@ -15,16 +15,20 @@
 #include "tbbm_bond_law.h"
 #include "tbbm_break_log.h"
 #include "tbbm_rolling_budget.h"
-#include "tbbm_cells.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
-#include "tbbm_kernel_targets.h"
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
+namespace tbbm {
+class CellPairs;       // tbbm_cells.h, the contact candidates' cell list
+struct KernelTarget;   // tbbm_kernel_targets.h, the batched beam kernel
+}    // namespace tbbm
 
 namespace LAMMPS_NS {
 
@@ -174,7 +178,7 @@ class PairTBBM : public Pair {
   std::vector<int> cand_a, cand_b;
   bigint contacts_built_at = -1;
   int contacts_nlocal = -1;
-  tbbm::CellPairs cells;    // finds them at a cost independent of the box volume
+  std::unique_ptr<tbbm::CellPairs> cells;    // finds them at a cost independent of the box volume
   void build_candidates();
 
   void allocate();
