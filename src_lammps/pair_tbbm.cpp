@@ -92,7 +92,7 @@ struct KeeperSum {
 // skipped, not flagged for the scalar path, still intact) to the forces ff and torques tf;
 // marks them in done[] and returns how many lanes it left to the caller.  A small function
 // of its own, with unaliased pointers, so the sums stay in registers.
-int add_batch_loads(const BeamBatch &b, int n, const int *list_i, const int *list_j, double *__restrict ff,
+int add_batch_loads(const BeamBatch &b, int n, const int *keepers, const int *others, double *__restrict ff,
                     double *__restrict tf, KeeperSum &keeper, bool *done)
 {
   int left = 0;
@@ -103,7 +103,7 @@ int add_batch_loads(const BeamBatch &b, int n, const int *list_i, const int *lis
       left++;
       continue;
     }
-    const int i = list_i[l], j = list_j[l];
+    const int i = keepers[l], j = others[l];
     if (i != k.atom) {
       k.flush(ff, tf);
       k.atom = i;
@@ -130,19 +130,11 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
   no_virial_fdotr_compute = 1;
   finitecutflag = 1;
 
-  beam_timoshenko = true;
-  rolling = true;
-  contacts = true;
-  clamp = false;
-  handover = HANDOVER_CONTINUOUS;
-  shear_fac = 4.0 / 3.0;
-  dt_check = 2;
-  guard_every = 0;
   comm_forward = 6;                  // the stability estimate's vector (pair_tbbm_timestep.cpp)
   comm_reverse = tbbm::FIT_WIDTH;    // and the moved bonds' fit (pair_tbbm_moved.cpp)
   comm_vec = nullptr;
   kernel = nullptr;
-  cells = std::make_unique<CellPairs>();
+  cand.cells = std::make_unique<CellPairs>();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -190,14 +182,7 @@ void PairTBBM::settings(int narg, char **arg)
     return false;
   };
   // a repeated pair_style line starts again from the defaults
-  beam_timoshenko = true;
-  beam_opt = BeamOptions();
-  rolling = contacts = true;
-  clamp = false;
-  handover = HANDOVER_CONTINUOUS;    // the default: bench/results/handover-rules.md
-  shear_fac = 4.0 / 3.0;
-  dt_check = 2;
-  guard_every = 0;
+  opt = Settings();    // (handover continuous: bench/results/handover-rules.md)
   const BondLaw *asked = &tbbm::bond_law(LAW_BEAM);
 
   static const char *const known[] = {"law", "beam", "bending", "twisting", "rolling", "contacts", "clamp",
@@ -224,42 +209,42 @@ void PairTBBM::settings(int narg, char **arg)
       if (!asked) error->all(FLERR, "pair_style tbbm: keyword law must be beam or truss, got {}", val);
     } else if (key == "beam") {
       if (strcmp(val, "timoshenko") == 0)
-        beam_timoshenko = true;
+        opt.timoshenko = true;
       else if (strcmp(val, "euler") == 0)
-        beam_timoshenko = false;
+        opt.timoshenko = false;
       else
         error->all(FLERR, "pair_style tbbm: keyword beam must be timoshenko or euler, got {}", val);
     } else if (key == "bending") {
-      beam_opt.bending = yesno(key, val);
+      opt.beam.bending = yesno(key, val);
     } else if (key == "twisting") {
-      beam_opt.twisting = yesno(key, val);
+      opt.beam.twisting = yesno(key, val);
     } else if (key == "rolling") {
-      rolling = yesno(key, val);
+      opt.rolling = yesno(key, val);
     } else if (key == "contacts") {
-      contacts = yesno(key, val);
+      opt.contacts = yesno(key, val);
     } else if (key == "clamp") {
-      clamp = yesno(key, val);
+      opt.clamp = yesno(key, val);
     } else if (key == "handover") {
       if (strcmp(val, "paper") == 0)
-        handover = HANDOVER_PAPER;
+        opt.handover = HANDOVER_PAPER;
       else if (strcmp(val, "parallel") == 0)
-        handover = HANDOVER_PARALLEL;
+        opt.handover = HANDOVER_PARALLEL;
       else if (strcmp(val, "continuous") == 0)
-        handover = HANDOVER_CONTINUOUS;
+        opt.handover = HANDOVER_CONTINUOUS;
       else
         error->all(FLERR, "pair_style tbbm: keyword handover must be paper, parallel or continuous, got {}", val);
     } else if (key == "shear_factor") {
-      shear_fac = utils::numeric(FLERR, val, false, lmp);
-      if (!(shear_fac > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
+      opt.shear_factor = utils::numeric(FLERR, val, false, lmp);
+      if (!(opt.shear_factor > 0.0)) error->all(FLERR, "pair_style tbbm: keyword shear_factor must be > 0, got {}", val);
     } else if (key == "dt_check") {
       if (strcmp(val, "error") == 0)
-        dt_check = 2;
+        opt.dt_check = 2;
       else if (strcmp(val, "warn") == 0)
-        dt_check = 1;
+        opt.dt_check = 1;
       else if (strcmp(val, "no") == 0)
-        dt_check = 0;
+        opt.dt_check = 0;
       else if (strcmp(val, "stability") == 0)
-        dt_check = 3;
+        opt.dt_check = 3;
       else
         error->all(FLERR, "pair_style tbbm: keyword dt_check must be error, warn, stability or no, got {}", val);
     } else if (key == "guard_every") {
@@ -268,7 +253,7 @@ void PairTBBM::settings(int narg, char **arg)
                    "pair_style tbbm: keyword guard_every must be an integer >= 0 (steps between the stability "
                    "guard's checks besides those at neighbor builds; 0: at neighbor builds only), got {}",
                    val);
-      guard_every = utils::inumeric(FLERR, val, false, lmp);
+      opt.guard_every = utils::inumeric(FLERR, val, false, lmp);
     } else {
       error->all(FLERR,
                  "pair_style tbbm: unknown keyword {} (allowed: law, beam, bending, twisting, rolling, contacts, "
@@ -285,8 +270,8 @@ void PairTBBM::settings(int narg, char **arg)
       error->all(FLERR, "pair_style tbbm: law {} asked for, but the store holds {} bonds and contacts of law {}; "
                  "choose the law before creating bonds", asked->name, total, store->bond_law().name);
   }
-  blaw = asked;
-  if (asked->id == LAW_TRUSS && (!beam_opt.bending || !beam_opt.twisting || !beam_timoshenko))
+  opt.law = asked;
+  if (asked->id == LAW_TRUSS && (!opt.beam.bending || !opt.beam.twisting || !opt.timoshenko))
     error->all(FLERR, "pair_style tbbm: keywords beam, bending and twisting are for law beam; a truss has no bending "
                "or twisting");
   // per-type arrays need the number of atom types, known once the box exists
@@ -375,13 +360,13 @@ FixTBBMStore *PairTBBM::ensure_storage()
   if (fix && strcmp(fix->style, "tbbm/store") != 0)
     error->all(FLERR, "pair_style tbbm: fix {} is a fix {}, not the bond store fix tbbm/store; use another ID for "
                "that fix", STORE_ID, fix->style);
-  if (fix && static_cast<FixTBBMStore *>(fix)->bond_law().id != blaw->id) {
+  if (fix && static_cast<FixTBBMStore *>(fix)->bond_law().id != opt.law->id) {
     // an empty store of another law (pair_style tbbm law ... before any bond): made anew
     modify->delete_fix(STORE_ID);
     fix = nullptr;
     store = nullptr;
   }
-  if (!fix) fix = modify->add_fix(fmt::format("{} all tbbm/store law {}", STORE_ID, blaw->name));
+  if (!fix) fix = modify->add_fix(fmt::format("{} all tbbm/store law {}", STORE_ID, opt.law->name));
   store = static_cast<FixTBBMStore *>(fix);
   return store;
 }
@@ -553,7 +538,7 @@ void PairTBBM::init_style()
   for (int i = 0; i < atom->nlocal; i++) {
     const BondSlots b = bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++)
-      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.value(k, blaw->lprev));
+      if (b.state(k) == INTACT) maxlen = MAX(maxlen, b.value(k, opt.law->lprev));
   }
   double allmax;
   MPI_Allreduce(&maxlen, &allmax, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -611,7 +596,7 @@ double PairTBBM::init_one(int i, int j)
 {
   const int ntp = atom->ntypes + 1;
   const PairCoeffs &pc = coeffs[i * ntp + j];
-  if (contacts && !pc.complete(CONTACT))
+  if (opt.contacts && !pc.complete(CONTACT))
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j,
                pc.missing(CONTACT));
   if (pc.any(BOND) && !pc.complete(BOND))
@@ -624,7 +609,7 @@ double PairTBBM::init_one(int i, int j)
 
   const double e = pc.v[C_RESTITUTION];
   const ContactLaw l = contact_law(material[i].E, material[i].nu, material[j].E, material[j].nu, e > 0.0 ? e : 1.0,
-                                   pc.v[C_MU_S], pc.v[C_MU_R], rolling, clamp);
+                                   pc.v[C_MU_S], pc.v[C_MU_R], opt.rolling, opt.clamp);
   law[i * ntp + j] = l;
   law[j * ntp + i] = l;
 
@@ -656,7 +641,7 @@ void PairTBBM::check_timestep()
     if (!(R > 0.0) || !(rmass[i] > 0.0))
       error->one(FLERR, "pair_style tbbm: atom {} has radius {} and mass {}; both must be > 0", atom->tag[i], R,
                  rmass[i]);
-    if (!contacts) continue;    // the Rayleigh step governs contacts only
+    if (!opt.contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
     const double E = material[type[i]].E, nu = material[type[i]].nu;
     local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
@@ -668,7 +653,7 @@ void PairTBBM::check_timestep()
       const int j = find_atom(b.partner(k));
       const double mj = j >= 0 ? rmass[j] : rmass[i];
       local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
-      local_kmax = MAX(local_kmax, b.value(k, blaw->ka));
+      local_kmax = MAX(local_kmax, b.value(k, opt.law->ka));
     }
   }
   double all_min[2], kmax;
@@ -706,7 +691,7 @@ void PairTBBM::check_timestep()
   guard.limit = stable;
   guard.omega = omega;
   guard.open = false;
-  if (dt_check) {
+  if (opt.dt_check) {
     guard_open_run();
     guard.at_setup = true;
     guard.estimates = iterations > 0;
@@ -731,10 +716,10 @@ void PairTBBM::check_timestep()
                    show(rayleigh), show(bond), bondinfo, show(crit), show(stable), iterations, dt, pct(crit),
                    pct(stable));
   }
-  if (dt_check == 0) return;
+  if (opt.dt_check == 0) return;
   guard_record(stable, omega, true);    // its first entry, and the warning above GUARD_SHARE of the limit
   if (crit > 0.0 && dt > crit) {
-    if (dt_check == 2)    // dt_check stability: eqs 18-21 only warn
+    if (opt.dt_check == 2)    // dt_check stability: eqs 18-21 only warn
       error->all(FLERR,
                  "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s (use a timestep <= "
                  "{:#.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
@@ -745,7 +730,7 @@ void PairTBBM::check_timestep()
                    crit);
   }
   if (stable > 0.0 && dt > stable) {
-    if (dt_check >= 2)
+    if (opt.dt_check >= 2)
       error->all(FLERR,
                  "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
                  "(2/omega_max, omega_max = {:#.7g} rad/s from the stiffness of the bonds and contacts): the run "
@@ -775,7 +760,7 @@ void PairTBBM::compute(int eflag, int vflag)
   fout = lf ? lf : atom->f[0];
   tout = lf ? ledger->pair_torque() : atom->torque[0];
   compute_bonds(increment);
-  if (contacts)
+  if (opt.contacts)
     compute_contacts(increment);
   else
     roll_budget.open(atom->nlocal);
@@ -783,12 +768,12 @@ void PairTBBM::compute(int eflag, int vflag)
   // the stability guard: a run continued with pre no has had no setup check, so its record
   // starts from the latest estimate; then a check at each neighbor build (and every
   // guard_every steps)
-  if (dt_check && !guard.open) {
+  if (opt.dt_check && !guard.open) {
     guard_open_run();
     guard_record(guard.limit, guard.omega, false);
   }
-  if (dt_check && !update->setupflag &&
-      (neighbor->lastcall != guard.built_at || (guard_every > 0 && step - guard.checked_at >= guard_every)))
+  if (opt.dt_check && !update->setupflag &&
+      (neighbor->lastcall != guard.built_at || (opt.guard_every > 0 && step - guard.checked_at >= opt.guard_every)))
     guard_check();
 
   if (lf) {
@@ -815,12 +800,12 @@ void PairTBBM::bond_partners()
   // local or ghost indices stay valid until the next neighbor build (atoms migrate,
   // sort, ghosts renumber), a setup, or records added; in between only breaks change
   // the intact set, and those records are skipped by their state
-  const bool stale = update->setupflag || neighbor->lastcall != bonds_built_at || nlocal != bonds_nlocal ||
-      store->layout() != bonds_layout;
+  const bool stale = update->setupflag || neighbor->lastcall != partners.built_at || nlocal != partners.nlocal ||
+      store->layout() != partners.layout;
   if (stale) {
     const int nint = store->compact(nlocal);
-    list_i.assign(nint + BATCH, 0);
-    list_j.assign(nint + BATCH, 0);
+    partners.i.assign(nint + BATCH, 0);
+    partners.j.assign(nint + BATCH, 0);
     for (int i = 0; i < nlocal; i++) {
       const BondSlots b = bonds_of(i);
       for (int k = 0, n = b.count(); k < n; k++) {
@@ -833,15 +818,15 @@ void PairTBBM::bond_partners()
                      "follow a partner that is gone; delete bonded atoms between runs with delete_atoms ... compress "
                      "no, which removes their bonds), or the bond, {:.4g} m long now, outgrew the ghost cutoff "
                      "(raise comm_modify cutoff above it)",
-                     b.partner(k), tag[i], b.value(k, blaw->lprev));
+                     b.partner(k), tag[i], b.value(k, opt.law->lprev));
         if (periodic) j = domain->closest_image(i, j);
-        list_i[b.record(k)] = i;
-        list_j[b.record(k)] = j;
+        partners.i[b.record(k)] = i;
+        partners.j[b.record(k)] = j;
       }
     }
-    bonds_built_at = neighbor->lastcall;
-    bonds_nlocal = nlocal;
-    bonds_layout = store->layout();
+    partners.built_at = neighbor->lastcall;
+    partners.nlocal = nlocal;
+    partners.layout = store->layout();
   }
 }
 
@@ -860,7 +845,7 @@ void PairTBBM::compute_axial_bonds(bool increment)
   const int nlocal = atom->nlocal;
   double *ff = fout;
   const int nb = store->intact_end();
-  const BondLaw &bl = *blaw;
+  const BondLaw &bl = *opt.law;
   // the columns an axial step reads and writes (the rest of the record is read at a break)
   const double *l0 = store->column(bl.l0), *ka = store->column(bl.ka), *inv_a = store->column(bl.inv_a),
                *str_t = store->column(bl.str_t), *str_c = store->column(bl.str_c);
@@ -876,7 +861,7 @@ void PairTBBM::compute_axial_bonds(bool increment)
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int r = 0; r < nb; r++) {
     if (store->state(r) != INTACT) continue;    // broke since the last compact
-    const int i = list_i[r], j = list_j[r];
+    const int i = partners.i[r], j = partners.j[r];
     for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
     const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
@@ -913,7 +898,7 @@ void PairTBBM::compute_axial_bonds(bool increment)
     if (stress >= str_t[r] || -stress >= str_c[r]) {
       if (increment) {
         store->get(r, s);
-        const int mode = law_failure(bl, s, law_stress(bl, s, beam_opt, shear_fac, ma, mb));
+        const int mode = law_failure(bl, s, law_stress(bl, s, opt.beam, opt.shear_factor, ma, mb));
         store->set_state(r, mode);
         record_break(i, j, s, mode);
         continue;
@@ -942,7 +927,7 @@ void PairTBBM::compute_axial_bonds(bool increment)
 void PairTBBM::compute_bonds(bool increment)
 {
   // what carries only an axial force needs only the axial step
-  if (blaw->id == LAW_TRUSS || (!beam_opt.bending && !beam_opt.twisting)) return compute_axial_bonds(increment);
+  if (opt.law->id == LAW_TRUSS || (!opt.beam.bending && !opt.beam.twisting)) return compute_axial_bonds(increment);
   bond_partners();
   double **x = atom->x, **omega = atom->omega;
   const int nlocal = atom->nlocal;
@@ -968,22 +953,22 @@ void PairTBBM::compute_bonds(bool increment)
     if (increment) {
       // lanes past the last bond read the padding (list entries 0, pool padding); unused
       for (int l = 0; l < BATCH; l++) {
-        batch.ia[l] = 3L * list_i[start + l];
-        batch.ja[l] = 3L * list_j[start + l];
+        batch.ia[l] = 3L * partners.i[start + l];
+        batch.ja[l] = 3L * partners.j[start + l];
       }
       // lanes past the end and bonds broken since the last compact keep their state
       for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || store->state(start + l) != INTACT;
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
-      kernel->step(batch, dt, beam_opt, shear_fac);
+      kernel->step(batch, dt, opt.beam, opt.shear_factor);
       // without energy and virial, the finished lanes' loads at once; the rest below
-      if (!evflag && add_batch_loads(batch, n, &list_i[start], &list_j[start], ff, tf, keeper, done) == 0) continue;
+      if (!evflag && add_batch_loads(batch, n, &partners.i[start], &partners.j[start], ff, tf, keeper, done) == 0) continue;
     }
 
     for (int l = 0; l < n; l++) {
       const int r = start + l;
       if (store->state(r) != INTACT) continue;    // broke since the last compact
       if (increment && !evflag && done[l]) continue;    // loads added by add_batch_loads
-      const int i = list_i[r], j = list_j[r];
+      const int i = partners.i[r], j = partners.j[r];
       const bool scalar = !increment || batch.redo[l];
       if (scalar || evflag) {
         for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
@@ -996,8 +981,8 @@ void PairTBBM::compute_bonds(bool increment)
             mode = BROKEN_FLIP;
           else {
             double ma[3], mb[3];
-            beam_moments(s, beam_opt, ma, mb);
-            mode = beam_failure(s, beam_stress(s, ma, mb, shear_fac));
+            beam_moments(s, opt.beam, ma, mb);
+            mode = beam_failure(s, beam_stress(s, ma, mb, opt.shear_factor));
             if (mode == INTACT) beam_particle_loads(s, ma, mb, fa, ta, tb);
           }
           store->put(r, s);
@@ -1022,8 +1007,8 @@ void PairTBBM::compute_bonds(bool increment)
         const bool breaks_at_once = !follow_moved_bond(s, d, i, j, moved, moved_here);
         if (moved_here) store->put(r, s);
         double ma[3], mb[3];
-        beam_moments(s, beam_opt, ma, mb);
-        if (moved_here && (breaks_at_once || beam_failure(s, beam_stress(s, ma, mb, shear_fac)) != INTACT))
+        beam_moments(s, opt.beam, ma, mb);
+        if (moved_here && (breaks_at_once || beam_failure(s, beam_stress(s, ma, mb, opt.shear_factor)) != INTACT))
           moved[3] += 1.0;
         beam_particle_loads(s, ma, mb, fa, ta, tb);
       }
@@ -1035,7 +1020,7 @@ void PairTBBM::compute_bonds(bool increment)
         tf[3 * j + c] += tb[c];
       }
       if (evflag)
-        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, beam_opt) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
+        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? beam_energy(s, opt.beam) : 0.0, 0.0, fa[0], fa[1], fa[2], -d[0],
                      -d[1], -d[2]);
     }
   }
@@ -1088,7 +1073,7 @@ double PairTBBM::bond_energy_local()
     for (int k = 0, n = b.count(); k < n; k++) {
       if (b.state(k) != INTACT) continue;
       b.get(k, s);
-      u += law_energy(*blaw, s, beam_opt);
+      u += law_energy(*opt.law, s, opt.beam);
     }
   }
   return u;
@@ -1123,7 +1108,7 @@ void PairTBBM::prune_break_readers()
 void PairTBBM::record_break(int i, int j, const double *s, int mode)
 {
   double ma[3], mb[3];
-  const BeamStress st = law_stress(*blaw, s, beam_opt, shear_fac, ma, mb);    // the stresses the bond broke at
+  const BeamStress st = law_stress(*opt.law, s, opt.beam, opt.shear_factor, ma, mb);    // the stresses the bond broke at
   TBBMBreak b;
   b.step = update->ntimestep;
   b.time = update->atime + (update->ntimestep - update->atimestep) * update->dt;
@@ -1138,32 +1123,32 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   break_log.record(b);    // (only counted when nobody reads it)
   // the pair is a contact candidate from now on (compute_contacts); with contacts beside the
   // bonds it is one already, if it can touch before the next neighbor build
-  if (contacts && handover != HANDOVER_PARALLEL) {
-    cand_a.push_back(i);
-    cand_b.push_back(j);
+  if (opt.contacts && opt.handover != HANDOVER_PARALLEL) {
+    cand.a.push_back(i);
+    cand.b.push_back(j);
   }
   if (ledger) {
     // the energy the bond held, and half the work its loads would have done over this step,
     // which the trapezoidal sum of the ledger counts for the step and the bond no longer does
     double fa[3], ta[3], tb[3], d[3];
     for (int c = 0; c < 3; c++) d[c] = atom->x[j][c] - atom->x[i][c];
-    law_particle_loads(*blaw, s, d, ma, mb, fa, ta, tb);
+    law_particle_loads(*opt.law, s, d, ma, mb, fa, ta, tb);
     double **v = atom->v, **w = atom->omega;
     const double dt = update->dt;
     double half_work = 0.0;
     for (int c = 0; c < 3; c++)
       half_work += fa[c] * (v[i][c] - v[j][c]) + ta[c] * w[i][c] + tb[c] * w[j][c];
-    ledger->add_event(FixTBBMEnergy::RELEASED, law_energy(*blaw, s, beam_opt) + 0.5 * dt * half_work);
+    ledger->add_event(FixTBBMEnergy::RELEASED, law_energy(*opt.law, s, opt.beam) + 0.5 * dt * half_work);
   }
   broke_now.emplace_back(i, atom->tag[j]);
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
-  const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[blaw->lprev];
-  if (contacts && delta > 0.0 && handover == HANDOVER_PAPER) {
+  const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[opt.law->lprev];
+  if (opt.contacts && delta > 0.0 && opt.handover == HANDOVER_PAPER) {
     const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
     const double hertz = l.normal_energy(Ra * Rb / (Ra + Rb), delta);
-    const double gain = hertz - law_energy(*blaw, s, beam_opt);
+    const double gain = hertz - law_energy(*opt.law, s, opt.beam);
     if (gain > 0.0) {
       handover_gain[0] += 1.0;
       handover_gain[1] += gain;
@@ -1206,17 +1191,17 @@ void PairTBBM::build_candidates()
 {
   const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
   tagint *tag = atom->tag;
-  cand_a.clear();
-  cand_b.clear();
-  cells->build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
+  cand.a.clear();
+  cand.b.clear();
+  cand.cells->build(nall, nall ? atom->x[0] : nullptr, atom->radius, neighbor->skin, [&](int i, int j) {
     const int a = tag[i] < tag[j] ? i : j, b = a == i ? j : i;
     // with contacts beside the bonds, bonded pairs are candidates too
-    if (a >= nlocal || tag[a] == tag[b] || (handover != HANDOVER_PARALLEL && intact_bond(a, tag[b]))) return;
-    cand_a.push_back(a);
-    cand_b.push_back(b);
+    if (a >= nlocal || tag[a] == tag[b] || (opt.handover != HANDOVER_PARALLEL && intact_bond(a, tag[b]))) return;
+    cand.a.push_back(a);
+    cand.b.push_back(b);
   });
-  contacts_built_at = neighbor->lastcall;
-  contacts_nlocal = nlocal;
+  cand.built_at = neighbor->lastcall;
+  cand.nlocal = nlocal;
 }
 
 /* ----------------------------------------------------------------------
@@ -1240,26 +1225,26 @@ void PairTBBM::compute_contacts(bool increment)
 
   // the candidate pairs, kept until the next neighbor build, with the pairs of bonds that
   // broke since appended (record_break)
-  if (update->setupflag || neighbor->lastcall != contacts_built_at || nlocal != contacts_nlocal) build_candidates();
+  if (update->setupflag || neighbor->lastcall != cand.built_at || nlocal != cand.nlocal) build_candidates();
 
   // the candidates that touch, and how many per keeper: the store gives each keeper's
   // new contacts one range, and keeps the old ones readable for their history
-  const int ncand = (int) cand_a.size();
-  touching.clear();
-  touch_count.assign(nlocal, 0);
+  const int ncand = (int) cand.a.size();
+  cand.touching.clear();
+  cand.touch_count.assign(nlocal, 0);
   for (int m = 0; m < ncand; m++) {
-    const int a = cand_a[m], b = cand_b[m];
+    const int a = cand.a[m], b = cand.b[m];
     const double *xa = xf + 3 * a, *xb = xf + 3 * b;
     const double rsq = (xb[0] - xa[0]) * (xb[0] - xa[0]) + (xb[1] - xa[1]) * (xb[1] - xa[1]) +
         (xb[2] - xa[2]) * (xb[2] - xa[2]);
     if (!ContactLaw::touching(rsq, radius[a], radius[b])) continue;
-    touching.push_back(m);
-    touch_count[a]++;
+    cand.touching.push_back(m);
+    cand.touch_count[a]++;
   }
-  store->begin_contacts(nlocal, touch_count);
+  store->begin_contacts(nlocal, cand.touch_count);
 
-  for (const int m : touching) {
-    const int a = cand_a[m], b = cand_b[m];
+  for (const int m : cand.touching) {
+    const int a = cand.a[m], b = cand.b[m];
     const double radsum = radius[a] + radius[b];
     double d[3] = {xf[3 * b] - xf[3 * a], xf[3 * b + 1] - xf[3 * a + 1], xf[3 * b + 2] - xf[3 * a + 2]};
     const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
@@ -1295,7 +1280,7 @@ void PairTBBM::compute_contacts(bool increment)
     // a new contact whose pair's bond broke this step (breaks are few: a short search)
     const bool broke = !continued && !broke_now.empty() &&
         std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end();
-    if (handover == HANDOVER_CONTINUOUS) {
+    if (opt.handover == HANDOVER_CONTINUOUS) {
       // a pair whose bond broke: its contact starts from the overlap at failure.  The broken
       // bond's Lprev is the contact's reference length: the length at failure, growing as the
       // pair opens (up to Ra + Rb, plain Hertz); the contact acts beyond it
@@ -1303,8 +1288,8 @@ void PairTBBM::compute_contacts(bool increment)
       const int k = bs.find(tag[b]);
       if (k >= 0 && bs.state(k) != INTACT) {
         // a contact that did not touch last step starts at plain Hertz unless its bond broke now
-        const double lref = continued || broke ? MIN(MAX(bs.value(k, blaw->lprev), r), radsum) : radsum;
-        store->set_value(bs.record(k), blaw->lprev, lref);
+        const double lref = continued || broke ? MIN(MAX(bs.value(k, opt.law->lprev), r), radsum) : radsum;
+        store->set_value(bs.record(k), opt.law->lprev, lref);
         delta = lref - r;
         if (delta <= CONTINUOUS_ROUNDOFF * radsum) {    // at or off its reference: no force until pressed beyond
           hist[0] = hist[1] = hist[2] = 0.0;
@@ -1335,7 +1320,7 @@ void PairTBBM::compute_contacts(bool increment)
     if (evflag)
       ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
   }
-  if (rolling) apply_rolling();
+  if (opt.rolling) apply_rolling();
 }
 
 /* ----------------------------------------------------------------------
@@ -1374,12 +1359,12 @@ void PairTBBM::apply_rolling()
 void PairTBBM::write_restart(FILE *fp)
 {
   fwrite(&RESTART_MAGIC, sizeof(int), 1, fp);
-  int iset[7] = {beam_timoshenko, beam_opt.bending, beam_opt.twisting, rolling, contacts, clamp, handover};
+  int iset[7] = {opt.timoshenko, opt.beam.bending, opt.beam.twisting, opt.rolling, opt.contacts, opt.clamp, opt.handover};
   fwrite(iset, sizeof(int), 7, fp);
-  fwrite(&dt_check, sizeof(int), 1, fp);
-  fwrite(&guard_every, sizeof(int), 1, fp);
-  fwrite(&shear_fac, sizeof(double), 1, fp);
-  fwrite(&blaw->id, sizeof(int), 1, fp);
+  fwrite(&opt.dt_check, sizeof(int), 1, fp);
+  fwrite(&opt.guard_every, sizeof(int), 1, fp);
+  fwrite(&opt.shear_factor, sizeof(double), 1, fp);
+  fwrite(&opt.law->id, sizeof(int), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     const int set = material[i].set;
@@ -1417,25 +1402,25 @@ void PairTBBM::read_restart(FILE *fp)
                       "and create_tbbm_bonds)");
   if (me == 0) {
     utils::sfread(FLERR, iset, sizeof(int), nset, fp, nullptr, error);
-    utils::sfread(FLERR, &dt_check, sizeof(int), 1, fp, nullptr, error);
-    guard_every = 0;    // files from before guard_every: the guard checked at neighbor builds only
-    if (magic != RESTART_MAGIC_BEFORE_0_4) utils::sfread(FLERR, &guard_every, sizeof(int), 1, fp, nullptr, error);
-    utils::sfread(FLERR, &shear_fac, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &opt.dt_check, sizeof(int), 1, fp, nullptr, error);
+    opt.guard_every = 0;    // files from before guard_every: the guard checked at neighbor builds only
+    if (magic != RESTART_MAGIC_BEFORE_0_4) utils::sfread(FLERR, &opt.guard_every, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &opt.shear_factor, sizeof(double), 1, fp, nullptr, error);
     if (magic == RESTART_MAGIC) utils::sfread(FLERR, &law_id, sizeof(int), 1, fp, nullptr, error);
   }
   MPI_Bcast(&law_id, 1, MPI_INT, 0, world);
-  blaw = &tbbm::bond_law(law_id);
+  opt.law = &tbbm::bond_law(law_id);
   MPI_Bcast(iset, 7, MPI_INT, 0, world);
-  MPI_Bcast(&dt_check, 1, MPI_INT, 0, world);
-  MPI_Bcast(&guard_every, 1, MPI_INT, 0, world);
-  MPI_Bcast(&shear_fac, 1, MPI_DOUBLE, 0, world);
-  beam_timoshenko = iset[0];
-  beam_opt.bending = iset[1];
-  beam_opt.twisting = iset[2];
-  rolling = iset[3];
-  contacts = iset[4];
-  clamp = iset[5];
-  handover = iset[6];
+  MPI_Bcast(&opt.dt_check, 1, MPI_INT, 0, world);
+  MPI_Bcast(&opt.guard_every, 1, MPI_INT, 0, world);
+  MPI_Bcast(&opt.shear_factor, 1, MPI_DOUBLE, 0, world);
+  opt.timoshenko = iset[0];
+  opt.beam.bending = iset[1];
+  opt.beam.twisting = iset[2];
+  opt.rolling = iset[3];
+  opt.contacts = iset[4];
+  opt.clamp = iset[5];
+  opt.handover = iset[6];
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
     int set = 0;
@@ -1467,8 +1452,8 @@ void PairTBBM::read_restart(FILE *fp)
 double PairTBBM::memory_usage()
 {
   double bytes = Pair::memory_usage() + break_log.bytes();
-  bytes += (double) (list_i.capacity() + list_j.capacity() + cand_a.capacity() + cand_b.capacity() +
-                     touching.capacity() + touch_count.capacity()) * sizeof(int);
+  bytes += (double) (partners.i.capacity() + partners.j.capacity() + cand.a.capacity() + cand.b.capacity() +
+                     cand.touching.capacity() + cand.touch_count.capacity()) * sizeof(int);
   bytes += (double) roll_sum.capacity() * sizeof(double) + roll_budget.bytes();
   return bytes;
 }

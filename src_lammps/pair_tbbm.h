@@ -67,10 +67,10 @@ class PairTBBM : public Pair {
   // the active pair style tbbm; an error naming `who` if there is none
   static PairTBBM *require(class LAMMPS *lmp, const char *who);
   static constexpr const char *STORE_ID = "tbbm_store";
-  double shear_factor() const { return shear_fac; }
-  const tbbm::BeamOptions &beam_options() const { return beam_opt; }
+  double shear_factor() const { return opt.shear_factor; }
+  const tbbm::BeamOptions &beam_options() const { return opt.beam; }
   // the bond law (pair_style tbbm law beam|truss), whose records the store holds
-  const tbbm::BondLaw &bond_law() const { return *blaw; }
+  const tbbm::BondLaw &bond_law() const { return *opt.law; }
   // the bonds of local atom i (valid until the store changes: bonds added, atoms moved)
   BondSlots bonds_of(int i) const { return BondSlots(store, i); }
   // the bond and contact state (fix tbbm/store, ID tbbm_store), created if missing
@@ -88,7 +88,7 @@ class PairTBBM : public Pair {
   const int *initial_bonds() const { return store->nbond0; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
-  bool timoshenko() const { return beam_timoshenko; }
+  bool timoshenko() const { return opt.timoshenko; }
   // per-type material for walls and checks
   const tbbm::Material &type_material(int itype) const { return material[itype]; }
   // the coefficients of a type pair (either order)
@@ -96,14 +96,14 @@ class PairTBBM : public Pair {
   {
     return coeffs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
   }
-  bool rolling_enabled() const { return rolling; }
+  bool rolling_enabled() const { return opt.rolling; }
   // what happens to a bonded pair's contact (pair_style tbbm handover): PAPER, contacts between
   // unbonded pairs only, a broken bond's pair starts at its overlap; PARALLEL, contacts beside
   // the bonds whenever the spheres overlap; CONTINUOUS, a broken bond's pair starts from the
   // overlap it had at failure
   enum Handover { HANDOVER_PAPER, HANDOVER_PARALLEL, HANDOVER_CONTINUOUS };
-  int handover_rule() const { return handover; }
-  bool clamp_enabled() const { return clamp; }
+  int handover_rule() const { return opt.handover; }
+  bool clamp_enabled() const { return opt.clamp; }
   // the rolling budget of this step (tbbm_rolling_budget.h): opened and spent on by the
   // contacts in compute(), then spent on by each fix tbbm/wall
   tbbm::RollingBudget &rolling_budget() { return roll_budget; }
@@ -137,15 +137,18 @@ class PairTBBM : public Pair {
   }
 
  protected:
-  // settings
-  bool beam_timoshenko, rolling, contacts, clamp;
-  int handover;    // Handover
-  tbbm::BeamOptions beam_opt;
-  const tbbm::BondLaw *blaw = &tbbm::bond_law(tbbm::LAW_BEAM);
+  // the keywords of pair_style tbbm (settings(), restart files)
+  struct Settings {
+    const tbbm::BondLaw *law = &tbbm::bond_law(tbbm::LAW_BEAM);
+    bool timoshenko = true;    // beam: timoshenko or euler
+    tbbm::BeamOptions beam;    // bending, twisting
+    bool rolling = true, contacts = true, clamp = false;
+    int handover = HANDOVER_CONTINUOUS;
+    double shear_factor = 4.0 / 3.0;
+    int dt_check = 2;       // 0 off, 1 warn, 2 error, 3 error at the stability limit only (eqs 18-21 warn)
+    int guard_every = 0;    // the stability guard also checks every N steps (0: at neighbor builds only)
+  } opt;
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
-  double shear_fac;
-  int dt_check;       // 0 off, 1 warn, 2 error, 3 error at the stability limit only (eqs 18-21 warn)
-  int guard_every;    // the stability guard also checks every N steps (0: at neighbor builds only)
 
   // the energy ledger (compute tbbm/energy), if any; with one the loads go to its arrays
   // first (fout, tout: 3 per local and ghost atom), and from there into f and torque
@@ -165,20 +168,25 @@ class PairTBBM : public Pair {
   bigint lost_records = 0;    // records of a store that was deleted (unfix tbbm_store)
   bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
   bigint last_step;    // step of the last state increment
-  // per intact bond record r (store->compact at neighbor builds and setups): its keeper
-  // and its partner's local or ghost index, padded by BATCH entries for the kernel
-  std::vector<int> list_i, list_j;
-  bigint bonds_built_at = -1;
-  int bonds_nlocal = -1;
-  long bonds_layout = -1;
-  // compute_contacts: the candidates touching this step, and the contacts per keeper
-  std::vector<int> touching, touch_count;
+  // per intact bond record r (store->compact at neighbor builds and setups): its keeper i
+  // and its partner's local or ghost index j, padded by BATCH entries for the kernel; valid
+  // for the neighbor build, atom count and store layout they were made at
+  struct BondPartners {
+    std::vector<int> i, j;
+    bigint built_at = -1;
+    int nlocal = -1;
+    long layout = -1;
+  } partners;
   // contact candidates: local keeper a, partner b (unbonded neighbor pairs, and bonds broken
-  // since the last neighbor build), rebuilt with the neighbor list
-  std::vector<int> cand_a, cand_b;
-  bigint contacts_built_at = -1;
-  int contacts_nlocal = -1;
-  std::unique_ptr<tbbm::CellPairs> cells;    // finds them at a cost independent of the box volume
+  // since the last neighbor build), rebuilt with the neighbor list by the cell list; in
+  // compute_contacts, those touching this step and the contacts per keeper
+  struct ContactCandidates {
+    std::vector<int> a, b;
+    bigint built_at = -1;
+    int nlocal = -1;
+    std::unique_ptr<tbbm::CellPairs> cells;    // finds them at a cost independent of the box volume
+    std::vector<int> touching, touch_count;
+  } cand;
   void build_candidates();
 
   void allocate();

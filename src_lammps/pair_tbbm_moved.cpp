@@ -53,7 +53,7 @@ void PairTBBM::fit_end_turns()
   int any = 0;
   for (int r = 0; r < nb && !any; r++) {
     if (store->state(r) != INTACT) continue;
-    for (int c = 0; c < 3; c++) d[c] = xf[3 * list_j[r] + c] - xf[3 * list_i[r] + c];
+    for (int c = 0; c < 3; c++) d[c] = xf[3 * partners.j[r] + c] - xf[3 * partners.i[r] + c];
     store->get(r, s);
     any = bond_moved(s, d);
   }
@@ -65,13 +65,13 @@ void PairTBBM::fit_end_turns()
   std::vector<double> sums((size_t) FIT_WIDTH * nall, 0.0);
   for (int r = 0; r < nb; r++) {
     if (store->state(r) != INTACT) continue;
-    for (int c = 0; c < 3; c++) d[c] = xf[3 * list_j[r] + c] - xf[3 * list_i[r] + c];
+    for (int c = 0; c < 3; c++) d[c] = xf[3 * partners.j[r] + c] - xf[3 * partners.i[r] + c];
     const double L = norm3(d);
     if (!(L > 0.0)) continue;
     scale3(1.0 / L, d, d);
     store->get(r, s);
-    fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * list_i[r]]);
-    fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * list_j[r]]);
+    fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * partners.i[r]]);
+    fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * partners.j[r]]);
   }
   double *saved = comm_vec;
   const int saved_width = comm_width;
@@ -127,7 +127,7 @@ bool PairTBBM::follow_moved_bond(double *s, const double *d, int i, int j, doubl
     // neither end fitted: the turn about the bond's own axis is unknown; what it can
     // misturn are the bending moments (normal to the axis)
     double ma[3], mb[3];
-    beam_moments(s, beam_opt, ma, mb);
+    beam_moments(s, opt.beam, ma, mb);
     moved[4] += 1.0;
     moved[5] = std::fmax(moved[5], std::fmax(std::hypot(ma[1], ma[2]), std::hypot(mb[1], mb[2])));
   }

@@ -93,12 +93,12 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
       const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, blaw->l0) > 0.0))
+      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, opt.law->l0) > 0.0))
         continue;    // degenerate: compute_bonds breaks it
       double s[MAX_BOND_WIDTH];
       b.get(k, s);
-      const BeamStiffness kb = law_stiffness(*blaw, s, beam_opt);
-      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[blaw->l0]}};
+      const BeamStiffness kb = law_stiffness(*opt.law, s, opt.beam);
+      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[opt.law->l0]}};
       const double top =
           bond_element_top(e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
       sums[i] += top;
@@ -112,7 +112,7 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
   // found touching at this step
   std::vector<ContactElement> conts;
   auto add_contact = [&](int m) {
-    const int a = cand_a[m], b = cand_b[m];
+    const int a = cand.a[m], b = cand.b[m];
     const double d[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     const double Ra = radius[a], Rb = radius[b];
@@ -124,11 +124,11 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
     conts.push_back(ContactElement{a, b, {d[0] / r, d[1] / r, d[2] / r}, Ra, Rb, l.normal_stiffness(Rstar, delta),
                                    l.tangential_stiffness(Rstar, delta)});
   };
-  if (contacts && update->setupflag) {
+  if (opt.contacts && update->setupflag) {
     build_candidates();
-    for (int m = 0; m < (int) cand_a.size(); m++) add_contact(m);
-  } else if (contacts) {
-    for (const int m : touching) add_contact(m);
+    for (int m = 0; m < (int) cand.a.size(); m++) add_contact(m);
+  } else if (opt.contacts) {
+    for (const int m : cand.touching) add_contact(m);
   }
   // the walls' contacts (fix tbbm/wall acts with contacts no too): the wall is side b, fixed
   for (FixTBBMWall *wall : walls) wall->stiffness_elements(conts);
@@ -301,7 +301,7 @@ void PairTBBM::guard_record(double limit, double omega, bool at_setup)
       guard.warned_over = true;
       return;
     }
-    if (dt_check >= 2)
+    if (opt.dt_check >= 2)
       error->all(FLERR,
                  "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above the stability limit "
                  "{:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} rad/s, walls included; "
@@ -344,8 +344,8 @@ void PairTBBM::guard_report()
     text += fmt::format("smallest margin {:.4g}x (limit {:#.7g} s, timestep {:.7g} s) at step {} (time {:.7g} s)",
                         guard.least, guard.least_limit, dt, guard.least_step, guard.least_time);
   std::string where = fmt::format("{} neighbor builds", guard.builds);
-  if (guard_every > 0)
-    where += fmt::format(" and {} more steps (guard_every {})", guard.checks - guard.builds, guard_every);
+  if (opt.guard_every > 0)
+    where += fmt::format(" and {} more steps (guard_every {})", guard.checks - guard.builds, opt.guard_every);
   text += fmt::format("; checked at {}{}: Lanczos at {}", guard.at_setup ? "the setup and " : "", where,
                       guard.estimates);
   if (guard.floor > 0.0) text += fmt::format(", the element bound at least {:.4g}x at all", guard.floor / dt);
