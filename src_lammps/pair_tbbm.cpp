@@ -123,7 +123,7 @@ int add_batch_loads(const BeamBatch &b, int n, const int *keepers, const int *ot
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp), maxrad_type(nullptr), natoms_seen(0), last_step(-1)
+    Pair(lmp)
 {
   single_enable = 0;
   restartinfo = 1;
@@ -132,7 +132,7 @@ PairTBBM::PairTBBM(LAMMPS *lmp) :
 
   comm_forward = 6;                  // the stability estimate's vector (pair_tbbm_timestep.cpp)
   comm_reverse = tbbm::FIT_WIDTH;    // and the moved bonds' fit (pair_tbbm_moved.cpp)
-  comm_vec = nullptr;
+
   kernel = nullptr;
   cand.cells = std::make_unique<CellPairs>();
 }
@@ -144,7 +144,7 @@ PairTBBM::~PairTBBM()
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
-    memory->destroy(maxrad_type);
+    memory->destroy(coef.maxrad);
   }
 }
 
@@ -159,14 +159,14 @@ void PairTBBM::allocate()
   const int n = atom->ntypes + 1;
   memory->create(setflag, n, n, "pair:setflag");
   memory->create(cutsq, n, n, "pair:cutsq");
-  memory->create(maxrad_type, n, "pair:maxrad_type");
+  memory->create(coef.maxrad, n, "pair:maxrad_type");
   for (int i = 0; i < n; i++) {
-    maxrad_type[i] = 0.0;
+    coef.maxrad[i] = 0.0;
     for (int j = 0; j < n; j++) setflag[i][j] = 1;
   }
-  material.assign(n, Material());
-  coeffs.assign(n * n, PairCoeffs());
-  law.assign(n * n, ContactLaw());
+  coef.material.assign(n, Material());
+  coef.pairs.assign(n * n, PairCoeffs());
+  coef.law.assign(n * n, ContactLaw());
 }
 
 /* ----------------------------------------------------------------------
@@ -331,13 +331,13 @@ void PairTBBM::coeff(int narg, char **arg)
                  "pair_coeff (tbbm): material keywords E/G/nu set a type's own material; use them on "
                  "pair_coeff I I (or * *), not on {} {}",
                  arg[0], arg[1]);
-    for (int i = ilo; i <= ihi; i++) material[i] = Material{hasE ? mE : 2.0 * mG * (1.0 + mnu), mnu, true};
+    for (int i = ilo; i <= ihi; i++) coef.material[i] = Material{hasE ? mE : 2.0 * mG * (1.0 + mnu), mnu, true};
   }
 
   const int ntp = atom->ntypes + 1;
   for (int i = ilo; i <= ihi; i++)
     for (int j = MAX(jlo, i); j <= jhi; j++) {
-      PairCoeffs &pc = coeffs[i * ntp + j];
+      PairCoeffs &pc = coef.pairs[i * ntp + j];
       for (int c = 0; c < NCOEFF; c++)
         if (line.has(c)) pc.v[c] = line.v[c];
       pc.given |= line.given;
@@ -349,7 +349,7 @@ void PairTBBM::coeff(int narg, char **arg)
 FixTBBMStore *PairTBBM::ensure_storage()
 {
   bigint lost = 0;
-  MPI_Allreduce(&lost_records, &lost, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(&watch.lost, &lost, 1, MPI_LMP_BIGINT, MPI_SUM, world);
   if (lost > 0)
     error->all(FLERR,
                "pair_style tbbm: fix {} was deleted (unfix {}) and with it the state of {} bonds and contacts; "
@@ -428,7 +428,7 @@ void PairTBBM::check_atom_ids()
                "atoms while tbbm bonds exist",
                all[1], all[2]);
 
-  if (all[0] && atom->natoms < natoms_seen) {
+  if (all[0] && atom->natoms < watch.natoms) {
     // every ID that exists, on every rank (only after a deletion)
     const std::vector<tagint> ids = all_sorted(world, comm->nprocs, std::vector<tagint>(tag, tag + nlocal));
     auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
@@ -466,7 +466,7 @@ void PairTBBM::check_atom_ids()
                      removed_all[0], removed_all[1], removed_all[2]);
   }
   for (int i = 0; i < nlocal; i++) selfid[i] = tag[i];
-  natoms_seen = atom->natoms;
+  watch.natoms = atom->natoms;
 }
 
 
@@ -518,9 +518,9 @@ void PairTBBM::init_style()
 
   choose_beam_kernel();
   ensure_storage();
-  ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
-  walls.clear();
-  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) walls.push_back(static_cast<FixTBBMWall *>(fix));
+  loads.ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
+  guard.walls.clear();
+  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) guard.walls.push_back(static_cast<FixTBBMWall *>(fix));
   check_atom_ids();
   warn_translation_only_integrators();
   // no neighbor list: the contact candidates come from our own cell list (build_candidates),
@@ -531,7 +531,7 @@ void PairTBBM::init_style()
   std::vector<double> local(ntypes + 1, 0.0);
   for (int i = 0; i < atom->nlocal; i++)
     local[atom->type[i]] = MAX(local[atom->type[i]], atom->radius[i]);
-  MPI_Allreduce(local.data(), maxrad_type, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(local.data(), coef.maxrad, ntypes + 1, MPI_DOUBLE, MPI_MAX, world);
 
   // ghosts must reach every bond partner
   double maxlen = 0.0;
@@ -595,7 +595,7 @@ void PairTBBM::warn_translation_only_integrators()
 double PairTBBM::init_one(int i, int j)
 {
   const int ntp = atom->ntypes + 1;
-  const PairCoeffs &pc = coeffs[i * ntp + j];
+  const PairCoeffs &pc = coef.pairs[i * ntp + j];
   if (opt.contacts && !pc.complete(CONTACT))
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} is missing contact coefficient(s):{}", i, j,
                pc.missing(CONTACT));
@@ -603,17 +603,17 @@ double PairTBBM::init_one(int i, int j)
     error->all(FLERR, "pair_style tbbm: pair_coeff {} {} has an incomplete bond definition, missing:{}", i, j,
                pc.missing(BOND));
   for (int t : {i, j})
-    if (!material[t].set)
+    if (!coef.material[t].set)
       error->all(FLERR, "pair_style tbbm: no material for atom type {}: give E (or G) and nu on pair_coeff {} {}",
                  t, t, t);
 
   const double e = pc.v[C_RESTITUTION];
-  const ContactLaw l = contact_law(material[i].E, material[i].nu, material[j].E, material[j].nu, e > 0.0 ? e : 1.0,
+  const ContactLaw l = contact_law(coef.material[i].E, coef.material[i].nu, coef.material[j].E, coef.material[j].nu, e > 0.0 ? e : 1.0,
                                    pc.v[C_MU_S], pc.v[C_MU_R], opt.rolling, opt.clamp);
-  law[i * ntp + j] = l;
-  law[j * ntp + i] = l;
+  coef.law[i * ntp + j] = l;
+  coef.law[j * ntp + i] = l;
 
-  return maxrad_type[i] + maxrad_type[j];
+  return coef.maxrad[i] + coef.maxrad[j];
 }
 
 /* ----------------------------------------------------------------------
@@ -643,7 +643,7 @@ void PairTBBM::check_timestep()
                  rmass[i]);
     if (!opt.contacts) continue;    // the Rayleigh step governs contacts only
     const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
-    const double E = material[type[i]].E, nu = material[type[i]].nu;
+    const double E = coef.material[type[i]].E, nu = coef.material[type[i]].nu;
     local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
   }
   for (int i = 0; i < nlocal; i++) {
@@ -751,19 +751,19 @@ void PairTBBM::compute(int eflag, int vflag)
   const bigint step = update->ntimestep;
   // advance the bond state once per time step, never in a run's setup (whether
   // the run starts with pre yes or no, after reset_timestep or not)
-  const bool increment = !update->setupflag && step != last_step;
-  last_step = step;
+  const bool increment = !update->setupflag && step != loads.last_step;
+  loads.last_step = step;
 
-  broke_now.clear();
+  loads.broke_now.clear();
   // with other loads than ours the ledger keeps the pair's apart (fix tbbm/energy)
-  double *lf = ledger ? ledger->pair_force() : nullptr;
-  fout = lf ? lf : atom->f[0];
-  tout = lf ? ledger->pair_torque() : atom->torque[0];
+  double *lf = loads.ledger ? loads.ledger->pair_force() : nullptr;
+  loads.f = lf ? lf : atom->f[0];
+  loads.t = lf ? loads.ledger->pair_torque() : atom->torque[0];
   compute_bonds(increment);
   if (opt.contacts)
     compute_contacts(increment);
   else
-    roll_budget.open(atom->nlocal);
+    roll.budget.open(atom->nlocal);
 
   // the stability guard: a run continued with pre no has had no setup check, so its record
   // starts from the latest estimate; then a check at each neighbor build (and every
@@ -779,8 +779,8 @@ void PairTBBM::compute(int eflag, int vflag)
   if (lf) {
     double *f = atom->f[0], *t = atom->torque[0];
     for (int k = 0, n = 3 * (atom->nlocal + atom->nghost); k < n; k++) {
-      f[k] += fout[k];
-      t[k] += tout[k];
+      f[k] += loads.f[k];
+      t[k] += loads.t[k];
     }
   }
 }
@@ -843,7 +843,7 @@ void PairTBBM::compute_axial_bonds(bool increment)
   bond_partners();
   const double *xf = atom->x[0];
   const int nlocal = atom->nlocal;
-  double *ff = fout;
+  double *ff = loads.f;
   const int nb = store->intact_end();
   const BondLaw &bl = *opt.law;
   // the columns an axial step reads and writes (the rest of the record is read at a break)
@@ -935,7 +935,7 @@ void PairTBBM::compute_bonds(bool increment)
 
   // flat views of the contiguous per-atom arrays (one load less per access)
   const double *xf = x[0], *wf = omega[0];
-  double *ff = fout, *tf = tout;
+  double *ff = loads.f, *tf = loads.t;
   const int nb = store->intact_end();
   double *col[slot::NVALUES];
   for (int v = 0; v < slot::NVALUES; v++) col[v] = store->column(v);
@@ -1097,7 +1097,7 @@ bool PairTBBM::intact_bond(int a, tagint tb) const
 
 void PairTBBM::prune_break_readers()
 {
-  break_log.prune([this](const std::string &id) {
+  breaks.log.prune([this](const std::string &id) {
     Compute *c = modify->get_compute_by_id(id);
     return c && strcmp(c->style, "tbbm/breaks") == 0;
   });
@@ -1120,14 +1120,14 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
   b.compression = st.compression;
   b.shear = st.shear;
   prune_break_readers();
-  break_log.record(b);    // (only counted when nobody reads it)
+  breaks.log.record(b);    // (only counted when nobody reads it)
   // the pair is a contact candidate from now on (compute_contacts); with contacts beside the
   // bonds it is one already, if it can touch before the next neighbor build
   if (opt.contacts && opt.handover != HANDOVER_PARALLEL) {
     cand.a.push_back(i);
     cand.b.push_back(j);
   }
-  if (ledger) {
+  if (loads.ledger) {
     // the energy the bond held, and half the work its loads would have done over this step,
     // which the trapezoidal sum of the ledger counts for the step and the bond no longer does
     double fa[3], ta[3], tb[3], d[3];
@@ -1138,15 +1138,15 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
     double half_work = 0.0;
     for (int c = 0; c < 3; c++)
       half_work += fa[c] * (v[i][c] - v[j][c]) + ta[c] * w[i][c] + tb[c] * w[j][c];
-    ledger->add_event(FixTBBMEnergy::RELEASED, law_energy(*opt.law, s, opt.beam) + 0.5 * dt * half_work);
+    loads.ledger->add_event(FixTBBMEnergy::RELEASED, law_energy(*opt.law, s, opt.beam) + 0.5 * dt * half_work);
   }
-  broke_now.emplace_back(i, atom->tag[j]);
+  loads.broke_now.emplace_back(i, atom->tag[j]);
 
   // a bond that breaks while its particles overlap hands over to Hertz, whose elastic
   // energy at that overlap can be far above what the bond held: count what appears
   const double Ra = atom->radius[i], Rb = atom->radius[j], delta = Ra + Rb - s[opt.law->lprev];
   if (opt.contacts && delta > 0.0 && opt.handover == HANDOVER_PAPER) {
-    const ContactLaw &l = law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
+    const ContactLaw &l = coef.law[atom->type[i] * (atom->ntypes + 1) + atom->type[j]];
     const double hertz = l.normal_energy(Ra * Rb / (Ra + Rb), delta);
     const double gain = hertz - law_energy(*opt.law, s, opt.beam);
     if (gain > 0.0) {
@@ -1220,8 +1220,8 @@ void PairTBBM::compute_contacts(bool increment)
   const double dt = update->dt;
   const double *xf = atom->x[0];
 
-  roll_sum.assign(nlocal + atom->nghost, 0.0);
-  roll_budget.open(nlocal);
+  roll.sum.assign(nlocal + atom->nghost, 0.0);
+  roll.budget.open(nlocal);
 
   // the candidate pairs, kept until the next neighbor build, with the pairs of bonds that
   // broke since appended (record_break)
@@ -1274,12 +1274,12 @@ void PairTBBM::compute_contacts(bool increment)
     ContactBody ba{v[a], omega[a], Ra, 0.4 * ma * Ra * Ra};
     ContactBody bb{v[b], omega[b], Rb, 0.4 * mb * Rb * Rb};
     ContactResult res;
-    const ContactLaw &l = law[type[a] * ntp + type[b]];
+    const ContactLaw &l = coef.law[type[a] * ntp + type[b]];
     double delta = ContactLaw::overlap(r, Ra, Rb);
     const double Rstar = Ra * Rb / radsum;
     // a new contact whose pair's bond broke this step (breaks are few: a short search)
-    const bool broke = !continued && !broke_now.empty() &&
-        std::find(broke_now.begin(), broke_now.end(), std::make_pair(a, tag[b])) != broke_now.end();
+    const bool broke = !continued && !loads.broke_now.empty() &&
+        std::find(loads.broke_now.begin(), loads.broke_now.end(), std::make_pair(a, tag[b])) != loads.broke_now.end();
     if (opt.handover == HANDOVER_CONTINUOUS) {
       // a pair whose bond broke: its contact starts from the overlap at failure.  The broken
       // bond's Lprev is the contact's reference length: the length at failure, growing as the
@@ -1299,24 +1299,24 @@ void PairTBBM::compute_contacts(bool increment)
     }
     l.force(n, delta, Rstar, ma * mb / (ma + mb), ba, bb, dt, increment, hist, res);
     for (int c = 0; c < 3; c++) {
-      fout[3 * a + c] += res.fa[c];
-      fout[3 * b + c] -= res.fa[c];
-      tout[3 * a + c] += res.ta[c];
-      tout[3 * b + c] += res.tb[c];
+      loads.f[3 * a + c] += res.fa[c];
+      loads.f[3 * b + c] -= res.fa[c];
+      loads.t[3 * a + c] += res.ta[c];
+      loads.t[3 * b + c] += res.tb[c];
     }
-    if (ledger) {
-      ledger->add_contact(a, b, res, n);
+    if (loads.ledger) {
+      loads.ledger->add_contact(a, b, res, n);
       // a contact that takes over from a bond broken this step starts at its overlap: its
       // elastic energy appears, with half the work of its elastic force over the step (as
       // for a failing bond)
       if (broke) {
         const double fel = l.normal_force(Rstar, delta);
         double dv[3] = {v[a][0] - v[b][0], v[a][1] - v[b][1], v[a][2] - v[b][2]};
-        ledger->add_event(FixTBBMEnergy::HANDOVER, l.normal_energy(Rstar, delta) - 0.5 * dt * fel * dot3(n, dv));
+        loads.ledger->add_event(FixTBBMEnergy::HANDOVER, l.normal_energy(Rstar, delta) - 0.5 * dt * fel * dot3(n, dv));
       }
     }
-    roll_sum[a] += res.roll;
-    roll_sum[b] += res.roll;
+    roll.sum[a] += res.roll;
+    roll.sum[b] += res.roll;
     if (evflag)
       ev_tally_xyz(a, b, nlocal, 1, res.energy, 0.0, res.fa[0], res.fa[1], res.fa[2], -d[0], -d[1], -d[2]);
   }
@@ -1333,22 +1333,22 @@ void PairTBBM::compute_contacts(bool increment)
 
 void PairTBBM::apply_rolling()
 {
-  double *saved = comm_vec;
-  comm_vec = roll_sum.data();
-  comm_width = 1;
+  double *saved = commbuf.vec;
+  commbuf.vec = roll.sum.data();
+  commbuf.width = 1;
   comm->reverse_comm(this);
-  comm_vec = saved;
-  comm_width = 6;
+  commbuf.vec = saved;
+  commbuf.width = 6;
   double **omega = atom->omega;
   double *radius = atom->radius, *rmass = atom->rmass;
   for (int i = 0; i < atom->nlocal; i++) {
     const double R = radius[i];
     double t[3] = {0.0, 0.0, 0.0};
-    const double spent = rolling_torque(roll_sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
+    const double spent = rolling_torque(roll.sum[i], R, 0.4 * rmass[i] * R * R, omega[i], update->dt, 0.0, t);
     if (spent == 0.0) continue;    // no contact, or no spin: most atoms
-    roll_budget.spend(i, spent);
-    for (int c = 0; c < 3; c++) tout[3 * i + c] += t[c];
-    if (ledger) ledger->add_rolling(i, t);
+    roll.budget.spend(i, spent);
+    for (int c = 0; c < 3; c++) loads.t[3 * i + c] += t[c];
+    if (loads.ledger) loads.ledger->add_rolling(i, t);
   }
 }
 
@@ -1367,15 +1367,15 @@ void PairTBBM::write_restart(FILE *fp)
   fwrite(&opt.law->id, sizeof(int), 1, fp);
   const int n = atom->ntypes;
   for (int i = 1; i <= n; i++) {
-    const int set = material[i].set;
+    const int set = coef.material[i].set;
     fwrite(&set, sizeof(int), 1, fp);
-    fwrite(&material[i].E, sizeof(double), 1, fp);
-    fwrite(&material[i].nu, sizeof(double), 1, fp);
+    fwrite(&coef.material[i].E, sizeof(double), 1, fp);
+    fwrite(&coef.material[i].nu, sizeof(double), 1, fp);
   }
   // per type pair: the given bits and the NCOEFF values in tbbm::Coeff order
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      const PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      const PairCoeffs &pc = coef.pairs[i * (n + 1) + j];
       const int given = (int) pc.given;
       fwrite(&given, sizeof(int), 1, fp);
       fwrite(pc.v, sizeof(double), NCOEFF, fp);
@@ -1431,11 +1431,11 @@ void PairTBBM::read_restart(FILE *fp)
     }
     MPI_Bcast(&set, 1, MPI_INT, 0, world);
     MPI_Bcast(mat, 2, MPI_DOUBLE, 0, world);
-    material[i] = Material{mat[0], mat[1], set != 0};
+    coef.material[i] = Material{mat[0], mat[1], set != 0};
   }
   for (int i = 1; i <= n; i++)
     for (int j = i; j <= n; j++) {
-      PairCoeffs &pc = coeffs[i * (n + 1) + j];
+      PairCoeffs &pc = coef.pairs[i * (n + 1) + j];
       int given = 0;
       if (me == 0) {
         utils::sfread(FLERR, &given, sizeof(int), 1, fp, nullptr, error);
@@ -1451,9 +1451,9 @@ void PairTBBM::read_restart(FILE *fp)
 
 double PairTBBM::memory_usage()
 {
-  double bytes = Pair::memory_usage() + break_log.bytes();
+  double bytes = Pair::memory_usage() + breaks.log.bytes();
   bytes += (double) (partners.i.capacity() + partners.j.capacity() + cand.a.capacity() + cand.b.capacity() +
                      cand.touching.capacity() + cand.touch_count.capacity()) * sizeof(int);
-  bytes += (double) roll_sum.capacity() * sizeof(double) + roll_budget.bytes();
+  bytes += (double) roll.sum.capacity() * sizeof(double) + roll.budget.bytes();
   return bytes;
 }

@@ -81,7 +81,7 @@ class PairTBBM : public Pair {
   {
     if (fix != store) return;
     store = nullptr;
-    lost_records += records;
+    watch.lost += records;
   }
   // per-atom count of the bonds each atom was given, from all ranks
   void recount_initial_bonds();
@@ -90,11 +90,11 @@ class PairTBBM : public Pair {
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
   bool timoshenko() const { return opt.timoshenko; }
   // per-type material for walls and checks
-  const tbbm::Material &type_material(int itype) const { return material[itype]; }
+  const tbbm::Material &type_material(int itype) const { return coef.material[itype]; }
   // the coefficients of a type pair (either order)
   const tbbm::PairCoeffs &pair_coeffs(int itype, int jtype) const
   {
-    return coeffs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
+    return coef.pairs[MIN(itype, jtype) * (atom->ntypes + 1) + MAX(itype, jtype)];
   }
   bool rolling_enabled() const { return opt.rolling; }
   // what happens to a bonded pair's contact (pair_style tbbm handover): PAPER, contacts between
@@ -106,12 +106,12 @@ class PairTBBM : public Pair {
   bool clamp_enabled() const { return opt.clamp; }
   // the rolling budget of this step (tbbm_rolling_budget.h): opened and spent on by the
   // contacts in compute(), then spent on by each fix tbbm/wall
-  tbbm::RollingBudget &rolling_budget() { return roll_budget; }
+  tbbm::RollingBudget &rolling_budget() { return roll.budget; }
   // the break log (tbbm_break_log.h): this rank's failures that some compute tbbm/breaks has
   // not read yet, numbered from 0 since the pair style was defined
-  bigint breaks_end() const { return (bigint) break_log.end(); }
-  const TBBMBreak &break_number(bigint n) const { return break_log.number(n); }
-  void set_break_reader(const std::string &id, bigint cursor) { break_log.set_reader(id, cursor); }
+  bigint breaks_end() const { return (bigint) breaks.log.end(); }
+  const TBBMBreak &break_number(bigint n) const { return breaks.log.number(n); }
+  void set_break_reader(const std::string &id, bigint cursor) { breaks.log.set_reader(id, cursor); }
 
   // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
   struct TimestepLimits {
@@ -150,24 +150,32 @@ class PairTBBM : public Pair {
   } opt;
   const tbbm::KernelTarget *kernel;    // the batched beam kernel's target (choose_beam_kernel)
 
-  // the energy ledger (compute tbbm/energy), if any; with one the loads go to its arrays
-  // first (fout, tout: 3 per local and ghost atom), and from there into f and torque
-  class FixTBBMEnergy *ledger = nullptr;
-  double *fout = nullptr, *tout = nullptr;
-  std::vector<std::pair<int, tagint>> broke_now;    // bonds broken this step: keeper, partner
+  // where this step's loads go (with the energy ledger, compute tbbm/energy, to its arrays first:
+  // f, t, 3 per local and ghost atom; from there into f and torque), the bonds broken this
+  // step (keeper, partner), and the step of the last state increment
+  struct StepLoads {
+    class FixTBBMEnergy *ledger = nullptr;
+    double *f = nullptr, *t = nullptr;
+    std::vector<std::pair<int, tagint>> broke_now;
+    bigint last_step = -1;
+  } loads;
 
   // per type (material), per type pair i * (ntypes + 1) + j with i <= j (contact and bond
-  // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), and the contact law
-  // derived from them in init_one (both orders)
-  std::vector<tbbm::Material> material;
-  std::vector<tbbm::PairCoeffs> coeffs;
-  std::vector<tbbm::ContactLaw> law;
-
-  double *maxrad_type;    // largest radius per type, for the cutoff
+  // coefficients, tbbm_coeffs.h; pair_coeffs() orders the types), the contact law derived
+  // from them in init_one (both orders), and the largest radius per type (the cutoff)
+  struct Coefficients {
+    std::vector<tbbm::Material> material;
+    std::vector<tbbm::PairCoeffs> pairs;
+    std::vector<tbbm::ContactLaw> law;
+    double *maxrad = nullptr;
+  } coef;
   FixTBBMStore *store = nullptr;
-  bigint lost_records = 0;    // records of a store that was deleted (unfix tbbm_store)
-  bigint natoms_seen;    // atoms at the last ID check (a drop means deletions)
-  bigint last_step;    // step of the last state increment
+  // what became of the store: records of one that was deleted (unfix tbbm_store), and the
+  // atoms at the last ID check (a drop means deletions)
+  struct StoreWatch {
+    bigint lost = 0;
+    bigint natoms = 0;
+  } watch;
   // per intact bond record r (store->compact at neighbor builds and setups): its keeper i
   // and its partner's local or ghost index j, padded by BATCH entries for the kernel; valid
   // for the neighbor build, atom count and store layout they were made at
@@ -209,15 +217,19 @@ class PairTBBM : public Pair {
 
   // stability estimate (pair_tbbm_timestep.cpp): omega_max^2 of M^-1/2 K M^-1/2 by Lanczos
   TimestepLimits dtlim;
-  double *comm_vec;    // comm_width values per atom, moved by the forward/reverse comm above
-  int comm_width = 6;
+  // the forward and reverse comm of the pair: width values per atom of vec
+  struct CommBuffer {
+    double *vec = nullptr;
+    int width = 6;
+  } commbuf;
   // contacts' rolling resistance: per atom the sum of mu_r F_el over its contacts (local and
-  // ghost, summed on the owner), and the magnitude of the capped torque applied
-  std::vector<double> roll_sum;
-  tbbm::RollingBudget roll_budget;
+  // ghost, summed on the owner), and the budget of the capped torque (tbbm_rolling_budget.h)
+  struct Rolling {
+    std::vector<double> sum;
+    tbbm::RollingBudget budget;
+  } roll;
   double handover_gain[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
   double stability_omega2(int &iterations, const std::function<bool(double)> &wanted);
-  std::vector<class FixTBBMWall *> walls;    // the walls' contacts enter the estimate
   // the stability guard: 2/omega_max re-estimated at neighbor builds during a run, checked
   // against the time step; per run, the smallest margin limit / dt and when it was seen
   struct StabilityGuard {
@@ -233,15 +245,19 @@ class PairTBBM : public Pair {
     int since = 0;                                // checks since the last Lanczos
     double floor = 0.0;               // smallest limit by the element bound (0 = none yet)
     double seconds = 0.0;
+    std::vector<class FixTBBMWall *> walls;    // the walls, whose contacts enter the estimates
   } guard;
   void guard_open_run();
   void guard_check();
   void guard_record(double limit, double omega, bool at_setup);
   void guard_report();
   void record_break(int i, int j, const double *s, int mode);
-  tbbm::BreakLog<TBBMBreak> break_log;
+  // the break log (tbbm_break_log.h), and the breaks it kept at the last extract("break_log")
+  struct Breaks {
+    tbbm::BreakLog<TBBMBreak> log;
+    double kept = 0.0;
+  } breaks;
   void prune_break_readers();
-  double break_log_size = 0.0;    // breaks kept at the last extract("break_log")
 };
 
 }    // namespace LAMMPS_NS

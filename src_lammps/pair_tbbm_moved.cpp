@@ -73,10 +73,10 @@ void PairTBBM::fit_end_turns()
     fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * partners.i[r]]);
     fit_add_bond(s + slot::X, d, &sums[(size_t) FIT_WIDTH * partners.j[r]]);
   }
-  double *saved = comm_vec;
-  const int saved_width = comm_width;
-  comm_vec = sums.data();
-  comm_width = FIT_WIDTH;
+  double *saved = commbuf.vec;
+  const int saved_width = commbuf.width;
+  commbuf.vec = sums.data();
+  commbuf.width = FIT_WIDTH;
   comm->reverse_comm(this);    // ghosts' bonds onto their owners
 
   end_turn.assign((size_t) 5 * nall, 0.0);
@@ -84,11 +84,11 @@ void PairTBBM::fit_end_turns()
     double *t = &end_turn[(size_t) 5 * i];
     t[4] = fit_rotation(&sums[(size_t) FIT_WIDTH * i], t) == FIT_RIGID ? 1.0 : 0.0;
   }
-  comm_vec = end_turn.data();
-  comm_width = 5;
+  commbuf.vec = end_turn.data();
+  commbuf.width = 5;
   comm->forward_comm(this);
-  comm_vec = saved;
-  comm_width = saved_width;
+  commbuf.vec = saved;
+  commbuf.width = saved_width;
 }
 
 /* ----------------------------------------------------------------------

@@ -119,7 +119,7 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
     if (!ContactLaw::touching(rsq, Ra, Rb)) return;
     const double r = std::sqrt(rsq);
     if (!(r > 0.0)) return;
-    const ContactLaw &l = law[type[a] * (atom->ntypes + 1) + type[b]];
+    const ContactLaw &l = coef.law[type[a] * (atom->ntypes + 1) + type[b]];
     const double Rstar = Ra * Rb / (Ra + Rb), delta = ContactLaw::overlap(r, Ra, Rb);
     conts.push_back(ContactElement{a, b, {d[0] / r, d[1] / r, d[2] / r}, Ra, Rb, l.normal_stiffness(Rstar, delta),
                                    l.tangential_stiffness(Rstar, delta)});
@@ -131,7 +131,7 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
     for (const int m : cand.touching) add_contact(m);
   }
   // the walls' contacts (fix tbbm/wall acts with contacts no too): the wall is side b, fixed
-  for (FixTBBMWall *wall : walls) wall->stiffness_elements(conts);
+  for (FixTBBMWall *wall : guard.walls) wall->stiffness_elements(conts);
   for (const ContactElement &e : conts) {
     const bool pair = e.j >= 0;
     const double sm = inv_m[e.i] + (pair ? inv_m[e.j] : 0.0);
@@ -147,11 +147,11 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
     wanted(0.0);
     return 0.0;
   }
-  comm_vec = sums.data();
-  comm_width = 1;
+  commbuf.vec = sums.data();
+  commbuf.width = 1;
   comm->reverse_comm(this);
-  comm_width = 6;
-  comm_vec = nullptr;
+  commbuf.width = 6;
+  commbuf.vec = nullptr;
   double local_max = 0.0;
   for (int i = 0; i < nlocal; i++) local_max = std::fmax(local_max, sums[i]);
   MPI_Allreduce(&local_max, &bound, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -182,7 +182,7 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
   // w = A v
   auto apply = [&]() {
     for (size_t k = 0; k < nl6; k++) z[k] = hinv[k / 3] * v[k];
-    comm_vec = z.data();
+    commbuf.vec = z.data();
     comm->forward_comm(this);
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
@@ -195,9 +195,9 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
       double *yb = e.j >= 0 ? &y[6 * (size_t) e.j] : wall_load;
       contact_stiffness_apply(e.n, e.Ra, e.Rb, e.Sn, e.St, za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i], yb);
     }
-    comm_vec = y.data();
+    commbuf.vec = y.data();
     comm->reverse_comm(this);
-    comm_vec = nullptr;
+    commbuf.vec = nullptr;
     for (size_t k = 0; k < nl6; k++) w[k] = hinv[k / 3] * y[k];
   };
 
@@ -363,7 +363,7 @@ int PairTBBM::pack_forward_comm(int n, int *list_, double *buf, int, int *)
 {
   int m = 0;
   for (int k = 0; k < n; k++)
-    for (int c = 0; c < comm_width; c++) buf[m++] = comm_vec[comm_width * (size_t) list_[k] + c];
+    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) list_[k] + c];
   return m;
 }
 
@@ -371,14 +371,14 @@ void PairTBBM::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int c = 0; c < comm_width; c++) comm_vec[comm_width * (size_t) i + c] = buf[m++];
+    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) i + c] = buf[m++];
 }
 
 int PairTBBM::pack_reverse_comm(int n, int first, double *buf)
 {
   int m = 0;
   for (int i = first; i < first + n; i++)
-    for (int c = 0; c < comm_width; c++) buf[m++] = comm_vec[comm_width * (size_t) i + c];
+    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) i + c];
   return m;
 }
 
@@ -386,7 +386,7 @@ void PairTBBM::unpack_reverse_comm(int n, int *list_, double *buf)
 {
   int m = 0;
   for (int k = 0; k < n; k++)
-    for (int c = 0; c < comm_width; c++) comm_vec[comm_width * (size_t) list_[k] + c] += buf[m++];
+    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) list_[k] + c] += buf[m++];
 }
 
 /* ----------------------------------------------------------------------
@@ -403,8 +403,8 @@ void *PairTBBM::extract(const char *str, int &dim)
   if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
   if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
   if (strcmp(str, "break_log") == 0) {    // breaks kept for readers
-    break_log_size = (double) break_log.kept();
-    return (void *) &break_log_size;
+    breaks.kept = (double) breaks.log.kept();
+    return (void *) &breaks.kept;
   }
   return nullptr;
 }
