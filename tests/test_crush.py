@@ -132,3 +132,17 @@ def test_crush_breaks_the_same_bonds_on_one_and_two_ranks(tmp_path):
         b = Run.open(tmp_path / f"np{n}").final_bonds()
         broken[n] = {(int(a), int(c), int(s)) for a, c, s in zip(b.id_a, b.id_b, b.state) if s != 0}
     assert broken[1] and broken[1] == broken[2]
+
+
+def test_a_sweep_of_crushes_compares_the_crush_numbers(tmp_path):
+    """tbbm sweep --scene crush runs tbbm crush per point and compares the crush's own numbers
+    (the peak force of each run's analysis.json)."""
+    proc = run_cli("sweep", "--scene", "crush", "--quick", "--vary", "speed=0.2", "--out", "sw", cwd=tmp_path,
+                   timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    text = (tmp_path / "sw" / "comparison.md").read_text()
+    assert text.startswith("# tbbm sweep of crush: comparison") and "peak (fracture) force (N)" in text
+    (run,) = (tmp_path / "sw" / "runs").iterdir()
+    peak = json.loads((run / "analysis.json").read_text())["numbers"]["peak_force_N"]
+    assert f"| 0.2 | 1 | {peak:.4g} ± 0 |" in text
+    assert json.loads((run / "params.json").read_text())["scene"] == "crush"
