@@ -146,3 +146,11 @@ def test_a_sweep_of_crushes_compares_the_crush_numbers(tmp_path):
     peak = json.loads((run / "analysis.json").read_text())["numbers"]["peak_force_N"]
     assert f"| 0.2 | 1 | {peak:.4g} ± 0 |" in text
     assert json.loads((run / "params.json").read_text())["scene"] == "crush"
+
+
+def test_a_crush_over_the_step_budget_names_its_own_flags(tmp_path):
+    from cli_runner import one_line_error  # noqa: PLC0415
+
+    err = one_line_error(run_cli("crush", "--speed", "0.001", "--out", "slow", cwd=tmp_path))
+    assert "over the budget of 5000000 steps (--max-steps); check --speed and --max-strain" in err
+    assert not (tmp_path / "slow").exists()

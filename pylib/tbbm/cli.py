@@ -402,8 +402,10 @@ def _sim_time(seconds: float) -> str:
 
 
 def _over_budget(steps: str, args: argparse.Namespace) -> UserError:
-    return UserError(f"{steps} are over the budget of {args.max_steps} steps (--max-steps); check --velocity and "
-                     "--duration, or add --force to run it anyway")
+    """The refusal of a run over the step budget, naming the flags of its scene that set its length."""
+    flags = " and ".join(_scene_classes()[args.scene].length_flags) or "the parameters that set the run's length"
+    return UserError(f"{steps} are over the budget of {args.max_steps} steps (--max-steps); check {flags}, or add "
+                     "--force to run it anyway")
 
 
 def _run_scene(args: argparse.Namespace) -> int:

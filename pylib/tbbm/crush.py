@@ -88,6 +88,7 @@ class CrushScenario(Scene):
         ("--speed", "speed", float, f"closing speed of the top platen, m/s, in (0, {SPEED_MAX:g}] (default 0.05)"),
         ("--max-strain", "max_strain", float, "stop at this displacement / agglomerate height, (0, 0.9] (0.2)"),
         ("--drop", "drop", float, "stop when the force fell by this share of its peak, (0, 1] (0.5)"))
+    length_flags: ClassVar[tuple] = ("--speed", "--max-strain")
     THERMO: ClassVar[dict] = {"time": "v_t", "displacement": "v_disp", "kinetic": "KinEng", "rotational": "c_rot",
                               "intact": "c_bonds[1]", "broken_tension": "c_bonds[2]", "broken_shear": "c_bonds[3]",
                               "broken_compression": "c_bonds[4]", "broken_flip": "c_bonds[8]",

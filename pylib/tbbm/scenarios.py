@@ -305,6 +305,7 @@ class ImpactScenario(Scene):
         ("--duration", "duration", float, "simulated time after first contact, s (default 4e-3, 2e-4 with "
                                           "--quick); at least one atom-dump interval (1e-4 s, 2e-5 s with --quick)"),
         ("--impacts", "impacts", int, "repeated impacts, each relaunched from the gap (>= 1)"))
+    length_flags: ClassVar[tuple] = ("--velocity", "--duration")
     THERMO: ClassVar[dict] = {"time": "v_t", "kinetic": "KinEng", "rotational": "c_rot", "intact": "c_bonds[1]",
                               "broken_tension": "c_bonds[2]", "broken_shear": "c_bonds[3]",
                               "broken_compression": "c_bonds[4]", "near_tensile": "c_bonds[5]",

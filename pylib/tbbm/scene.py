@@ -112,6 +112,8 @@ class Scene:
     QUICK: ClassVar[Dict[str, Any]] = {}
     #: its own flags: (flag, key, type, help) -> --flag VALUE sets key
     flags: ClassVar[Tuple[Tuple[str, str, type, str], ...]] = ()
+    #: the flags that set how long it runs (named when a run is over the step budget)
+    length_flags: ClassVar[Tuple[str, ...]] = ()
     #: thermo columns: meaning -> LAMMPS expression as it heads the log's column
     THERMO: ClassVar[Dict[str, str]] = {}
     #: what each key of `numbers` is (a sweep's comparison), and those its table and figure show
