@@ -3,7 +3,8 @@
 // k_a = E A / L0 (the beam's axial stiffness), no moments, no shear force.  It fails in
 // tension at N / A >= sigma_T and in compression at -N / A >= sigma_C.  Its state is 8
 // doubles (the beam's: 25): no frame and no end rotations, since nothing it computes
-// depends on them.  Pure functions on double arrays; no LAMMPS types.
+// depends on them.  Pure functions on double arrays; no LAMMPS types.  The step itself
+// (PairTBBM::compute_axial_bonds) works on the store's columns, not on records.
 #ifndef TBBM_TRUSS_H
 #define TBBM_TRUSS_H
 
@@ -39,17 +40,6 @@ inline void truss_init(double *s, const double *d, double RB, double ka, double 
   s[truss_slot::STR_C] = str_c;
   s[truss_slot::STR_T] = str_t;
   s[truss_slot::INV_A] = 1.0 / (pi * RB * RB);
-}
-
-// One step (or a setup after the atoms moved): the length and N from the centre vector d.
-// Returns false for coincident centres (the caller breaks the bond as degenerate).
-inline bool truss_update(double *s, const double *d)
-{
-  const double L = norm3(d);
-  if (!(L > 0.0)) return false;
-  s[truss_slot::LPREV] = L;
-  s[truss_slot::N] = s[truss_slot::KA] * (L - s[truss_slot::L0]);
-  return true;
 }
 
 inline BeamStress truss_stress(const double *s)

@@ -256,28 +256,26 @@ def test_one_breaks_compute_read_at_two_intervals_warns(tmp_path):
     """Two dumps of one compute tbbm/breaks, every 3 and every 5 steps, share its rows: each
     lists only some of the 3 failures, so a warning names the compute and the intervals; a
     compute per dump lists every failure in each, silently."""
-    log = tmp_path / "log.lammps"
-    L = tbbm.new_lammps(["-log", str(log)])
-    try:
-        pulled_chain(L, f"compute br all tbbm/breaks\n"
-                        f"dump d3 all local 3 {tmp_path / 'd3.dump'} c_br[3] c_br[4]\n"
-                        f"dump d5 all local 5 {tmp_path / 'd5.dump'} c_br[3] c_br[4]")
-    finally:
-        L.close()
-    text = log.read_text()
+    def logged_pull(name: str, outputs: str) -> str:
+        log = tmp_path / f"{name}.lammps"
+        L = tbbm.new_lammps(["-log", str(log)])
+        try:
+            pulled_chain(L, outputs)
+        finally:
+            L.close()
+        return log.read_text()
+
+    text = logged_pull("shared", f"compute br all tbbm/breaks\n"
+                                 f"dump d3 all local 3 {tmp_path / 'd3.dump'} c_br[3] c_br[4]\n"
+                                 f"dump d5 all local 5 {tmp_path / 'd5.dump'} c_br[3] c_br[4]")
     assert ("compute tbbm/breaks br: called at steps 3, 5 and 6 (intervals 2 and 1): each call lists the breaks "
             "since the previous one") in text
     assert text.count("compute tbbm/breaks br: called") == 1
     assert dumped_breaks(tmp_path / "d3.dump") + dumped_breaks(tmp_path / "d5.dump") == 3
     assert dumped_breaks(tmp_path / "d5.dump") < 3
 
-    log2 = tmp_path / "log2.lammps"
-    L = tbbm.new_lammps(["-log", str(log2)])
-    try:
-        pulled_chain(L, f"compute br3 all tbbm/breaks\ncompute br5 all tbbm/breaks\n"
-                        f"dump d3 all local 3 {tmp_path / 'e3.dump'} c_br3[3] c_br3[4]\n"
-                        f"dump d5 all local 5 {tmp_path / 'e5.dump'} c_br5[3] c_br5[4]")
-    finally:
-        L.close()
-    assert "compute tbbm/breaks" not in "".join(ln for ln in log2.read_text().splitlines(True) if "WARNING" in ln)
+    own = logged_pull("own", f"compute br3 all tbbm/breaks\ncompute br5 all tbbm/breaks\n"
+                             f"dump d3 all local 3 {tmp_path / 'e3.dump'} c_br3[3] c_br3[4]\n"
+                             f"dump d5 all local 5 {tmp_path / 'e5.dump'} c_br5[3] c_br5[4]")
+    assert "compute tbbm/breaks" not in "".join(ln for ln in own.splitlines(True) if "WARNING" in ln)
     assert dumped_breaks(tmp_path / "e3.dump") == dumped_breaks(tmp_path / "e5.dump") == 3
