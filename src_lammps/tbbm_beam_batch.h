@@ -59,32 +59,35 @@ struct BeamBatch {
 // The loops compute doubles only: flags are doubles 0/1 set by selects (an int written
 // from a double comparison leaves a loop scalar on x86-64, SSE2), and BeamBatch's ints
 // are written by the short loop at the end.
+//
+// The frame's turn is worked in the OLD frame's components, where it is the quaternion
+// qR = qc qs of the mean spin (qs) and of the chord's minimal rotation (qc): the new frame
+// is F_old R(qR), and each end's update F_new^T Rot(w dt) F_old D of the scalar code
+// (beam_update) is conj(qR) Rot(w' dt) D, w' = F_old^T w.  The same rotations as the scalar
+// path's, with no Rodrigues turn of the old axes, no chord series and no projection of the
+// spin and chord onto the new frame: about a third less arithmetic for the frame.
 namespace batch_detail {
   // per-lane results of the frame loops, read by the ones after them
   enum : int {
-    Z = 0,          // frame axis z (3)
+    Z = 0,          // new frame axis z (3)
     INV_L = 3,      // 1 / L
-    QF = 4,         // quaternion of the frame's turn, Rot(-spin'') Rot(-theta_c'') (4)
-    WA = 8,         // end a's spin, then its rotation this step in new-frame components (3)
+    QR = 4,         // quaternion of the frame's turn, old-frame components (4)
+    WA = 8,         // end a's spin: global, then in old-frame components (3)
     WB = 11,        // end b's (3)
     INSIDE = 14,    // 1 while the lane stays in the small-rotation regime
-    P = 15,         // mean spin times dt (3)
-    R = 18,         // old x axis turned by the mean spin (3)
-    Q = 21,         // old y axis turned by the mean spin (3)
-    C = 24,         // chord rotation (3)
-    NFRAME = 27
+    XO = 15,        // the new x axis in old-frame components (3)
+    ZO = 18,        // old frame axis z (3)
+    NFRAME = 21
   };
 }
 
-// One step of the frame of each lane, its rotations by the mean spin and the chord, with
-// the increments of both ends in the new frame (docs/model.md sections 2 and 2b.1).  Four loops, as one
-// holds more instructions than the out-of-order core can overlap between lanes: its long
-// dependency chain (square root, division, chord series, Gram-Schmidt) then sets the time.
+// One step of the frame of each lane (docs/model.md sections 2 and 2b.1), as four loops: one
+// holds more instructions than the out-of-order core can overlap between lanes.
 inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], double (*fr)[BATCH])
 {
   using namespace batch_detail;
   double *const *col = b.col;
-  // the bond axis and length, the ends' spins and their mean (the atoms' data gathered once)
+  // the bond axis and length and the ends' spins (the atoms' data gathered once)
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
     const long ia = b.ia[l], ja = b.ja[l];
@@ -97,137 +100,101 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
     out[slot::X + 2][l] = dz * invL;
     fr[INV_L][l] = invL;
     for (int c = 0; c < 3; c++) {
-      const double wa = b.omega[ia + c], wb = b.omega[ja + c];
-      fr[WA + c][l] = wa;
-      fr[WB + c][l] = wb;
-      fr[P + c][l] = 0.5 * (wa + wb) * dt;
+      fr[WA + c][l] = b.omega[ia + c];
+      fr[WB + c][l] = b.omega[ja + c];
     }
     // written so that NaN (coincident centres) also goes to the scalar path
     fr[INSIDE][l] = L > 0.0 ? 1.0 : 0.0;
   }
 
-  // the old frame turned by the mean spin, Rodrigues by series (valid for |spin| < 0.01)
+  // the new axis and the spins in old-frame components
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
-    const double p0 = fr[P][l], p1 = fr[P + 1][l], p2 = fr[P + 2][l];
-    const double a2 = p0 * p0 + p1 * p1 + p2 * p2;
-    double s1, s2;
-    rodrigues_series(a2, s1, s2);
-    const double ox0 = col[slot::X][l], ox1 = col[slot::X + 1][l], ox2 = col[slot::X + 2][l];
-    const double oy0 = col[slot::Y][l], oy1 = col[slot::Y + 1][l], oy2 = col[slot::Y + 2][l];
-    // x1 = R(spin) xprev
-    double tv0 = p1 * ox2 - p2 * ox1, tv1 = p2 * ox0 - p0 * ox2, tv2 = p0 * ox1 - p1 * ox0;
-    double tt0 = p1 * tv2 - p2 * tv1, tt1 = p2 * tv0 - p0 * tv2, tt2 = p0 * tv1 - p1 * tv0;
-    fr[R][l] = ox0 + s1 * tv0 + s2 * tt0;
-    fr[R + 1][l] = ox1 + s1 * tv1 + s2 * tt1;
-    fr[R + 2][l] = ox2 + s1 * tv2 + s2 * tt2;
-    // y1 = R(spin) yprev
-    tv0 = p1 * oy2 - p2 * oy1;
-    tv1 = p2 * oy0 - p0 * oy2;
-    tv2 = p0 * oy1 - p1 * oy0;
-    tt0 = p1 * tv2 - p2 * tv1;
-    tt1 = p2 * tv0 - p0 * tv2;
-    tt2 = p0 * tv1 - p1 * tv0;
-    fr[Q][l] = oy0 + s1 * tv0 + s2 * tt0;
-    fr[Q + 1][l] = oy1 + s1 * tv1 + s2 * tt1;
-    fr[Q + 2][l] = oy2 + s1 * tv2 + s2 * tt2;
-    fr[INSIDE][l] = a2 < RODRIGUES_SERIES_A2 ? fr[INSIDE][l] : 0.0;
-  }
-
-  // the minimal rotation x1 -> x (series branch of the scalar code) and the new y and z
-  TBBM_LANE_LOOP
-  for (int l = 0; l < BATCH; l++) {
-    const double x0 = out[slot::X][l], x1c = out[slot::X + 1][l], x2 = out[slot::X + 2][l];
-    const double r0 = fr[R][l], r1 = fr[R + 1][l], r2 = fr[R + 2][l];
-    const double q0 = fr[Q][l], q1 = fr[Q + 1][l], q2 = fr[Q + 2][l];
-    const double k0 = r1 * x2 - r2 * x1c, k1 = r2 * x0 - r0 * x2, k2 = r0 * x1c - r1 * x0;
-    const double cs = r0 * x0 + r1 * x1c + r2 * x2;
-    const double sn2 = k0 * k0 + k1 * k1 + k2 * k2;
-    double per_sine, inv_1pc;
-    chord_series(sn2, cs, per_sine, inv_1pc);
-    fr[C][l] = per_sine * k0;
-    fr[C + 1][l] = per_sine * k1;
-    fr[C + 2][l] = per_sine * k2;
-
-    // y = R(theta_c) y1, Gram-Schmidt, Newton normalisation
-    const double kq0 = k1 * q2 - k2 * q1, kq1 = k2 * q0 - k0 * q2, kq2 = k0 * q1 - k1 * q0;
-    const double kdy = (k0 * q0 + k1 * q1 + k2 * q2) * inv_1pc;
-    double y0 = cs * q0 + kq0 + kdy * k0, y1 = cs * q1 + kq1 + kdy * k1, y2 = cs * q2 + kq2 + kdy * k2;
-    const double yx = y0 * x0 + y1 * x1c + y2 * x2;
-    y0 -= yx * x0;
-    y1 -= yx * x1c;
-    y2 -= yx * x2;
-    const double nrm = 1.5 - 0.5 * (y0 * y0 + y1 * y1 + y2 * y2);
-    y0 *= nrm;
-    y1 *= nrm;
-    y2 *= nrm;
-    out[slot::Y][l] = y0;
-    out[slot::Y + 1][l] = y1;
-    out[slot::Y + 2][l] = y2;
-    fr[Z][l] = x1c * y2 - x2 * y1;
-    fr[Z + 1][l] = x2 * y0 - x0 * y2;
-    fr[Z + 2][l] = x0 * y1 - x1c * y0;
-    const bool inside = (sn2 < CHORD_SERIES_T2 * cs * cs) & (cs > 0.5);
-    fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
-  }
-
-  // 2b.1: the frame's part of each end's update, Rot(-spin'') Rot(-theta_c''), '' =
-  // new-frame components, and the ends' own increments w'' dt
-  TBBM_LANE_LOOP
-  for (int l = 0; l < BATCH; l++) {
+    const double ox[3] = {col[slot::X][l], col[slot::X + 1][l], col[slot::X + 2][l]};
+    const double oy[3] = {col[slot::Y][l], col[slot::Y + 1][l], col[slot::Y + 2][l]};
+    double oz[3];
+    cross3(ox, oy, oz);
+    for (int c = 0; c < 3; c++) fr[ZO + c][l] = oz[c];
     const double x[3] = {out[slot::X][l], out[slot::X + 1][l], out[slot::X + 2][l]};
-    const double y[3] = {out[slot::Y][l], out[slot::Y + 1][l], out[slot::Y + 2][l]};
-    const double z[3] = {fr[Z][l], fr[Z + 1][l], fr[Z + 2][l]};
-    const double p[3] = {fr[P][l], fr[P + 1][l], fr[P + 2][l]};
-    const double c[3] = {fr[C][l], fr[C + 1][l], fr[C + 2][l]};
-    double v[3], qs[4], qc[4], qf[4];
-    v[0] = -dot3(p, x);
-    v[1] = -dot3(p, y);
-    v[2] = -dot3(p, z);
-    quat_exp_tiny(v, qs);
-    v[0] = -dot3(c, x);
-    v[1] = -dot3(c, y);
-    v[2] = -dot3(c, z);
-    quat_exp_tiny(v, qc);
-    quat_mul(qs, qc, qf);
-    for (int k = 0; k < 4; k++) fr[QF + k][l] = qf[k];
-    bool inside = true;
+    fr[XO][l] = dot3(ox, x);
+    fr[XO + 1][l] = dot3(oy, x);
+    fr[XO + 2][l] = dot3(oz, x);
     for (int w = WA; w <= WB; w += WB - WA) {
       const double om[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
-      v[0] = dot3(om, x) * dt;
-      v[1] = dot3(om, y) * dt;
-      v[2] = dot3(om, z) * dt;
-      inside = inside & (dot3(v, v) < ROT_TINY_A2);
-      for (int k = 0; k < 3; k++) fr[w + k][l] = v[k];
+      fr[w][l] = dot3(ox, om);
+      fr[w + 1][l] = dot3(oy, om);
+      fr[w + 2][l] = dot3(oz, om);
     }
+  }
+
+  // the turn qR = qc qs: qs of the mean spin, qc the minimal rotation taking the spun old
+  // axis x1 = R(qs) e1 onto the new one, (1 + cos, x1 x x) / sqrt(2 (1 + cos))
+  TBBM_LANE_LOOP
+  for (int l = 0; l < BATCH; l++) {
+    double p[3], qs[4];
+    for (int c = 0; c < 3; c++) p[c] = 0.5 * dt * (fr[WA + c][l] + fr[WB + c][l]);
+    quat_exp_tiny(p, qs);
+    const double x1[3] = {1.0 - 2.0 * (qs[2] * qs[2] + qs[3] * qs[3]), 2.0 * (qs[1] * qs[2] + qs[0] * qs[3]),
+                          2.0 * (qs[1] * qs[3] - qs[0] * qs[2])};
+    const double x[3] = {fr[XO][l], fr[XO + 1][l], fr[XO + 2][l]};
+    double k[3];
+    cross3(x1, x, k);
+    const double cs = dot3(x1, x), sn2 = dot3(k, k);
+    // 1 / sqrt(2 (1 + cs)) = (1/2) (1 - e/2)^(-1/2), e = 1 - cs < 5e-5 inside the regime
+    const double e = 1.0 - cs;
+    const double r = 0.5 + e * (0.125 + e * (3.0 / 64.0 + e * (5.0 / 256.0)));
+    const double qc[4] = {r * (1.0 + cs), r * k[0], r * k[1], r * k[2]};
+    double qr[4];
+    quat_mul(qc, qs, qr);
+    for (int c = 0; c < 4; c++) fr[QR + c][l] = qr[c];
+    const bool inside = (dot3(p, p) < ROT_TINY_A2) & (sn2 < CHORD_SERIES_T2 * cs * cs) & (cs > 0.5);
     fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
+  }
+
+  // the new y = F_old R(qR) e2, Gram-Schmidt against x, Newton normalisation, and z
+  TBBM_LANE_LOOP
+  for (int l = 0; l < BATCH; l++) {
+    const double w = fr[QR][l], a = fr[QR + 1][l], bq = fr[QR + 2][l], c = fr[QR + 3][l];
+    const double c0 = 2.0 * (a * bq - w * c), c1 = 1.0 - 2.0 * (a * a + c * c), c2 = 2.0 * (bq * c + w * a);
+    const double x[3] = {out[slot::X][l], out[slot::X + 1][l], out[slot::X + 2][l]};
+    double y[3];
+    for (int i = 0; i < 3; i++) y[i] = c0 * col[slot::X + i][l] + c1 * col[slot::Y + i][l] + c2 * fr[ZO + i][l];
+    axpy3(-dot3(y, x), x, y);
+    scale3(1.5 - 0.5 * dot3(y, y), y, y);
+    double z[3];
+    cross3(x, y, z);
+    for (int i = 0; i < 3; i++) {
+      out[slot::Y + i][l] = y[i];
+      fr[Z + i][l] = z[i];
+    }
   }
 }
 
-// 2b.1 for both ends: D <- Rot(w'') Rot(-spin'') Rot(-theta_c'') D, as quaternion products,
-// the old rotations from the slots TA and TB of col, the new ones into those of out (one loop:
-// the two ends' chains are independent, so the core overlaps them).
-inline void batch_ends(double *const *col, double (*out)[BATCH], double (*fr)[BATCH])
+// 2b.1 for both ends: D <- conj(qR) Rot(w' dt) D, as quaternion products, the old rotations
+// from the slots TA and TB of col, the new ones into those of out (one loop: the two ends'
+// chains are independent, so the core overlaps them).
+inline void batch_ends(double *const *col, double dt, double (*out)[BATCH], double (*fr)[BATCH])
 {
   using namespace batch_detail;
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
-    const double qf[4] = {fr[QF][l], fr[QF + 1][l], fr[QF + 2][l], fr[QF + 3][l]};
+    const double qrc[4] = {fr[QR][l], -fr[QR + 1][l], -fr[QR + 2][l], -fr[QR + 3][l]};
     bool inside = true;
 #pragma GCC unroll 2
     for (int e = 0; e < 2; e++) {
       const int o = e ? slot::TB : slot::TA, w = e ? WB : WA;
       const double t[3] = {col[o][l], col[o + 1][l], col[o + 2][l]};
-      const double v[3] = {fr[w][l], fr[w + 1][l], fr[w + 2][l]};
+      const double v[3] = {fr[w][l] * dt, fr[w + 1][l] * dt, fr[w + 2][l] * dt};
       double qw[4], qd[4], q1[4], q2[4], th[3];
       quat_exp_tiny(v, qw);
       quat_exp_series<BATCH_TERMS_EXP>(t, qd);
-      quat_mul(qf, qd, q1);
-      quat_mul(qw, q1, q2);
+      quat_mul(qrc, qw, q1);
+      quat_mul(q1, qd, q2);
       quat_log_unit_series(q2, th);    // q2: a product of unit quaternions
       const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
-      inside = inside & (dot3(t, t) < BATCH_ROT_A2) & (q2[0] > 0.0) & (s2 < BATCH_ROT_T2 * q2[0] * q2[0]) &
-          (dot3(th, th) < BATCH_ROT_A2);
+      // |th| < 0.1 follows from s2 < BATCH_ROT_T2 q2[0]^2 (to round-off; the next step checks it)
+      inside = inside & (dot3(v, v) < ROT_TINY_A2) & (dot3(t, t) < BATCH_ROT_A2) & (q2[0] > 0.0) &
+          (s2 < BATCH_ROT_T2 * q2[0] * q2[0]);
       for (int c = 0; c < 3; c++) out[o + c][l] = th[c];
     }
     fr[INSIDE][l] = inside ? fr[INSIDE][l] : 0.0;
@@ -245,7 +212,7 @@ inline void beam_step_batch(BeamBatch &b, double dt, const BeamOptions &opt, dou
   double fr[NFRAME][BATCH];
   double mode[BATCH];
   batch_frame(b, dt, out, fr);
-  batch_ends(col, out, fr);
+  batch_ends(col, dt, out, fr);
 
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {

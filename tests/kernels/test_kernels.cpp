@@ -60,6 +60,16 @@ static void check_batch_step(BatchStep step, const char *target)
       ref[l][slot::TB + c] -= 0.045 * l / BATCH * (3 - c) / 3.0;
     }
     double dnext[3] = {dn[0] + 3e-9, dn[1] - 1e-9 * l, dn[2] + 2e-9};
+    // lanes 3 to 6 near the edges of the regime: a spin of the ends, and a turn of the chord,
+    // of up to 0.007 rad in the step
+    if (l >= 3 && l <= 6) {
+      for (int c = 0; c < 3; c++) {
+        wa[c] *= 1e3 * (l - 2);
+        wb[c] *= -6e2 * (l - 2);
+      }
+      dnext[1] += 2.5e-6 * (l - 2);
+      dnext[2] -= 1.2e-6 * (l - 2);
+    }
     for (int c = 0; c < 3; c++) {
       xs[6 * l + c] = 1e-3 * l;    // end a somewhere, end b at a + dnext
       xs[6 * l + 3 + c] = 1e-3 * l + dnext[c];
