@@ -107,21 +107,18 @@ inline void beam_init(double *s, const double *d, double RB, const BeamStiffness
   s[slot::RB_I] = 4.0 / (pi * RB * RB * RB);
 }
 
-// Range of chord_series: tan^2 of the chord rotation below 1e-4 (0.01 rad per step).
+// Range of the batched kernel's minimal rotation: tan^2 of the chord rotation below 1e-4
+// (0.01 rad per step).
 constexpr double CHORD_SERIES_T2 = 1e-4;
 
-// The minimal rotation of section 2, step 3, from its cosine cs and squared sine sn2,
-// by series (no division, no trigonometry): per_sine = angle / sine and inv_1pc =
-// 1 / (1 + cs), exact to round-off (relative 3e-16) for sn2 < CHORD_SERIES_T2 cs^2.
-// With e = 1 - cs (exact): 1/cs = 1 + e + e^2 + e^3, t^2 = tan^2 = sn2 / cs^2,
-// atan(t)/t to t^6 (the next term is below 1.2e-17), 1/(2 - e) to e^3.
-inline void chord_series(double sn2, double cs, double &per_sine, double &inv_1pc)
+// 1 / sqrt(2 (1 + cs)), the factor that makes (1 + cs, x1 x x) the unit quaternion of the
+// minimal rotation taking x1 onto x (cs = x1.x), by its series in e = 1 - cs (no square root,
+// no division): (1/2) (1 - e/2)^(-1/2) to e^3, exact to round-off for tan^2 < CHORD_SERIES_T2
+// (e < 5e-5: the next term is below 1e-19).
+inline double min_rotation_scale_series(double cs)
 {
   const double e = 1.0 - cs;
-  const double inv_c = 1.0 + e * (1.0 + e * (1.0 + e));
-  const double t2 = sn2 * inv_c * inv_c;
-  per_sine = (1.0 - t2 * (1.0 / 3.0 - t2 * (0.2 - t2 * (1.0 / 7.0)))) * inv_c;
-  inv_1pc = 0.5 * (1.0 + e * (0.5 + e * (0.25 + e * 0.125)));
+  return 0.5 + e * (0.125 + e * (3.0 / 64.0 + e * (5.0 / 256.0)));
 }
 
 struct BeamOptions {
@@ -133,73 +130,65 @@ struct BeamOptions {
 // d: current r_b - r_a; wa, wb: half-step angular velocities; dt: time step.
 // Returns false when the axis turned by more than 90 degrees in one step
 // (the bond flipped): the caller must break the bond.
+//
+// The frame's turn is worked in the old frame's components: the mean spin's rotation qs,
+// then the minimal rotation qc taking the spun axis onto the new one, qR = qc qs, so that the
+// new frame is F_old R(qR); an end's rotation D then becomes F_new^T Rot(w dt) F_old D =
+// conj(qR) Rot(w' dt) D, w' = F_old^T w.  Exact for any rotation (the batched kernel,
+// tbbm_beam_batch.h, is the same with polynomial maps for small ones).
 inline bool beam_update(double *s, const double *d, const double *wa, const double *wb, double dt)
 {
   const double L = std::sqrt(dot3(d, d));
   if (!(L > 0.0)) return false;    // coincident centres (or NaN): treated as a flip
-  const double invL = 1.0 / L;
   double x[3];
-  scale3(invL, d, x);
+  scale3(1.0 / L, d, x);
 
-  // 2. carry the old frame with the mean spin
-  double spin[3];
-  for (int c = 0; c < 3; c++) spin[c] = 0.5 * (wa[c] + wb[c]) * dt;
-  double s1, s2;
-  rodrigues_coefficients(spin, s1, s2);
-  double x1[3], y1[3];
-  rotate3_with(spin, s1, s2, s + slot::X, x1);
-  rotate3_with(spin, s1, s2, s + slot::Y, y1);
+  // the new axis and the ends' increments in old-frame components
+  const double *ox = s + slot::X, *oy = s + slot::Y;
+  double oz[3];
+  cross3(ox, oy, oz);
+  auto in_old = [&](const double *v, double sc, double *out) {
+    out[0] = sc * dot3(ox, v);
+    out[1] = sc * dot3(oy, v);
+    out[2] = sc * dot3(oz, v);
+  };
+  double xo[3], va[3], vb[3];
+  in_old(x, 1.0, xo);
+  in_old(wa, dt, va);
+  in_old(wb, dt, vb);
 
-  // 3. minimal rotation taking x1 onto x: axis k = x1 x x, |k| = sin, x1.x = cos;
-  //    applied to y1 without trigonometry: R v = c v + k x v + k (k.v) / (1 + c)
-  double k[3];
-  cross3(x1, x, k);
-  const double cs = dot3(x1, x);
+  // 2. the mean spin; 3. the minimal rotation x1 -> x, (1 + cos, x1 x x) / sqrt(2 (1 + cos))
+  double spin[3], qs[4];
+  for (int c = 0; c < 3; c++) spin[c] = 0.5 * (va[c] + vb[c]);
+  quat_exp(spin, qs);
+  double x1[3], k[3];
+  quat_axis_x(qs, x1);
+  const double cs = dot3(x1, xo);
   if (!(cs > 0.0)) return false;
-  const double sn2 = dot3(k, k);
-  double per_sine, inv_1pc;
-  if (sn2 < CHORD_SERIES_T2 * cs * cs) {
-    chord_series(sn2, cs, per_sine, inv_1pc);
-  } else {
-    const double sn = std::sqrt(sn2);
-    per_sine = std::atan2(sn, cs) / sn;
-    inv_1pc = 1.0 / (1.0 + cs);
-  }
-  double tc[3];
-  scale3(per_sine, k, tc);
-  double y[3], ky[3];
-  cross3(k, y1, ky);
-  const double kdy = dot3(k, y1) * inv_1pc;
-  for (int c = 0; c < 3; c++) y[c] = cs * y1[c] + ky[c] + kdy * k[c];
-  // Gram-Schmidt; |y| differs from 1 by round-off only, so one Newton step from 1
-  // replaces the square root and division
+  cross3(x1, xo, k);
+  const double r = 1.0 / std::sqrt(2.0 * (1.0 + cs));
+  const double qc[4] = {r * (1.0 + cs), r * k[0], r * k[1], r * k[2]};
+  double qr[4];
+  quat_mul(qc, qs, qr);
+
+  // the new y = F_old R(qR) e2; Gram-Schmidt; |y| differs from 1 by round-off only, so one
+  // Newton step from 1 replaces the square root and division
+  double c2[3], y[3];
+  quat_axis_y(qr, c2);
+  for (int i = 0; i < 3; i++) y[i] = c2[0] * ox[i] + c2[1] * oy[i] + c2[2] * oz[i];
   axpy3(-dot3(y, x), x, y);
   scale3(1.5 - 0.5 * dot3(y, y), y, y);
-  double z[3];
-  cross3(x, y, z);
 
-  // 2b.1 D_e <- F_new^T Rot(w_e dt) F_old D_e = Rot(w_e'') Rot(-spin'') Rot(-theta_c'') D_e,
-  //      '' = components in the new frame, composed exactly as quaternions
-  auto local = [&](const double *v, double sc, double *out) {
-    out[0] = sc * dot3(v, x);
-    out[1] = sc * dot3(v, y);
-    out[2] = sc * dot3(v, z);
-  };
-  double v[3], qs[4], qc[4], frame_q[4];
-  local(spin, -1.0, v);
-  quat_exp(v, qs);
-  local(tc, -1.0, v);
-  quat_exp(v, qc);
-  quat_mul(qs, qc, frame_q);
-  const double *w_end[2] = {wa, wb};
+  // 2b.1 D_e <- conj(qR) Rot(w_e' dt) D_e, composed exactly as quaternions
+  const double qrc[4] = {qr[0], -qr[1], -qr[2], -qr[3]};
+  const double *v_end[2] = {va, vb};
   for (int e = 0; e < 2; e++) {
     double *theta = s + (e ? slot::TB : slot::TA);
     double qw[4], qd[4], q1[4], q2[4];
-    local(w_end[e], dt, v);
-    quat_exp(v, qw);
+    quat_exp(v_end[e], qw);
     quat_exp(theta, qd);
-    quat_mul(frame_q, qd, q1);
-    quat_mul(qw, q1, q2);
+    quat_mul(qrc, qw, q1);
+    quat_mul(q1, qd, q2);
     quat_log(q2, theta);
   }
 

@@ -60,12 +60,9 @@ struct BeamBatch {
 // from a double comparison leaves a loop scalar on x86-64, SSE2), and BeamBatch's ints
 // are written by the short loop at the end.
 //
-// The frame's turn is worked in the OLD frame's components, where it is the quaternion
-// qR = qc qs of the mean spin (qs) and of the chord's minimal rotation (qc): the new frame
-// is F_old R(qR), and each end's update F_new^T Rot(w dt) F_old D of the scalar code
-// (beam_update) is conj(qR) Rot(w' dt) D, w' = F_old^T w.  The same rotations as the scalar
-// path's, with no Rodrigues turn of the old axes, no chord series and no projection of the
-// spin and chord onto the new frame: about a third less arithmetic for the frame.
+// The frame's turn is worked in the old frame's components as in beam_update: qR = qc qs of
+// the mean spin (qs) and of the chord's minimal rotation (qc), the new frame F_old R(qR), each
+// end's rotation conj(qR) Rot(w' dt) D, w' = F_old^T w; here with the polynomial maps.
 namespace batch_detail {
   // per-lane results of the frame loops, read by the ones after them
   enum : int {
@@ -134,15 +131,13 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
     double p[3], qs[4];
     for (int c = 0; c < 3; c++) p[c] = 0.5 * dt * (fr[WA + c][l] + fr[WB + c][l]);
     quat_exp_tiny(p, qs);
-    const double x1[3] = {1.0 - 2.0 * (qs[2] * qs[2] + qs[3] * qs[3]), 2.0 * (qs[1] * qs[2] + qs[0] * qs[3]),
-                          2.0 * (qs[1] * qs[3] - qs[0] * qs[2])};
+    double x1[3];
+    quat_axis_x(qs, x1);
     const double x[3] = {fr[XO][l], fr[XO + 1][l], fr[XO + 2][l]};
     double k[3];
     cross3(x1, x, k);
     const double cs = dot3(x1, x), sn2 = dot3(k, k);
-    // 1 / sqrt(2 (1 + cs)) = (1/2) (1 - e/2)^(-1/2), e = 1 - cs < 5e-5 inside the regime
-    const double e = 1.0 - cs;
-    const double r = 0.5 + e * (0.125 + e * (3.0 / 64.0 + e * (5.0 / 256.0)));
+    const double r = min_rotation_scale_series(cs);
     const double qc[4] = {r * (1.0 + cs), r * k[0], r * k[1], r * k[2]};
     double qr[4];
     quat_mul(qc, qs, qr);
@@ -154,11 +149,12 @@ inline void batch_frame(const BeamBatch &b, double dt, double (*out)[BATCH], dou
   // the new y = F_old R(qR) e2, Gram-Schmidt against x, Newton normalisation, and z
   TBBM_LANE_LOOP
   for (int l = 0; l < BATCH; l++) {
-    const double w = fr[QR][l], a = fr[QR + 1][l], bq = fr[QR + 2][l], c = fr[QR + 3][l];
-    const double c0 = 2.0 * (a * bq - w * c), c1 = 1.0 - 2.0 * (a * a + c * c), c2 = 2.0 * (bq * c + w * a);
+    const double qr[4] = {fr[QR][l], fr[QR + 1][l], fr[QR + 2][l], fr[QR + 3][l]};
+    double c2[3], y[3];
+    quat_axis_y(qr, c2);
     const double x[3] = {out[slot::X][l], out[slot::X + 1][l], out[slot::X + 2][l]};
-    double y[3];
-    for (int i = 0; i < 3; i++) y[i] = c0 * col[slot::X + i][l] + c1 * col[slot::Y + i][l] + c2 * fr[ZO + i][l];
+    for (int i = 0; i < 3; i++)
+      y[i] = c2[0] * col[slot::X + i][l] + c2[1] * col[slot::Y + i][l] + c2[2] * fr[ZO + i][l];
     axpy3(-dot3(y, x), x, y);
     scale3(1.5 - 0.5 * dot3(y, y), y, y);
     double z[3];

@@ -175,6 +175,21 @@ inline void quat_mul(const double *a, const double *b, double *out)
   out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
 }
 
+// The images R(q) e1 and R(q) e2 of the first two axes under the unit quaternion q
+// (the first two columns of its rotation matrix).
+inline void quat_axis_x(const double *q, double *v)
+{
+  v[0] = 1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]);
+  v[1] = 2.0 * (q[1] * q[2] + q[0] * q[3]);
+  v[2] = 2.0 * (q[1] * q[3] - q[0] * q[2]);
+}
+inline void quat_axis_y(const double *q, double *v)
+{
+  v[0] = 2.0 * (q[1] * q[2] - q[0] * q[3]);
+  v[1] = 1.0 - 2.0 * (q[1] * q[1] + q[3] * q[3]);
+  v[2] = 2.0 * (q[2] * q[3] + q[0] * q[1]);
+}
+
 // m = J_l(theta)^-T g = g + (1/2) theta x g + f theta x (theta x g): the moment
 // whose work on a left increment of the rotation equals the change of the
 // energy whose gradient in theta is g.

@@ -398,9 +398,9 @@ int main()
     close(jac, 0.0, 0.0, "J_l^-T maps the energy gradient to the moment of a left increment", 1e-9);
   }
 
-  // --- a step's series (tbbm_vec.h, tbbm_beam.h): Rodrigues and the minimal rotation, to their range
-  //     edges (0.01 rad per step), against the closed forms in long double; the tolerances are one
-  //     unit in the last place of the results (s1 < 1, 2 s2 < 1; per_sine and 2 inv_1pc just above 1)
+  // --- a step's series (tbbm_vec.h, tbbm_beam.h): Rodrigues and the minimal rotation's scale, to
+  //     their range edges (0.01 rad per step), against the closed forms in long double; the
+  //     tolerances are one unit in the last place of the results (s1 < 1, 2 s2 < 1, 2 r just above 1)
   {
     double rod = 0.0, chord = 0.0;
     for (double a : {1e-7, 1e-4, 1e-3, 0.005, 0.0099}) {
@@ -411,14 +411,11 @@ int main()
       rod = std::fmax(rod, std::fabs(s2 - (double) (2.0L * sh * sh / (al * al))) * 2.0);
       const double cs = std::cos(a), sn = std::sin(a);
       check(sn * sn < CHORD_SERIES_T2 * cs * cs, "chord angle inside the series range", a, CHORD_SERIES_T2);
-      double per_sine, inv_1pc;
-      chord_series(sn * sn, cs, per_sine, inv_1pc);
-      const long double snl = std::sqrt((long double) sn * sn);
-      chord = std::fmax(chord, std::fabs(per_sine - (double) (std::atan2(snl, (long double) cs) / snl)));
-      chord = std::fmax(chord, std::fabs(inv_1pc - (double) (1.0L / (1.0L + cs))) * 2.0);
+      chord = std::fmax(chord, std::fabs(min_rotation_scale_series(cs) -
+                                         (double) (1.0L / std::sqrt(2.0L * (1.0L + (long double) cs)))) * 2.0);
     }
     close(rod, 0.0, 0.0, "Rodrigues series agree with the closed forms to 0.01 rad", 1.12e-16);
-    close(chord, 0.0, 0.0, "minimal-rotation series agree with the closed forms to 0.01 rad", 2.23e-16);
+    close(chord, 0.0, 0.0, "minimal-rotation scale series agrees with the closed form to 0.01 rad", 1.12e-16);
   }
 
   // --- strengths: truncation by redraw, determinism by tags ---
