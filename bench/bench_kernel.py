@@ -5,7 +5,7 @@
 Usage (from the repository root)::
 
     python bench/bench_kernel.py                       # against the incremental law (3ceb1b2)
-    python bench/bench_kernel.py --before v0.1 --bonds 100000 --repeat 7
+    python bench/bench_kernel.py --before v0.1 --bonds 100000 --repeat 40
 
 Builds ``bench/kernel/kernel_bench.cpp`` for each target (``--targets``: the x86-64
 levels the plugin carries, x86-64 = SSE2, x86-64-v3 = AVX2 + FMA, x86-64-v4 = AVX-512, and
@@ -83,8 +83,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--before", default=INCREMENTAL_LAW, help=f"git revision to compare with ({INCREMENTAL_LAW})")
     ap.add_argument("--bonds", type=int, default=18000, help="bonds (18000: the paper's agglomerate)")
-    ap.add_argument("--reps", type=int, default=100, help="passes over the bonds per run (100)")
-    ap.add_argument("--repeat", type=int, default=5, help="runs per build; the fastest counts (5)")
+    # many short runs, alternating: on a shared virtual machine the slow spells last seconds, and
+    # the fastest of 25 runs of 0.01-0.1 s each dodges them where the fastest of 5 long ones does not
+    ap.add_argument("--reps", type=int, default=20, help="passes over the bonds per run (20)")
+    ap.add_argument("--repeat", type=int, default=25, help="runs per build; the fastest counts (25)")
     ap.add_argument("--targets", default="x86-64,x86-64-v3,x86-64-v4,native",
                     help="-march targets, comma separated (x86-64,x86-64-v3,x86-64-v4,native)")
     args = ap.parse_args()

@@ -16,6 +16,7 @@ import pytest
 
 import tbbm
 import scenes
+from tbbm.layout import SLOT
 
 COEFFS = scenes.PAPER_COEFFS.replace("cov 0", "cov 0.1")
 
@@ -71,10 +72,15 @@ def test_bond_state_round_trip(tmp_path):
     xa, xb = scenes.by_id(A, "x"), scenes.by_id(B, "x")
     np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-15)
     # to round-off: the read contacts are summed in the file's order (1.7e-16 absolute measured, in a
-    # rotation of 1e-4 rad, with the default continuous hand-over); a lost value differs by far more
+    # rotation of 1e-4 rad, with the default continuous hand-over); a lost value differs by far more.
+    # N = k_a (L - L0) carries the absolute round-off of L, so it is compared at the scale k_a L0
+    # (an ulp of L is 2.9e-16 k_a L0, 2.9e-12 of this N with the baseline kernel and no FMA)
     sa, sb = scenes.bond_state(A), scenes.bond_state(B)
     for key in sa:
-        np.testing.assert_allclose(sb[key], sa[key], rtol=1e-12, atol=1e-15)
+        n_scale = sa[key][SLOT["KA"]] * sa[key][SLOT["L0"]]
+        np.testing.assert_allclose(sb[key][SLOT["N"]], sa[key][SLOT["N"]], rtol=0, atol=1e-13 * n_scale)
+        other = np.arange(len(sa[key])) != SLOT["N"]
+        np.testing.assert_allclose(sb[key][other], sa[key][other], rtol=1e-12, atol=1e-15)
     A.close()
     B.close()
 
