@@ -250,10 +250,11 @@ def write_agglomerate(scenario: Scene, packing: Packing, path: Path, atom_style:
     return x
 
 
-def prepare(scenario: Scene, packing: Packing, outdir: Path, overrides: dict | None = None
-            ) -> tuple[Path, float, int]:
+def prepare(scenario: Scene, packing: Packing, outdir: Path, overrides: dict | None = None,
+            render_options: dict | None = None) -> tuple[Path, float, int]:
     """Write the data file, the input and the parameters into `outdir` (which must not hold
-    a run already).  Returns (input path, time step, steps).
+    a run already).  Returns (input path, time step, steps).  `render_options`: more keywords
+    of the scene's `render` (e.g. the impact's ``extra_thermo`` and ``probes``).
 
     params.json holds every value used: ``scene`` (its name), ``scenario`` (nested, as
     ``to_dict``), ``values`` (the same flat, by dotted key), the seeds, ``overrides`` (what was
@@ -265,7 +266,7 @@ def prepare(scenario: Scene, packing: Packing, outdir: Path, overrides: dict | N
     outdir.mkdir(parents=True, exist_ok=True)
     x = write_agglomerate(scenario, packing, outdir / "agglomerate.data")
     dt = scenario.timestep(packing)
-    text = scenario.render("agglomerate.data", dt, **scenario.render_extra(x, packing.radii))
+    text = scenario.render("agglomerate.data", dt, **scenario.render_extra(x, packing.radii), **(render_options or {}))
     (outdir / scenario.input_file).write_text(text)
     import dataclasses  # noqa: PLC0415
 

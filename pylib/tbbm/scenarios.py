@@ -404,18 +404,21 @@ class ImpactScenario(Scene):
 
         return impact_sections(run, figs, options.get("rose_time"))
 
-    def render(self, data_file: str, dt: float, steps: int | str | None = None) -> str:
+    def render(self, data_file: str, dt: float, steps: int | str | None = None, extra_thermo: str = "",
+               probes: str = "") -> str:
         """The LAMMPS input: reads `data_file` (written from `place(packing)`) and runs the impact
         with time step `dt` (normally `timestep(packing)`), for `steps` time steps if given (a
         benchmark's fixed count, or a LAMMPS variable such as ``${steps}``) instead of
-        `duration` after first contact."""
+        `duration` after first contact.  `extra_thermo`: more thermo columns after the scene's
+        own (e.g. " v_zc"); `probes`: commands put before the thermo output is set (the computes,
+        variables and dumps that such columns and other probes need)."""
         vn = self.velocity * math.cos(math.radians(self.angle))
         vt = self.velocity * math.sin(math.radians(self.angle))
         t0 = self.gap / vn
         return f"""# tbbm impact scenario (rendered by tbbm.scenarios.ImpactScenario)
 # v = {self.velocity} m/s at {self.angle} deg from the normal; t = 0 at first contact (t0 = {t0:.6g} s)
 {bonded_agglomerate(self, data_file)}
-{self._setup(dt)}
+{self._setup(dt, extra_thermo=extra_thermo, probes=probes)}
 {self._launch(vt, vn)}
 {self._runs(dt, vt, vn, steps)}write_tbbm_bonds final.bonds
 """
@@ -453,7 +456,7 @@ run {self.steps(dt)} upto
 write_tbbm_bonds final.bonds
 """
 
-    def _setup(self, dt: float, continue_after: int | None = None) -> str:
+    def _setup(self, dt: float, continue_after: int | None = None, extra_thermo: str = "", probes: str = "") -> str:
         """Fixes, computes, thermo, dumps, restart files and the stop file check: the same for a
         new run and for a continuation (whose dumps append, from the first snapshot after
         `continue_after`)."""
@@ -495,7 +498,7 @@ variable t equal time-{t0:.17g}
 
 timestep {dt:.17g}
 
-thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]{energy_columns}
+{probes}thermo_style custom step v_t ke c_rot c_bonds[1] c_bonds[2] c_bonds[3] c_bonds[4] c_bonds[5] c_bonds[6] f_wall[3]{energy_columns}{extra_thermo}
 thermo_modify norm no format float %.10g flush yes
 thermo {self.thermo_every}
 

@@ -302,18 +302,15 @@ def _probe(ctx: Context, name: str, extra: Dict[str, str]) -> Path:
     if (folder / "done").exists():
         return folder
     shutil.rmtree(folder, ignore_errors=True)
-    sc = apply_overrides(ImpactScenario(), {**_base_values(ctx, ctx.plan.probe_duration), **extra})
-    infile, dt, steps = prepare(sc, pack(sc.packing), folder)
-    every = 10 * max(1, int(round(ctx.plan.probe_every / (10 * dt))))    # on thermo steps, to compare
-    text = infile.read_text()
-    text = re.sub(r"^thermo \d+$", "thermo 10", text, flags=re.M)
-    text = text.replace("thermo_style custom step v_t", "variable zc equal xcm(all,z)\nthermo_style custom step v_t v_zc")
+    sc = apply_overrides(ImpactScenario(), {**_base_values(ctx, ctx.plan.probe_duration), **extra, "thermo_every": "10"})
+    packing = pack(sc.packing)
+    every = 10 * max(1, int(round(ctx.plan.probe_every / (10 * sc.timestep(packing)))))    # on thermo steps
     columns = " ".join(f"c_probe[{claims.BOND[name] + 1}]" for name in claims.STRENGTH_SAMPLE_COLUMNS)
     probe = ("compute probe all tbbm/bond/local\n"
              f"dump probe all local {every} probe.dump {columns}\n"
              "dump_modify probe format float %.8g\n") if not extra else ""
-    text = re.sub(r"^run (\d+)$", lambda m: probe + f"run {m.group(1)}", text, count=1, flags=re.M)
-    infile.write_text(text)
+    infile, dt, steps = prepare(sc, packing, folder, render_options={
+        "extra_thermo": " v_zc", "probes": "variable zc equal xcm(all,z)\n" + probe})
     ranks = ctx.plan.paper_ranks
     rc = subprocess.run(_mpi_command(ranks, infile.name), cwd=folder, stdout=subprocess.DEVNULL,
                         stderr=subprocess.STDOUT).returncode
