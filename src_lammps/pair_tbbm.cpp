@@ -55,23 +55,6 @@ constexpr int RESTART_MAGIC_BEFORE_LAW = 0x7bb20004;    // (files without the bo
 constexpr int RESTART_MAGIC_BEFORE_0_4 = 0x7bb20003;
 constexpr int RESTART_MAGIC_SLOTS = 0x7bb20002;
 
-// the IDs of all ranks together, sorted
-std::vector<tagint> all_sorted(MPI_Comm world, int nprocs, const std::vector<tagint> &mine)
-{
-  int n = (int) mine.size();
-  std::vector<int> counts(nprocs), displs(nprocs);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int total = 0;
-  for (int p = 0; p < nprocs; p++) {
-    displs[p] = total;
-    total += counts[p];
-  }
-  std::vector<tagint> all(total);
-  MPI_Allgatherv(mine.data(), n, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(), MPI_LMP_TAGINT, world);
-  std::sort(all.begin(), all.end());
-  return all;
-}
-
 // The keeper whose side of its bonds' loads is being summed (its bonds are consecutive in
 // the store, so the sum is added once, with no load waiting on the previous bond's store)
 struct KeeperSum {
@@ -123,7 +106,7 @@ int add_batch_loads(const BeamBatch &b, int n, const int *keepers, const int *ot
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp)
+    Pair(lmp), records(lmp)
 {
   single_enable = 0;
   restartinfo = 1;
@@ -348,14 +331,7 @@ void PairTBBM::coeff(int narg, char **arg)
 
 FixTBBMStore *PairTBBM::ensure_storage()
 {
-  bigint lost = 0;
-  MPI_Allreduce(&watch.lost, &lost, 1, MPI_LMP_BIGINT, MPI_SUM, world);
-  if (lost > 0)
-    error->all(FLERR,
-               "pair_style tbbm: fix {} was deleted (unfix {}) and with it the state of {} bonds and contacts; "
-               "do not unfix it. To keep a state apart, write_tbbm_bonds it before and read_tbbm_bonds it after; "
-               "to start over, define pair_style tbbm again",
-               STORE_ID, STORE_ID, lost);
+  records.check_store_kept(STORE_ID);
   Fix *fix = modify->get_fix_by_id(STORE_ID);
   if (fix && strcmp(fix->style, "tbbm/store") != 0)
     error->all(FLERR, "pair_style tbbm: fix {} is a fix {}, not the bond store fix tbbm/store; use another ID for "
@@ -370,105 +346,6 @@ FixTBBMStore *PairTBBM::ensure_storage()
   store = static_cast<FixTBBMStore *>(fix);
   return store;
 }
-
-/* ----------------------------------------------------------------------
-   the bonds each atom was given (either end, any state), counted
-   from every rank's records, so that it does not depend on which partners are
-   within ghost reach later (damage ratio of compute tbbm/atom).  Called when
-   bonds are created, read or removed.
-------------------------------------------------------------------------- */
-
-void PairTBBM::recount_initial_bonds()
-{
-  tagint *tag = atom->tag;
-  int *n0 = store->nbond0;
-  const int nlocal = atom->nlocal, nprocs = comm->nprocs;
-  std::vector<tagint> mine;    // both ends of every bond kept here
-  for (int i = 0; i < nlocal; i++) {
-    const BondSlots b = bonds_of(i);
-    for (int k = 0, n = b.count(); k < n; k++) {
-      mine.push_back(tag[i]);
-      mine.push_back(b.partner(k));
-    }
-  }
-  const std::vector<tagint> ends = all_sorted(world, nprocs, mine);
-  for (int i = 0; i < nlocal; i++) {
-    const auto range = std::equal_range(ends.begin(), ends.end(), tag[i]);
-    n0[i] = (int) (range.second - range.first);
-  }
-}
-
-/* ----------------------------------------------------------------------
-   bonds and contacts name their partners by atom ID.  Renumbered atoms
-   (delete_atoms compress yes, reset_atoms id) would silently join other
-   atoms: stop.  Deleted partners (delete_atoms compress no): remove their
-   bonds and contacts, as LAMMPS does with its own bonds, and say how many.
-   Each atom remembers its ID in the store.
-------------------------------------------------------------------------- */
-
-void PairTBBM::check_atom_ids()
-{
-  tagint *tag = atom->tag;
-  tagint *selfid = store->selfid;
-  const int nlocal = atom->nlocal;
-  tagint local[3] = {0, 0, 0}, all[3];    // has state, an old ID, its new ID
-  for (int i = 0; i < nlocal; i++) {
-    if (bonds_of(i).count() || store->contact_count(i)) local[0] = 1;
-    if (selfid[i] && selfid[i] != tag[i] && !local[1]) {
-      local[1] = selfid[i];
-      local[2] = tag[i];
-    }
-  }
-  MPI_Allreduce(local, all, 3, MPI_LMP_TAGINT, MPI_MAX, world);
-  if (all[0] && all[1])
-    error->all(FLERR,
-               "pair_style tbbm: atom IDs changed since the bonds were made (atom {} is now {}: delete_atoms "
-               "with compress yes, or reset_atoms id); bonds and contacts name their partners by ID and would "
-               "join other atoms. Delete bonded atoms with 'delete_atoms ... compress no' and do not renumber "
-               "atoms while tbbm bonds exist",
-               all[1], all[2]);
-
-  if (all[0] && atom->natoms < watch.natoms) {
-    // every ID that exists, on every rank (only after a deletion)
-    const std::vector<tagint> ids = all_sorted(world, comm->nprocs, std::vector<tagint>(tag, tag + nlocal));
-    auto exists = [&](tagint t) { return std::binary_search(ids.begin(), ids.end(), t); };
-    bigint removed[3] = {0, 0, 0}, removed_all[3];    // intact bonds, broken bonds, contacts
-    for (int i = 0; i < nlocal; i++) {
-      const BondSlots b = bonds_of(i);
-      const int n = b.count();
-      std::vector<char> keep(n);
-      bool all_kept = true;
-      for (int k = 0; k < n; k++) {
-        keep[k] = exists(b.partner(k));
-        if (!keep[k]) removed[b.state(k) == INTACT ? 0 : 1]++;
-        all_kept = all_kept && keep[k];
-      }
-      if (!all_kept) store->keep_bonds(i, keep);
-      std::vector<tagint> tags;
-      std::vector<double> xi;
-      for (int k = 0; k < store->contact_count(i); k++) {
-        const int r = store->contact_record(i, k);
-        if (!exists(store->contact_partner(r))) {
-          removed[2]++;
-          continue;
-        }
-        tags.push_back(store->contact_partner(r));
-        xi.insert(xi.end(), store->contact_xi(r), store->contact_xi(r) + 3);
-      }
-      if ((int) tags.size() != store->contact_count(i)) store->set_contacts(i, tags, xi);
-    }
-    MPI_Allreduce(removed, removed_all, 3, MPI_LMP_BIGINT, MPI_SUM, world);
-    recount_initial_bonds();
-    if (comm->me == 0 && (removed_all[0] || removed_all[1] || removed_all[2]))
-      utils::logmesg(lmp,
-                     "pair tbbm: removed {} intact bonds, {} broken bonds and {} contacts whose partner atom was "
-                     "deleted (those kept by the deleted atoms, the lower ID of each pair, went with them)\n",
-                     removed_all[0], removed_all[1], removed_all[2]);
-  }
-  for (int i = 0; i < nlocal; i++) selfid[i] = tag[i];
-  watch.natoms = atom->natoms;
-}
-
 
 /* ---------------------------------------------------------------------- */
 
@@ -521,7 +398,7 @@ void PairTBBM::init_style()
   loads.ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
   guard.walls.clear();
   for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) guard.walls.push_back(static_cast<FixTBBMWall *>(fix));
-  check_atom_ids();
+  records.check_atom_ids(*store);
   warn_translation_only_integrators();
   // no neighbor list: the contact candidates come from our own cell list (build_candidates),
   // so LAMMPS does not bin the box at its builds

@@ -17,6 +17,7 @@
 #include "tbbm_rolling_budget.h"
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
+#include "tbbm_record_watch.h"
 
 #include <functional>
 #include <map>
@@ -77,14 +78,14 @@ class PairTBBM : public Pair {
   FixTBBMStore *ensure_storage();
   FixTBBMStore *bond_store() const { return store; }    // set by init (ensure_storage)
   // the store fix is being deleted (unfix) with this many records on this rank
-  void store_deleted(FixTBBMStore *fix, bigint records)
+  void store_deleted(FixTBBMStore *fix, bigint n)
   {
     if (fix != store) return;
     store = nullptr;
-    watch.lost += records;
+    records.store_deleted(n);
   }
   // per-atom count of the bonds each atom was given, from all ranks
-  void recount_initial_bonds();
+  void recount_initial_bonds() { records.recount_initial_bonds(*store); }
   const int *initial_bonds() const { return store->nbond0; }
   // local index of an atom id (-1 if absent); safe for ids above the map's range
   int find_atom(tagint id) const { return (id > 0 && id <= atom->map_tag_max) ? atom->map(id) : -1; }
@@ -170,12 +171,8 @@ class PairTBBM : public Pair {
     double *maxrad = nullptr;
   } coef;
   FixTBBMStore *store = nullptr;
-  // what became of the store: records of one that was deleted (unfix tbbm_store), and the
-  // atoms at the last ID check (a drop means deletions)
-  struct StoreWatch {
-    bigint lost = 0;
-    bigint natoms = 0;
-  } watch;
+  // what becomes of the store's records between runs (renumbered or deleted atoms, unfix)
+  TBBMRecordWatch records;
   // per intact bond record r (store->compact at neighbor builds and setups): its keeper i
   // and its partner's local or ghost index j, padded by BATCH entries for the kernel; valid
   // for the neighbor build, atom count and store layout they were made at
@@ -205,7 +202,6 @@ class PairTBBM : public Pair {
   void check_timestep();
   void choose_beam_kernel();
   void warn_translation_only_integrators();
-  void check_atom_ids();
   bool intact_bond(int a, tagint tb) const;
   void apply_rolling();
   void report_moved_bonds(const double *moved);
