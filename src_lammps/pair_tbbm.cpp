@@ -106,14 +106,14 @@ int add_batch_loads(const BeamBatch &b, int n, const int *keepers, const int *ot
 /* ---------------------------------------------------------------------- */
 
 PairTBBM::PairTBBM(LAMMPS *lmp) :
-    Pair(lmp), records(lmp)
+    Pair(lmp), records(lmp), stability(lmp, *this)
 {
   single_enable = 0;
   restartinfo = 1;
   no_virial_fdotr_compute = 1;
   finitecutflag = 1;
 
-  comm_forward = 6;                  // the stability estimate's vector (pair_tbbm_timestep.cpp)
+  comm_forward = 6;                  // the stability estimate's vector (tbbm_stability.cpp)
   comm_reverse = tbbm::FIT_WIDTH;    // and the moved bonds' fit (pair_tbbm_moved.cpp)
 
   kernel = nullptr;
@@ -396,8 +396,7 @@ void PairTBBM::init_style()
   choose_beam_kernel();
   ensure_storage();
   loads.ledger = dynamic_cast<FixTBBMEnergy *>(modify->get_fix_by_id(FixTBBMEnergy::ID));
-  guard.walls.clear();
-  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) guard.walls.push_back(static_cast<FixTBBMWall *>(fix));
+  stability.find_walls();
   records.check_atom_ids(*store);
   warn_translation_only_integrators();
   // no neighbor list: the contact candidates come from our own cell list (build_candidates),
@@ -500,124 +499,7 @@ double PairTBBM::init_one(int i, int j)
 
 void PairTBBM::setup()
 {
-  check_timestep();
-}
-
-/* ---------------------------------------------------------------------- */
-
-void PairTBBM::check_timestep()
-{
-  double *radius = atom->radius, *rmass = atom->rmass;
-  int *type = atom->type;
-  const int nlocal = atom->nlocal;
-  // eqs 18-21: Rayleigh step of the smallest particle; 2 sqrt(m_min / K_b,max) with m_min the
-  // lightest bonded particle and K_b,max the largest k_a of the intact bonds
-  double local_min[2] = {BIG, BIG}, local_kmax = 0.0;    // Rayleigh, m_min; K_b,max
-  for (int i = 0; i < nlocal; i++) {
-    const double R = radius[i];
-    if (!(R > 0.0) || !(rmass[i] > 0.0))
-      error->one(FLERR, "pair_style tbbm: atom {} has radius {} and mass {}; both must be > 0", atom->tag[i], R,
-                 rmass[i]);
-    if (!opt.contacts) continue;    // the Rayleigh step governs contacts only
-    const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
-    const double E = coef.material[type[i]].E, nu = coef.material[type[i]].nu;
-    local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
-  }
-  for (int i = 0; i < nlocal; i++) {
-    const BondSlots b = bonds_of(i);
-    for (int k = 0, n = b.count(); k < n; k++) {
-      if (b.state(k) != INTACT) continue;
-      const int j = find_atom(b.partner(k));
-      const double mj = j >= 0 ? rmass[j] : rmass[i];
-      local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
-      local_kmax = MAX(local_kmax, b.value(k, opt.law->ka));
-    }
-  }
-  double all_min[2], kmax;
-  MPI_Allreduce(local_min, all_min, 2, MPI_DOUBLE, MPI_MIN, world);
-  MPI_Allreduce(&local_kmax, &kmax, 1, MPI_DOUBLE, MPI_MAX, world);
-  const double rayleigh = all_min[0] < BIG ? all_min[0] : 0.0;
-  const double bond = kmax > 0.0 ? spring_step(all_min[1], kmax) : 0.0;
-  double crit = rayleigh > 0.0 ? rayleigh : bond;
-  if (bond > 0.0) crit = MIN(crit, bond);
-
-  // the real limit of velocity Verlet: 2 / omega_max of the bonds and contacts
-  int iterations = 0;
-  double bound = 0.0;
-  const double omega2 = stability_omega2(iterations, [&bound](double b) {
-    bound = b;
-    return true;
-  });
-  const double omega = std::sqrt(omega2);
-  const double stable = omega > 0.0 ? 2.0 / omega : 0.0;
-
-  dtlim.rayleigh = rayleigh;
-  dtlim.bond = bond;
-  dtlim.critical = crit;
-  dtlim.stable = stable;
-  dtlim.omega_max = omega;
-  dtlim.m_min = kmax > 0.0 ? all_min[1] : 0.0;
-  dtlim.kb_max = kmax;
-  dtlim.iterations = iterations;
-  dtlim.valid = true;
-
-  // the stability guard's record of this run starts here; it re-estimates from the next
-  // neighbor build on (contacts that form later may well be stiffer than those of now)
-  guard.built_at = neighbor->lastcall;
-  guard.checked_at = update->ntimestep;
-  guard.limit = stable;
-  guard.omega = omega;
-  guard.open = false;
-  if (opt.dt_check) {
-    guard_open_run();
-    guard.at_setup = true;
-    guard.estimates = iterations > 0;
-    guard.floor = bound > 0.0 ? 2.0 / std::sqrt(bound) : 0.0;
-  }
-
-  const double dt = update->dt;
-  if (crit == 0.0 && stable == 0.0) {
-    if (comm->me == 0)
-      utils::logmesg(lmp, "pair tbbm time step check: no contacts and no bonds, nothing to check\n");
-    return;
-  }
-  if (comm->me == 0) {
-    auto show = [](double v) { return v > 0.0 ? fmt::format("{:#.7g} s", v) : std::string("none"); };
-    auto pct = [dt](double v) { return v > 0.0 ? fmt::format("{:.3g}%", 100.0 * dt / v) : std::string("none"); };
-    std::string bondinfo;
-    if (bond > 0.0) bondinfo = fmt::format(" (m_min {:#.7g} kg, K_b,max {:#.7g} N/m)", all_min[1], kmax);
-    utils::logmesg(lmp,
-                   "pair tbbm time step check: Rayleigh {}, bond {}{}; critical {} (eqs 18-21); "
-                   "stability limit {} (2/omega_max of the bonds and contacts, {} Lanczos steps); "
-                   "timestep {:.7g} s = {} of critical, {} of the stability limit\n",
-                   show(rayleigh), show(bond), bondinfo, show(crit), show(stable), iterations, dt, pct(crit),
-                   pct(stable));
-  }
-  if (opt.dt_check == 0) return;
-  guard_record(stable, omega, true);    // its first entry, and the warning above GUARD_SHARE of the limit
-  if (crit > 0.0 && dt > crit) {
-    if (opt.dt_check == 2)    // dt_check stability: eqs 18-21 only warn
-      error->all(FLERR,
-                 "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s (use a timestep <= "
-                 "{:#.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
-                 dt, crit, 0.1 * crit);
-    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s", dt, crit);
-  } else if (crit > 0.0 && dt > 0.1 * crit) {
-    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s is above 10% of the critical step {:#.7g} s", dt,
-                   crit);
-  }
-  if (stable > 0.0 && dt > stable) {
-    if (opt.dt_check >= 2)
-      error->all(FLERR,
-                 "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
-                 "(2/omega_max, omega_max = {:#.7g} rad/s from the stiffness of the bonds and contacts): the run "
-                 "would diverge; use a timestep below {:#.7g} s, or pair_style tbbm dt_check warn",
-                 dt, stable, omega, stable);
-    error->warning(FLERR,
-                   "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
-                   "(2/omega_max): the run will diverge",
-                   dt, stable);
-  }
+  stability.check_at_setup();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -642,16 +524,8 @@ void PairTBBM::compute(int eflag, int vflag)
   else
     roll.budget.open(atom->nlocal);
 
-  // the stability guard: a run continued with pre no has had no setup check, so its record
-  // starts from the latest estimate; then a check at each neighbor build (and every
-  // guard_every steps)
-  if (opt.dt_check && !guard.open) {
-    guard_open_run();
-    guard_record(guard.limit, guard.omega, false);
-  }
-  if (opt.dt_check && !update->setupflag &&
-      (neighbor->lastcall != guard.built_at || (opt.guard_every > 0 && step - guard.checked_at >= opt.guard_every)))
-    guard_check();
+  // the stability guard (tbbm_stability.h)
+  if (opt.dt_check) stability.at_force_call(step);
 
   if (lf) {
     double *f = atom->f[0], *t = atom->torque[0];
@@ -1069,7 +943,7 @@ void PairTBBM::record_break(int i, int j, const double *s, int mode)
 
 void PairTBBM::finish()
 {
-  guard_report();
+  stability.report_run();
   double sums[2] = {handover_gain[0], handover_gain[1]}, all_sums[2], largest;
   MPI_Allreduce(sums, all_sums, 2, MPI_DOUBLE, MPI_SUM, world);
   MPI_Allreduce(&handover_gain[2], &largest, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -1161,7 +1035,7 @@ void PairTBBM::compute_contacts(bool increment)
                  "stability limit was {} at setup and {} at the stability guard's last estimate, and contacts "
                  "stiffen as they compress) or the particles were placed inside each other. Reduce the time step",
                  tag[a], tag[b], (radsum - r) / MIN(radius[a], radius[b]), update->ntimestep, dt,
-                 limit_text(dtlim.stable), limit_text(guard.limit));
+                 limit_text(stability.limits().stable), limit_text(stability.current_limit()));
     double n[3];
     scale3(1.0 / r, d, n);
 
@@ -1361,4 +1235,60 @@ double PairTBBM::memory_usage()
                      cand.touching.capacity() + cand.touch_count.capacity()) * sizeof(int);
   bytes += (double) roll.sum.capacity() * sizeof(double) + roll.budget.bytes();
   return bytes;
+}
+
+/* ----------------------------------------------------------------------
+   communication of comm_vec, comm_width values per atom: the Lanczos vector
+   (6) and the contacts' rolling sums (1, compute_contacts)
+------------------------------------------------------------------------- */
+
+int PairTBBM::pack_forward_comm(int n, int *list_, double *buf, int, int *)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++)
+    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) list_[k] + c];
+  return m;
+}
+
+void PairTBBM::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) i + c] = buf[m++];
+}
+
+int PairTBBM::pack_reverse_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++)
+    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) i + c];
+  return m;
+}
+
+void PairTBBM::unpack_reverse_comm(int n, int *list_, double *buf)
+{
+  int m = 0;
+  for (int k = 0; k < n; k++)
+    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) list_[k] + c] += buf[m++];
+}
+
+/* ----------------------------------------------------------------------
+   the limits of the last check, for library callers (0 before the first run
+   and where a limit does not apply)
+------------------------------------------------------------------------- */
+
+void *PairTBBM::extract(const char *str, int &dim)
+{
+  dim = 0;
+  const TimestepLimits &dtlim = stability.limits();
+  if (strcmp(str, "dt_rayleigh") == 0) return (void *) &dtlim.rayleigh;
+  if (strcmp(str, "dt_bond") == 0) return (void *) &dtlim.bond;
+  if (strcmp(str, "dt_critical") == 0) return (void *) &dtlim.critical;
+  if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
+  if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
+  if (strcmp(str, "break_log") == 0) {    // breaks kept for readers
+    breaks.kept = (double) breaks.log.kept();
+    return (void *) &breaks.kept;
+  }
+  return nullptr;
 }

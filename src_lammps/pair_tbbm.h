@@ -18,9 +18,8 @@
 #include "tbbm_coeffs.h"
 #include "tbbm_contact.h"
 #include "tbbm_record_watch.h"
+#include "tbbm_stability.h"
 
-#include <functional>
-#include <map>
 #include <memory>
 #include <string>
 #include <utility>
@@ -114,23 +113,13 @@ class PairTBBM : public Pair {
   const TBBMBreak &break_number(bigint n) const { return breaks.log.number(n); }
   void set_break_reader(const std::string &id, bigint cursor) { breaks.log.set_reader(id, cursor); }
 
-  // time-step limits found by the check at the last run setup (0 = none); valid once a run was set up
-  struct TimestepLimits {
-    double rayleigh = 0.0;     // eq 19, smallest particle (contacts yes only)
-    double bond = 0.0;         // eq 20, 2 sqrt(m_min / K_b,max)
-    double critical = 0.0;     // eq 18, min of the two
-    double stable = 0.0;       // linear stability limit 2 / omega_max of bonds and contacts
-    double omega_max = 0.0;    // rad/s
-    double m_min = 0.0;        // lightest bonded particle
-    double kb_max = 0.0;       // largest k_a of the intact bonds
-    int iterations = 0;        // Lanczos iterations behind omega_max
-    bool valid = false;
-  };
-  const TimestepLimits &timestep_limits() const { return dtlim; }
+  // time-step limits found by the check at the last run setup (tbbm_stability.h)
+  using TimestepLimits = TBBMStability::Limits;
+  const TimestepLimits &timestep_limits() const { return stability.limits(); }
   // elastic energy of the intact bonds this rank keeps (energy ledger)
   double bond_energy_local();
   // the stability guard's latest 2/omega_max (setup or the last re-estimate in the run; 0 = none)
-  double current_stable_step() const { return guard.limit; }
+  double current_stable_step() const { return stability.current_limit(); }
   // a limit for messages: "1.234e-07 s", or "none" where 0
   static std::string limit_text(double limit)
   {
@@ -199,7 +188,6 @@ class PairTBBM : public Pair {
   void compute_bonds(bool increment);
   void compute_axial_bonds(bool increment);
   void compute_contacts(bool increment);
-  void check_timestep();
   void choose_beam_kernel();
   void warn_translation_only_integrators();
   bool intact_bond(int a, tagint tb) const;
@@ -211,8 +199,6 @@ class PairTBBM : public Pair {
   bool follow_moved_bond(double *s, const double *d, int i, int j, double *moved, bool &changed);
   std::vector<double> end_turn;    // per local and ghost atom: fitted turn (4) and whether known
 
-  // stability estimate (pair_tbbm_timestep.cpp): omega_max^2 of M^-1/2 K M^-1/2 by Lanczos
-  TimestepLimits dtlim;
   // the forward and reverse comm of the pair: width values per atom of vec
   struct CommBuffer {
     double *vec = nullptr;
@@ -225,28 +211,10 @@ class PairTBBM : public Pair {
     tbbm::RollingBudget budget;
   } roll;
   double handover_gain[3] = {0.0, 0.0, 0.0};    // this run: bonds broken under overlap, energy gained, largest
-  double stability_omega2(int &iterations, const std::function<bool(double)> &wanted);
-  // the stability guard: 2/omega_max re-estimated at neighbor builds during a run, checked
-  // against the time step; per run, the smallest margin limit / dt and when it was seen
-  struct StabilityGuard {
-    double limit = 0.0, omega = 0.0;    // the latest estimate (0 = nothing to bound)
-    bigint built_at = -1;               // neighbor->lastcall of the last check
-    bigint checked_at = -1;             // step of the last check
-    bool open = false;                  // a run's record is being kept
-    double least = 0.0, least_limit = 0.0, least_time = 0.0;    // smallest limit / dt, its limit, time
-    bigint least_step = -1;    // -1: no limit seen yet in this run
-    bool warned_share = false, warned_over = false;
-    bool at_setup = false;                        // the record starts with the setup's estimate
-    int checks = 0, builds = 0, estimates = 0;    // checks in the run, those at neighbor builds, by Lanczos
-    int since = 0;                                // checks since the last Lanczos
-    double floor = 0.0;               // smallest limit by the element bound (0 = none yet)
-    double seconds = 0.0;
-    std::vector<class FixTBBMWall *> walls;    // the walls, whose contacts enter the estimates
-  } guard;
-  void guard_open_run();
-  void guard_check();
-  void guard_record(double limit, double omega, bool at_setup);
-  void guard_report();
+  // the time-step check at each run's setup and the stability guard during runs
+  // (tbbm_stability.h; it reads the bonds, contacts and settings of this pair style)
+  friend class TBBMStability;
+  TBBMStability stability;
   void record_break(int i, int j, const double *s, int mode);
   // the break log (tbbm_break_log.h), and the breaks it kept at the last extract("break_log")
   struct Breaks {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-only
 /* ----------------------------------------------------------------------
-   tbbm: pair_style tbbm, the stability part of the time-step check, and
-   the stability guard that repeats it during a run.
+   tbbm: the time-step check of pair_style tbbm and its stability guard
+   (tbbm_stability.h).
 
    omega_max^2 is the largest eigenvalue of A = M^-1/2 K M^-1/2, K the tangent
    stiffness of the intact bonds (12 x 12 Timoshenko element, docs/model.md
@@ -22,6 +22,8 @@
    reports theta + residual (an eigenvalue lies within the residual of theta).
 ------------------------------------------------------------------------- */
 
+#include "tbbm_stability.h"
+
 #include "pair_tbbm.h"
 
 #include "atom.h"
@@ -29,6 +31,7 @@
 #include "domain.h"
 #include "error.h"
 #include "fix_tbbm_wall.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "timer.h"
 #include "update.h"
@@ -42,6 +45,8 @@ using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
+constexpr double PI = 3.14159265358979323846;
+constexpr double BIG = 1.0e300;
 constexpr int MAXIT = 300;       // Lanczos iterations at most
 constexpr double TOL = 1e-6;     // relative residual of omega_max^2 at which it stops
 constexpr double GUARD_SHARE = 0.8;    // the guard warns once the timestep passes this share of the limit
@@ -63,7 +68,7 @@ struct BondElem {    // one intact bond, read once per estimate
    and -1 returned.
 ------------------------------------------------------------------------- */
 
-double PairTBBM::stability_omega2(int &iterations, const std::function<bool(double)> &wanted)
+double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(double)> &wanted)
 {
   iterations = 0;
   double bound = 0.0;
@@ -84,21 +89,21 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
 
   // the elements: intact bonds of local keepers, as compute_bonds takes them
   std::vector<BondElem> bonds;
-  bonds.reserve(store->intact_end());
+  bonds.reserve(pair.store->intact_end());
   for (int i = 0; i < nlocal; i++) {
-    const BondSlots b = bonds_of(i);
+    const BondSlots b = pair.bonds_of(i);
     for (int k = 0, n = b.count(); k < n; k++) {
       if (b.state(k) != INTACT) continue;
-      int j = find_atom(b.partner(k));
+      int j = pair.find_atom(b.partner(k));
       if (j < 0) continue;    // compute_bonds reports the missing partner
       if (periodic) j = domain->closest_image(i, j);
       const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, opt.law->l0) > 0.0))
+      if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, pair.opt.law->l0) > 0.0))
         continue;    // degenerate: compute_bonds breaks it
       double s[MAX_BOND_WIDTH];
       b.get(k, s);
-      const BeamStiffness kb = law_stiffness(*opt.law, s, opt.beam);
-      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[opt.law->l0]}};
+      const BeamStiffness kb = law_stiffness(*pair.opt.law, s, pair.opt.beam);
+      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[pair.opt.law->l0]}};
       const double top =
           bond_element_top(e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
       sums[i] += top;
@@ -112,23 +117,23 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
   // found touching at this step
   std::vector<ContactElement> conts;
   auto add_contact = [&](int m) {
-    const int a = cand.a[m], b = cand.b[m];
+    const int a = pair.cand.a[m], b = pair.cand.b[m];
     const double d[3] = {x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]};
     const double rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     const double Ra = radius[a], Rb = radius[b];
     if (!ContactLaw::touching(rsq, Ra, Rb)) return;
     const double r = std::sqrt(rsq);
     if (!(r > 0.0)) return;
-    const ContactLaw &l = coef.law[type[a] * (atom->ntypes + 1) + type[b]];
+    const ContactLaw &l = pair.coef.law[type[a] * (atom->ntypes + 1) + type[b]];
     const double Rstar = Ra * Rb / (Ra + Rb), delta = ContactLaw::overlap(r, Ra, Rb);
     conts.push_back(ContactElement{a, b, {d[0] / r, d[1] / r, d[2] / r}, Ra, Rb, l.normal_stiffness(Rstar, delta),
                                    l.tangential_stiffness(Rstar, delta)});
   };
-  if (opt.contacts && update->setupflag) {
-    build_candidates();
-    for (int m = 0; m < (int) cand.a.size(); m++) add_contact(m);
-  } else if (opt.contacts) {
-    for (const int m : cand.touching) add_contact(m);
+  if (pair.opt.contacts && update->setupflag) {
+    pair.build_candidates();
+    for (int m = 0; m < (int) pair.cand.a.size(); m++) add_contact(m);
+  } else if (pair.opt.contacts) {
+    for (const int m : pair.cand.touching) add_contact(m);
   }
   // the walls' contacts (fix tbbm/wall acts with contacts no too): the wall is side b, fixed
   for (FixTBBMWall *wall : guard.walls) wall->stiffness_elements(conts);
@@ -147,11 +152,11 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
     wanted(0.0);
     return 0.0;
   }
-  commbuf.vec = sums.data();
-  commbuf.width = 1;
-  comm->reverse_comm(this);
-  commbuf.width = 6;
-  commbuf.vec = nullptr;
+  pair.commbuf.vec = sums.data();
+  pair.commbuf.width = 1;
+  comm->reverse_comm(&pair);
+  pair.commbuf.width = 6;
+  pair.commbuf.vec = nullptr;
   double local_max = 0.0;
   for (int i = 0; i < nlocal; i++) local_max = std::fmax(local_max, sums[i]);
   MPI_Allreduce(&local_max, &bound, 1, MPI_DOUBLE, MPI_MAX, world);
@@ -182,8 +187,8 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
   // w = A v
   auto apply = [&]() {
     for (size_t k = 0; k < nl6; k++) z[k] = hinv[k / 3] * v[k];
-    commbuf.vec = z.data();
-    comm->forward_comm(this);
+    pair.commbuf.vec = z.data();
+    comm->forward_comm(&pair);
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
@@ -195,9 +200,9 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
       double *yb = e.j >= 0 ? &y[6 * (size_t) e.j] : wall_load;
       contact_stiffness_apply(e.n, e.Ra, e.Rb, e.Sn, e.St, za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i], yb);
     }
-    commbuf.vec = y.data();
-    comm->reverse_comm(this);
-    commbuf.vec = nullptr;
+    pair.commbuf.vec = y.data();
+    comm->reverse_comm(&pair);
+    pair.commbuf.vec = nullptr;
     for (size_t k = 0; k < nl6; k++) w[k] = hinv[k / 3] * y[k];
   };
 
@@ -231,12 +236,148 @@ double PairTBBM::stability_omega2(int &iterations, const std::function<bool(doub
   return estimate;
 }
 
+/* ---------------------------------------------------------------------- */
+
+void TBBMStability::check_at_setup()
+{
+  double *radius = atom->radius, *rmass = atom->rmass;
+  int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  // eqs 18-21: Rayleigh step of the smallest particle; 2 sqrt(m_min / K_b,max) with m_min the
+  // lightest bonded particle and K_b,max the largest k_a of the intact bonds
+  double local_min[2] = {BIG, BIG}, local_kmax = 0.0;    // Rayleigh, m_min; K_b,max
+  for (int i = 0; i < nlocal; i++) {
+    const double R = radius[i];
+    if (!(R > 0.0) || !(rmass[i] > 0.0))
+      error->one(FLERR, "pair_style tbbm: atom {} has radius {} and mass {}; both must be > 0", atom->tag[i], R,
+                 rmass[i]);
+    if (!pair.opt.contacts) continue;    // the Rayleigh step governs contacts only
+    const double rho = rmass[i] / (4.0 / 3.0 * PI * R * R * R);
+    const double E = pair.coef.material[type[i]].E, nu = pair.coef.material[type[i]].nu;
+    local_min[0] = MIN(local_min[0], rayleigh_step(R, rho, E / (2.0 * (1.0 + nu)), nu));
+  }
+  for (int i = 0; i < nlocal; i++) {
+    const BondSlots b = pair.bonds_of(i);
+    for (int k = 0, n = b.count(); k < n; k++) {
+      if (b.state(k) != INTACT) continue;
+      const int j = pair.find_atom(b.partner(k));
+      const double mj = j >= 0 ? rmass[j] : rmass[i];
+      local_min[1] = MIN(local_min[1], MIN(rmass[i], mj));
+      local_kmax = MAX(local_kmax, b.value(k, pair.opt.law->ka));
+    }
+  }
+  double all_min[2], kmax;
+  MPI_Allreduce(local_min, all_min, 2, MPI_DOUBLE, MPI_MIN, world);
+  MPI_Allreduce(&local_kmax, &kmax, 1, MPI_DOUBLE, MPI_MAX, world);
+  const double rayleigh = all_min[0] < BIG ? all_min[0] : 0.0;
+  const double bond = kmax > 0.0 ? spring_step(all_min[1], kmax) : 0.0;
+  double crit = rayleigh > 0.0 ? rayleigh : bond;
+  if (bond > 0.0) crit = MIN(crit, bond);
+
+  // the real limit of velocity Verlet: 2 / omega_max of the bonds and contacts
+  int iterations = 0;
+  double bound = 0.0;
+  const double omega2 = estimate_omega2(iterations, [&bound](double b) {
+    bound = b;
+    return true;
+  });
+  const double omega = std::sqrt(omega2);
+  const double stable = omega > 0.0 ? 2.0 / omega : 0.0;
+
+  dtlim.rayleigh = rayleigh;
+  dtlim.bond = bond;
+  dtlim.critical = crit;
+  dtlim.stable = stable;
+  dtlim.omega_max = omega;
+  dtlim.m_min = kmax > 0.0 ? all_min[1] : 0.0;
+  dtlim.kb_max = kmax;
+  dtlim.iterations = iterations;
+  dtlim.valid = true;
+
+  // the stability guard's record of this run starts here; it re-estimates from the next
+  // neighbor build on (contacts that form later may well be stiffer than those of now)
+  guard.built_at = neighbor->lastcall;
+  guard.checked_at = update->ntimestep;
+  guard.limit = stable;
+  guard.omega = omega;
+  guard.open = false;
+  if (pair.opt.dt_check) {
+    open_run();
+    guard.at_setup = true;
+    guard.estimates = iterations > 0;
+    guard.floor = bound > 0.0 ? 2.0 / std::sqrt(bound) : 0.0;
+  }
+
+  const double dt = update->dt;
+  if (crit == 0.0 && stable == 0.0) {
+    if (comm->me == 0)
+      utils::logmesg(lmp, "pair tbbm time step check: no contacts and no bonds, nothing to check\n");
+    return;
+  }
+  if (comm->me == 0) {
+    auto show = [](double v) { return v > 0.0 ? fmt::format("{:#.7g} s", v) : std::string("none"); };
+    auto pct = [dt](double v) { return v > 0.0 ? fmt::format("{:.3g}%", 100.0 * dt / v) : std::string("none"); };
+    std::string bondinfo;
+    if (bond > 0.0) bondinfo = fmt::format(" (m_min {:#.7g} kg, K_b,max {:#.7g} N/m)", all_min[1], kmax);
+    utils::logmesg(lmp,
+                   "pair tbbm time step check: Rayleigh {}, bond {}{}; critical {} (eqs 18-21); "
+                   "stability limit {} (2/omega_max of the bonds and contacts, {} Lanczos steps); "
+                   "timestep {:.7g} s = {} of critical, {} of the stability limit\n",
+                   show(rayleigh), show(bond), bondinfo, show(crit), show(stable), iterations, dt, pct(crit),
+                   pct(stable));
+  }
+  if (pair.opt.dt_check == 0) return;
+  record(stable, omega, true);    // its first entry, and the warning above GUARD_SHARE of the limit
+  if (crit > 0.0 && dt > crit) {
+    if (pair.opt.dt_check == 2)    // dt_check stability: eqs 18-21 only warn
+      error->all(FLERR,
+                 "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s (use a timestep <= "
+                 "{:#.7g} s, 10% of critical, or pair_style tbbm dt_check warn)",
+                 dt, crit, 0.1 * crit);
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s exceeds the critical step {:#.7g} s", dt, crit);
+  } else if (crit > 0.0 && dt > 0.1 * crit) {
+    error->warning(FLERR, "pair_style tbbm: timestep {:.7g} s is above 10% of the critical step {:#.7g} s", dt,
+                   crit);
+  }
+  if (stable > 0.0 && dt > stable) {
+    if (pair.opt.dt_check >= 2)
+      error->all(FLERR,
+                 "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
+                 "(2/omega_max, omega_max = {:#.7g} rad/s from the stiffness of the bonds and contacts): the run "
+                 "would diverge; use a timestep below {:#.7g} s, or pair_style tbbm dt_check warn",
+                 dt, stable, omega, stable);
+    error->warning(FLERR,
+                   "pair_style tbbm: timestep {:.7g} s is above the stability limit {:#.7g} s of the bonded system "
+                   "(2/omega_max): the run will diverge",
+                   dt, stable);
+  }
+}
+
 /* ----------------------------------------------------------------------
-   the stability guard.  A run's record starts at its setup (check_timestep)
+   the stability guard.  A run's record starts at its setup (check_at_setup)
    or, with run N pre no, at its first force call, from the latest estimate.
 ------------------------------------------------------------------------- */
 
-void PairTBBM::guard_open_run()
+void TBBMStability::find_walls()
+{
+  guard.walls.clear();
+  for (Fix *fix : modify->get_fix_by_style("^tbbm/wall$")) guard.walls.push_back(static_cast<FixTBBMWall *>(fix));
+}
+
+// a run continued with pre no has had no setup check, so its record starts from the latest
+// estimate; then a check at each neighbor build (and every guard_every steps)
+void TBBMStability::at_force_call(bigint step)
+{
+  if (!guard.open) {
+    open_run();
+    record(guard.limit, guard.omega, false);
+  }
+  if (!update->setupflag && (neighbor->lastcall != guard.built_at ||
+                             (pair.opt.guard_every > 0 && step - guard.checked_at >= pair.opt.guard_every)))
+    check();
+}
+
+void TBBMStability::open_run()
 {
   guard.open = true;
   guard.least_step = -1;
@@ -252,7 +393,7 @@ void PairTBBM::guard_open_run()
 // decision open (the warning share, then the limit itself), where it cannot show dt below
 // GUARD_WATCH of the limit and a new smallest margin is possible, and else, if a new smallest
 // margin is possible, at every GUARD_RECORD-th check.
-void PairTBBM::guard_check()
+void TBBMStability::check()
 {
   if (neighbor->lastcall != guard.built_at) guard.builds++;
   guard.built_at = neighbor->lastcall;
@@ -269,7 +410,7 @@ void PairTBBM::guard_check()
     return decides || (lower && (floor * GUARD_WATCH < dt || guard.since >= GUARD_RECORD));
   };
   int iterations = 0;
-  const double omega2 = stability_omega2(iterations, wanted);
+  const double omega2 = estimate_omega2(iterations, wanted);
   guard.seconds += MPI_Wtime() - start;
   if (omega2 < 0.0) return;    // the bound settled it
   if (omega2 > 0.0) {
@@ -277,13 +418,13 @@ void PairTBBM::guard_check()
     guard.estimates++;
   }
   const double omega = std::sqrt(omega2);
-  guard_record(omega > 0.0 ? 2.0 / omega : 0.0, omega, false);
+  record(omega > 0.0 ? 2.0 / omega : 0.0, omega, false);
 }
 
 // the latest limit (0 = nothing to bound): the run's smallest margin, the warning at
 // GUARD_SHARE of it, and above it the error (dt_check error) or one warning (warn).  At a
-// setup, check_timestep has already said whether dt is above the limit.
-void PairTBBM::guard_record(double limit, double omega, bool at_setup)
+// setup, check_at_setup has already said whether dt is above the limit.
+void TBBMStability::record(double limit, double omega, bool at_setup)
 {
   guard.limit = limit;
   guard.omega = omega;
@@ -301,7 +442,7 @@ void PairTBBM::guard_record(double limit, double omega, bool at_setup)
       guard.warned_over = true;
       return;
     }
-    if (opt.dt_check >= 2)
+    if (pair.opt.dt_check >= 2)
       error->all(FLERR,
                  "pair_style tbbm: stability guard at step {}: timestep {:.7g} s is above the stability limit "
                  "{:#.7g} s of the bonds and contacts now (2/omega_max, omega_max = {:#.7g} rad/s, walls included; "
@@ -328,7 +469,7 @@ void PairTBBM::guard_record(double limit, double omega, bool at_setup)
 }
 
 // end of a run: the smallest margin seen, the bound's floor, and what the guard cost
-void PairTBBM::guard_report()
+void TBBMStability::report_run()
 {
   if (!guard.open) return;
   guard.open = false;
@@ -344,8 +485,8 @@ void PairTBBM::guard_report()
     text += fmt::format("smallest margin {:.4g}x (limit {:#.7g} s, timestep {:.7g} s) at step {} (time {:.7g} s)",
                         guard.least, guard.least_limit, dt, guard.least_step, guard.least_time);
   std::string where = fmt::format("{} neighbor builds", guard.builds);
-  if (opt.guard_every > 0)
-    where += fmt::format(" and {} more steps (guard_every {})", guard.checks - guard.builds, opt.guard_every);
+  if (pair.opt.guard_every > 0)
+    where += fmt::format(" and {} more steps (guard_every {})", guard.checks - guard.builds, pair.opt.guard_every);
   text += fmt::format("; checked at {}{}: Lanczos at {}", guard.at_setup ? "the setup and " : "", where,
                       guard.estimates);
   if (guard.floor > 0.0) text += fmt::format(", the element bound at least {:.4g}x at all", guard.floor / dt);
@@ -354,57 +495,3 @@ void PairTBBM::guard_report()
   utils::logmesg(lmp, text + "\n");
 }
 
-/* ----------------------------------------------------------------------
-   communication of comm_vec, comm_width values per atom: the Lanczos vector
-   (6) and the contacts' rolling sums (1, compute_contacts)
-------------------------------------------------------------------------- */
-
-int PairTBBM::pack_forward_comm(int n, int *list_, double *buf, int, int *)
-{
-  int m = 0;
-  for (int k = 0; k < n; k++)
-    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) list_[k] + c];
-  return m;
-}
-
-void PairTBBM::unpack_forward_comm(int n, int first, double *buf)
-{
-  int m = 0;
-  for (int i = first; i < first + n; i++)
-    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) i + c] = buf[m++];
-}
-
-int PairTBBM::pack_reverse_comm(int n, int first, double *buf)
-{
-  int m = 0;
-  for (int i = first; i < first + n; i++)
-    for (int c = 0; c < commbuf.width; c++) buf[m++] = commbuf.vec[commbuf.width * (size_t) i + c];
-  return m;
-}
-
-void PairTBBM::unpack_reverse_comm(int n, int *list_, double *buf)
-{
-  int m = 0;
-  for (int k = 0; k < n; k++)
-    for (int c = 0; c < commbuf.width; c++) commbuf.vec[commbuf.width * (size_t) list_[k] + c] += buf[m++];
-}
-
-/* ----------------------------------------------------------------------
-   the limits of the last check, for library callers (0 before the first run
-   and where a limit does not apply)
-------------------------------------------------------------------------- */
-
-void *PairTBBM::extract(const char *str, int &dim)
-{
-  dim = 0;
-  if (strcmp(str, "dt_rayleigh") == 0) return (void *) &dtlim.rayleigh;
-  if (strcmp(str, "dt_bond") == 0) return (void *) &dtlim.bond;
-  if (strcmp(str, "dt_critical") == 0) return (void *) &dtlim.critical;
-  if (strcmp(str, "dt_stable") == 0) return (void *) &dtlim.stable;
-  if (strcmp(str, "omega_max") == 0) return (void *) &dtlim.omega_max;
-  if (strcmp(str, "break_log") == 0) {    // breaks kept for readers
-    breaks.kept = (double) breaks.log.kept();
-    return (void *) &breaks.kept;
-  }
-  return nullptr;
-}
