@@ -31,7 +31,6 @@ printed beside them).
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import subprocess
 import sys
@@ -48,15 +47,7 @@ from tbbm.run import write_agglomerate  # noqa: E402
 from tbbm.scenarios import BondParams, ImpactScenario  # noqa: E402
 
 
-def bench_impact():
-    spec = importlib.util.spec_from_file_location("bench_impact", HERE / "bench_impact.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
-
-BI = bench_impact()
+import tbbm.peer as BI  # noqa: E402  (what bench/bench_impact.py runs)
 
 
 def loop_of(log_text: str) -> dict:

@@ -14,6 +14,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from tbbm.layout import BOND_COLUMNS, NVALUES, SLOT, TRUSS_NVALUES  # noqa: F401  (one definition, tests/test_layout.py)
+from tbbm.lattice import fcc_ball  # noqa: F401  (the tests' regular packings)
 
 HEADER = """
 units si
@@ -149,22 +150,6 @@ def timoshenko_element(ka: float, kt: float, k4: float, k2: float, l0: float) ->
     Kbb = np.array([[ka, 0, 0, 0, 0, 0], [0, k12, 0, 0, 0, -k6], [0, 0, k12, 0, k6, 0],
                     [0, 0, 0, kt, 0, 0], [0, 0, k6, 0, k4, 0], [0, -k6, 0, 0, 0, k4]])
     return np.block([[Kaa, Kab], [Kab.T, Kbb]])
-
-
-def fcc_ball(spacing: float, radius: float, jitter: float, seed: int, radii: tuple[float, float] | None = None):
-    """Centres of an FCC packing (nearest-neighbour distance `spacing`) inside a ball of
-    `radius`, each moved by a seeded uniform jitter of at most `jitter` per component; with
-    `radii` = (lo, hi) also the spheres' radii, uniform in [lo, hi] from the same stream:
-    (centres, radii)."""
-    a = spacing * math.sqrt(2.0)
-    n = int(math.ceil(radius / a)) + 1
-    basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
-    grid = np.array([(i, j, k) for i in range(-n, n + 1) for j in range(-n, n + 1) for k in range(-n, n + 1)], float)
-    pts = ((grid[:, None, :] + basis[None]) * a).reshape(-1, 3)
-    pts = pts[np.linalg.norm(pts, axis=1) <= radius]
-    rng = np.random.default_rng(seed)
-    centres = pts + rng.uniform(-jitter, jitter, pts.shape)
-    return centres if radii is None else (centres, rng.uniform(radii[0], radii[1], len(pts)))
 
 
 def write_spheres_data(path, centres, radii, half_box: float) -> None:

@@ -62,7 +62,7 @@ class Plan:
     ranks: Tuple[int, ...]
     probe_duration: float              # fine sampling of the first part of the paper's run (s)
     probe_every: float                 # per-bond samples of the probe (s)
-    chain_cluster: bool                # run bench/work_precision.py's chain and cluster measures
+    chain_cluster: bool                # run tbbm.work_precision's chain and cluster measures
     crush_speeds: Tuple[str, ...]      # platen speeds of the crushing record (m/s), each half the one before
     crush_seeds: int                   # strength seeds per speed
 
@@ -717,25 +717,11 @@ over these {len(peaks)} runs of the paper's settings (thermo sampling).
 # --------------------------------------------------------------------------------------
 # 4. speed against error
 # --------------------------------------------------------------------------------------
-def _bench_module(ctx: Context, name: str):
-    """The checkout's bench/NAME.py as a module (loaded once), or None outside a checkout."""
-    if ctx.repo is None or not (ctx.repo / "bench" / f"{name}.py").exists():
-        return None
-    key = f"tbbm_bench_{name}"
-    if key in sys.modules:
-        return sys.modules[key]
-    import importlib.util  # noqa: PLC0415
+def _bench_impact_once(ctx: Context, folder: Path, argv: List[str]) -> None:
+    """tbbm.peer.main(argv + the plan's packing) into `folder` (its output in bench.txt), unless an
+    earlier validation did it already."""
+    from . import peer  # noqa: PLC0415
 
-    spec = importlib.util.spec_from_file_location(key, ctx.repo / "bench" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[key] = mod       # dataclasses look their module up there
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def _bench_impact_once(ctx: Context, mod, folder: Path, argv: List[str]) -> None:
-    """bench_impact.main(argv + the plan's packing) into `folder` (its output in bench.txt),
-    unless an earlier validation did it already."""
     if (folder / "done").exists():
         return
     folder.mkdir(parents=True, exist_ok=True)
@@ -744,7 +730,7 @@ def _bench_impact_once(ctx: Context, mod, folder: Path, argv: List[str]) -> None
         old = sys.stdout
         sys.stdout = fh
         try:
-            mod.main(argv + packing + ["--workdir", str(folder)])
+            peer.main(argv + packing + ["--workdir", str(folder)])
         finally:
             sys.stdout = old
     (folder / "done").write_text("")
@@ -779,8 +765,9 @@ def work_precision(ctx: Context, base_runs: dict) -> None:
     ctx.numbers["work_precision_impact"] = {"reference": {"fraction": plan.wp_reference, **r0}, "rows": rows,
                                             "stability_over_critical": ratio}
     chain, cluster = [], []
-    wp = _bench_module(ctx, "work_precision") if plan.chain_cluster else None
-    if wp is not None:
+    if plan.chain_cluster:
+        from . import work_precision as wp  # noqa: PLC0415
+
         dt_ref: list = []
         for f in wp.FRACTIONS:
             chain.append((f, *wp.chain_run(f)))
@@ -844,7 +831,7 @@ any at setup. Yardstick: the seed spread {spread[1]:.3g} (section 3).
 (a) simply supported chain (first frequency against the discrete eigenvalue) and (b) undamped
 bonded FCC ball (energy drift), fractions of the stability limit (`bench/work_precision.py`):
 
-{small(chain, 'relative error') if chain else '(not run: --quick, or no bench/ checkout)'}
+{small(chain, 'relative error') if chain else '(not run: --quick)'}
 
 {small(cluster, 'drift / E0') if cluster else ''}
 
@@ -917,15 +904,14 @@ SWITCH_STEPS = {"full": 2000, "quick": 200}
 def switch_speed(ctx: Context) -> Dict[str, float]:
     """Loop seconds of the default ("") and of each switch, from bench_impact --switches (run
     once, alone, into work/switch-speed)."""
-    mod = _bench_module(ctx, "bench_impact")
-    if mod is None:
-        return {}
+    from . import peer  # noqa: PLC0415
+
     folder = ctx.work / "switch-speed"
-    _bench_impact_once(ctx, mod, folder, ["--steps", str(SWITCH_STEPS[ctx.plan.name]), "--ranks", "1", "--only",
+    _bench_impact_once(ctx, folder, ["--steps", str(SWITCH_STEPS[ctx.plan.name]), "--ranks", "1", "--only",
                                           "tbbm", "--switches", "--repeat", "2"])
     out = {}
     for label in [""] + [lab for lab, _ in ctx.plan.switches]:
-        times = [mod.parse_log(p.read_text())["loop_s"]
+        times = [peer.parse_log(p.read_text())["loop_s"]
                  for p in folder.glob(f"log.tbbm.switch-{label.replace(' ', '-') or 'default'}.np1.r*")]
         if times:
             out[label] = min(times)
@@ -933,23 +919,21 @@ def switch_speed(ctx: Context) -> Dict[str, float]:
 
 
 def bpm(ctx: Context, base_runs: dict) -> None:
-    mod = _bench_module(ctx, "bench_impact")
-    if mod is None:
-        ctx.sections.append("## 6. LAMMPS' BPM peer\n\nNot run: needs the repository's bench/ (run from a checkout).\n")
-        return
+    from . import peer  # noqa: PLC0415
+
     ctx.say("LAMMPS' BPM peer")
     o = base_runs.get(("cov", "0.1"), {}).get((PAPER_SEED, PAPER_SEED))
     if o is None:
         return
     steps = int(o["steps"])
     folder = ctx.work / "bpm"
-    _bench_impact_once(ctx, mod, folder, ["--steps", str(steps), "--ranks", "1", "--timeout", "3600"])
+    _bench_impact_once(ctx, folder, ["--steps", str(steps), "--ranks", "1", "--timeout", "3600"])
     res = {}
     for engine, intact_col in (("bpm", "v_intact"), ("tbbm", COL["intact"])):
         log = folder / f"log.{engine}.np1"
         if not log.exists():
             continue
-        info = mod.parse_log(log.read_text())
+        info = peer.parse_log(log.read_text())
         th = info["thermo"]
         n0 = th[0][intact_col]    # all intact at step 0
         res[engine] = {"bonds": n0, "broken": n0 - th[-1][intact_col], "loop_s": info["loop_s"],
