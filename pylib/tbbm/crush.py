@@ -8,9 +8,10 @@ first contact, so the platen displacement is ``speed * t``.  The run stops at ``
 agglomerate's height, or once the platen force, averaged over each check interval, has fallen
 below ``(1 - drop)`` of its peak after a bond broke, whichever comes first.
 
-The default speed, 0.05 m/s, loads a 30 mm agglomerate to its peak over ~7 ms.  Whether that is
-slow enough is measured, not assumed (docs/validation.md section 8: halving it moves the peak
-force by 1.4 standard errors but the first-failure force by 20 %).  The outcome:
+The default speed, 0.025 m/s, loads a 30 mm agglomerate to its peak over ~18 ms.  That it is slow
+enough is measured, not assumed (docs/validation.md section 8: halving it moves the mean peak
+force, work to fracture and stiffness of 5 seeds by 0.0, 0.3 and 0.8 standard errors; 0.05 m/s
+moved them by 1.4 to 2.3 and the first-failure force by 25 %).  The outcome:
 the force-displacement curve (both platens: their difference is printed), first-failure and peak
 force, the displacement at the peak, the work to fracture (the area under the curve up to the
 peak), the initial stiffness (the secant between 10 % and 40 % of the peak force on the loading
@@ -53,7 +54,7 @@ def nominal_height(p: PackingParams) -> float:
 class CrushScenario(Scene):
     """A bonded agglomerate crushed between two steel platens (see the module)."""
 
-    speed: float = 0.05             # m/s, closing speed of the top platen (the bottom one stays)
+    speed: float = 0.025            # m/s, closing speed of the top platen (the bottom one stays)
     max_strain: float = 0.2         # stop at this platen displacement / nominal height
     drop: float = 0.5               # stop when the force has fallen by this share of its peak
     gap: float = 10e-6              # m, top platen above the agglomerate at the start
@@ -85,7 +86,7 @@ class CrushScenario(Scene):
     QUICK: ClassVar[dict] = {"packing.n_particles": 400, "packing.porosity": 0.45, "speed": 0.2,
                              "dump_every": 0.2e-3, "bond_dump_every": 1e-3, "thermo_every": 100}
     flags: ClassVar[tuple] = (
-        ("--speed", "speed", float, f"closing speed of the top platen, m/s, in (0, {SPEED_MAX:g}] (default 0.05)"),
+        ("--speed", "speed", float, f"closing speed of the top platen, m/s, in (0, {SPEED_MAX:g}] (default 0.025)"),
         ("--max-strain", "max_strain", float, "stop at this displacement / agglomerate height, (0, 0.9] (0.2)"),
         ("--drop", "drop", float, "stop when the force fell by this share of its peak, (0, 1] (0.5)"))
     length_flags: ClassVar[tuple] = ("--speed", "--max-strain")
