@@ -608,91 +608,63 @@ void PairTBBM::compute_axial_bonds(bool increment)
       xc[c] = store->column(slot::X + c);
       yc[c] = store->column(slot::Y + c);
     }
-  double s[MAX_BOND_WIDTH], ma[3], mb[3];
+  double s[MAX_BOND_WIDTH], d[3], ma[3], mb[3];
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  KeeperSum keeper;
-  // BATCH bonds at a time: first the lengths, forces and break tests in a loop with no branch
-  // (vectorised: square roots and divisions 4 or 8 at a time), then the sums and the rare breaks
-  double dv[3][BATCH], len[BATCH], force[BATCH], fpl[BATCH], out[BATCH];
-  for (int start = 0; start < nb; start += BATCH) {
-    const int n = MIN(BATCH, nb - start);
-    const int *pi = &partners.i[start], *pj = &partners.j[start];
-    TBBM_LANE_LOOP
-    for (int l = 0; l < n; l++) {
-      const int r = start + l;
-      const long i3 = 3L * pi[l], j3 = 3L * pj[l];
-      double d[3];
-      for (int c = 0; c < 3; c++) d[c] = xf[j3 + c] - xf[i3 + c];
-      const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-      const double nf = ka[r] * (L - l0[r]);
-      const double stress = nf * inv_a[r];
-      for (int c = 0; c < 3; c++) dv[c][l] = d[c];
-      len[l] = L;
-      force[l] = nf;
-      fpl[l] = nf / L;
-      // coincident centres, or a strength reached: the scalar part below decides
-      out[l] = (L > 0.0) & (stress < str_t[r]) & (-stress < str_c[r]) ? 0.0 : 1.0;
+  for (int r = 0; r < nb; r++) {
+    if (store->state(r) != INTACT) continue;    // broke since the last compact
+    const int i = partners.i[r], j = partners.j[r];
+    for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
+    const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
+    // (the beam kernel compares with the axis carried by the mean spin; here, without moments,
+    // the last axis)
+    const bool flipped = !(L > 0.0) || (frame && increment && xc[0][r] * d[0] + xc[1][r] * d[1] + xc[2][r] * d[2] <= 0.0);
+    if (flipped) {
+      store->get(r, s);
+      store->set_state(r, BROKEN_FLIP);
+      record_break(i, j, s, BROKEN_FLIP);
+      continue;
     }
-    for (int l = 0; l < n; l++) {
-      const int r = start + l;
-      if (store->state(r) != INTACT) continue;    // broke since the last compact
-      const int i = pi[l], j = pj[l];
-      const double d[3] = {dv[0][l], dv[1][l], dv[2][l]}, L = len[l];
-      // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
-      // (the beam kernel compares with the axis carried by the mean spin; here, without moments,
-      // the last axis)
-      const bool flipped =
-          !(L > 0.0) || (frame && increment && xc[0][r] * d[0] + xc[1][r] * d[1] + xc[2][r] * d[2] <= 0.0);
-      if (flipped) {
+    if (!increment && std::fabs(L - lprev[r]) > 1e-12 * l0[r]) {    // atoms moved between runs
+      moved[0] += 1.0;
+      moved[1] = std::fmax(moved[1], std::fabs(L - lprev[r]) / l0[r]);
+    }
+    const double n = ka[r] * (L - l0[r]);
+    lprev[r] = L;
+    axial[r] = n;
+    if (frame) {
+      double x[3], y[3];
+      for (int c = 0; c < 3; c++) {
+        x[c] = d[c] / L;
+        y[c] = yc[c][r];
+      }
+      axpy3(-dot3(y, x), x, y);
+      scale3(1.0 / norm3(y), y, y);
+      for (int c = 0; c < 3; c++) {
+        xc[c][r] = x[c];
+        yc[c][r] = y[c];
+      }
+    }
+    const double stress = n * inv_a[r];
+    if (stress >= str_t[r] || -stress >= str_c[r]) {
+      if (increment) {
         store->get(r, s);
-        store->set_state(r, BROKEN_FLIP);
-        record_break(i, j, s, BROKEN_FLIP);
+        const int mode = law_failure(bl, s, law_stress(bl, s, opt.beam, opt.shear_factor, ma, mb));
+        store->set_state(r, mode);
+        record_break(i, j, s, mode);
         continue;
       }
-      if (!increment && std::fabs(L - lprev[r]) > 1e-12 * l0[r]) {    // atoms moved between runs
-        moved[0] += 1.0;
-        moved[1] = std::fmax(moved[1], std::fabs(L - lprev[r]) / l0[r]);
-      }
-      lprev[r] = L;
-      axial[r] = force[l];
-      if (frame) {
-        double x[3], y[3];
-        for (int c = 0; c < 3; c++) {
-          x[c] = d[c] / L;
-          y[c] = yc[c][r];
-        }
-        axpy3(-dot3(y, x), x, y);
-        scale3(1.0 / norm3(y), y, y);
-        for (int c = 0; c < 3; c++) {
-          xc[c][r] = x[c];
-          yc[c][r] = y[c];
-        }
-      }
-      if (out[l] != 0.0) {
-        if (increment) {
-          store->get(r, s);
-          const int mode = law_failure(bl, s, law_stress(bl, s, opt.beam, opt.shear_factor, ma, mb));
-          store->set_state(r, mode);
-          record_break(i, j, s, mode);
-          continue;
-        }
-        moved[3] += 1.0;    // moved so far that it breaks at the first step
-      }
-      const double f = fpl[l];
-      if (i != keeper.atom) {
-        keeper.flush(ff, loads.t);
-        keeper.atom = i;
-      }
-      for (int c = 0; c < 3; c++) {
-        keeper.f[c] += f * d[c];
-        ff[3 * j + c] -= f * d[c];
-      }
-      if (evflag)
-        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? 0.5 * force[l] * force[l] / ka[r] : 0.0, 0.0, f * d[0],
-                     f * d[1], f * d[2], -d[0], -d[1], -d[2]);
+      moved[3] += 1.0;    // moved so far that it breaks at the first step
     }
+    const double f = n / L;
+    for (int c = 0; c < 3; c++) {
+      ff[3 * i + c] += f * d[c];
+      ff[3 * j + c] -= f * d[c];
+    }
+    if (evflag)
+      ev_tally_xyz(i, j, nlocal, 1, eflag_either ? 0.5 * n * n / ka[r] : 0.0, 0.0, f * d[0], f * d[1], f * d[2],
+                   -d[0], -d[1], -d[2]);
   }
-  keeper.flush(ff, loads.t);
   if (!increment) report_moved_bonds(moved);
 }
 
