@@ -44,8 +44,6 @@ using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
-constexpr double PI = 3.14159265358979323846;
-constexpr double BIG = 1.0e300;
 // first value of the pair's restart section: identifies the bond-state layout
 // (end rotations, docs/model.md section 2b, in fix tbbm/store); files of the incremental law
 // start with 0 or 1, those of the fixed slots in fix property/atom with ..02,

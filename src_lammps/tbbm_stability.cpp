@@ -40,13 +40,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 using namespace LAMMPS_NS;
 using namespace tbbm;
 
 namespace {
-constexpr double PI = 3.14159265358979323846;
-constexpr double BIG = 1.0e300;
 constexpr int MAXIT = 300;       // Lanczos iterations at most
 constexpr double TOL = 1e-6;     // relative residual of omega_max^2 at which it stops
 constexpr double GUARD_SHARE = 0.8;    // the guard warns once the timestep passes this share of the limit
@@ -245,7 +244,8 @@ void TBBMStability::check_at_setup()
   const int nlocal = atom->nlocal;
   // eqs 18-21: Rayleigh step of the smallest particle; 2 sqrt(m_min / K_b,max) with m_min the
   // lightest bonded particle and K_b,max the largest k_a of the intact bonds
-  double local_min[2] = {BIG, BIG}, local_kmax = 0.0;    // Rayleigh, m_min; K_b,max
+  const double none = std::numeric_limits<double>::infinity();
+  double local_min[2] = {none, none}, local_kmax = 0.0;    // Rayleigh, m_min; K_b,max
   for (int i = 0; i < nlocal; i++) {
     const double R = radius[i];
     if (!(R > 0.0) || !(rmass[i] > 0.0))
@@ -269,7 +269,7 @@ void TBBMStability::check_at_setup()
   double all_min[2], kmax;
   MPI_Allreduce(local_min, all_min, 2, MPI_DOUBLE, MPI_MIN, world);
   MPI_Allreduce(&local_kmax, &kmax, 1, MPI_DOUBLE, MPI_MAX, world);
-  const double rayleigh = all_min[0] < BIG ? all_min[0] : 0.0;
+  const double rayleigh = all_min[0] < none ? all_min[0] : 0.0;
   const double bond = kmax > 0.0 ? spring_step(all_min[1], kmax) : 0.0;
   double crit = rayleigh > 0.0 ? rayleigh : bond;
   if (bond > 0.0) crit = MIN(crit, bond);

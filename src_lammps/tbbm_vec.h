@@ -7,6 +7,8 @@
 
 namespace tbbm {
 
+constexpr double PI = 3.14159265358979323846;
+
 inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 inline double norm3(const double *a) { return std::sqrt(dot3(a, a)); }

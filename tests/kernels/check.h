@@ -24,6 +24,5 @@ static void check(bool ok, const char *what, double got, double want)
   check(std::fabs(got - want) <= rtol * std::fabs(want) + atol, what, got, want);
 }
 
-static const double PI = 3.14159265358979323846;
 
 #endif
