@@ -225,3 +225,33 @@ def test_crush_record_per_speed(quick):
         assert crush["stats"][v]["peak_force_N"][0] == pytest.approx(np.mean(peaks), rel=1e-12)
         assert all(p > 0 for p in peaks) and all(r["work_to_fracture_mJ"] > 0 for r in runs)
     assert isinstance(crush["quasi_static"], bool)
+
+
+def test_verdicts_recomputed_from_the_stored_report(quick):
+    """Every claim of a report follows from its stored numbers and plan through the rows of
+    tbbm.verdicts: recomputed from validation.json, the verdicts equal the report's own."""
+    from types import SimpleNamespace
+
+    from tbbm.verdicts import ROWS, judge
+
+    _, data, _ = quick
+    again = judge(ROWS, data["numbers"], SimpleNamespace(**data["plan"]))
+    assert [v.__dict__ for v in again] == data["claims"]
+    assert len(again) == len(ROWS)    # the quick plan runs every part
+
+
+def test_a_new_claim_is_one_row():
+    """A row with its metric is judged where its part's numbers are present, and left out where
+    they are not; its text may name the plan's values."""
+    from types import SimpleNamespace
+
+    from tbbm.verdicts import Row, judge
+
+    rows = (Row("calibration", "Fig X", "slope at {plan.name} with {ranks} ranks", "within 1 %",
+                lambda n, plan: (f"{n['calibration']['slope_Pa']:.3g} Pa", n["calibration"]["slope_Pa"] > 1.0)),
+            Row("missing", "Fig Y", "not measured", "never", lambda n, plan: ("", True)),
+            Row("calibration", "Fig Z", "spread", "neutral", lambda n, plan: ("0", None)))
+    got = judge(rows, {"calibration": {"slope_Pa": 3e9}}, SimpleNamespace(name="quick", ranks=(1, 2)))
+    assert [(v.figure, v.claim, v.measured, v.verdict) for v in got] == [
+        ("Fig X", "slope at quick with 1, 2 ranks", "3e+09 Pa", "reproduced"),
+        ("Fig Z", "spread", "0", "within the seed spread")]

@@ -239,37 +239,10 @@ def peaks(t: np.ndarray, v: np.ndarray, window: int = 1, split: float = 0.15e-3)
 def run_verdicts(timing: dict, loc: dict, energy: dict, modes: dict) -> list[tuple[str, str, str, bool, str]]:
     """The paper's claims that one impact run decides by itself (the damage timing, where the
     damage is, the fracture cone, the kinetic energy's early drop, the failure modes), from the
-    measurements above: (figure, claim, measured, reproduced, criterion) each.  tbbm validate
-    judges the paper's run with them, bench/handover_rules.py each run of its study."""
-    n_all = timing["breaks"]
-    reach = [r * 1e3 for r in loc["slice_reach"]]
-    share = loc["slice_share"]
-    cone = len(share) == 4 and all(np.isfinite(share)) and share[0] > share[-1] and \
-        sum(b < a for a, b in zip(share, share[1:])) >= 2
-    return [
-        ("Figs 9, 13a", "damage fast at first, then saturating",
-         f"median break at {timing['t_median'] * 1e3:.3f} ms; {timing['by_0.25ms']:.1%} of the breaks by "
-         f"0.25 ms, {timing['by_1ms']:.1%} by 1 ms, {timing['second_half']:.2%} in the second half of "
-         f"{timing['end'] * 1e3:.2f} ms",
-         bool(timing["t_median"] < 0.1 * timing["end"] and timing["second_half"] < 0.05),
-         "median break in the first 10 % of the run, < 5 % of breaks in its second half"),
-        ("Figs 9-11", "damage localized near the impact zone, no diametral fracture plane",
-         f"{loc['broken_lower_half']:.1%} of broken bonds in the lower half, {loc['broken_upper_quarter']:.1%} "
-         f"in the top quarter; largest fragment {loc['largest_fraction']:.3f} of the mass",
-         bool(loc["broken_lower_half"] > 0.9 and loc["largest_fraction"] > 0.5),
-         "> 90 % of broken bonds in the lower half and the largest fragment > half the mass"),
-        ("Fig 12", "a cone-shaped fracture zone standing on the plane",
-         f"zone (damage >= 0.1, initial coordinates) height {loc['zone_height'] * 1e3:.2f} mm, base radius "
-         f"{loc['zone_base_radius'] * 1e3:.2f} mm; reach of the damaged particles by height quarter "
-         f"{', '.join(f'{r:.2f}' for r in reach)} mm, as a share of the agglomerate's reach there "
-         f"{', '.join(f'{q:.2f}' for q in share)}", bool(cone),
-         "the share narrows from the bottom quarter to the top one (in at least 2 of 3 steps)"),
-        ("Fig 13b", "kinetic energy drops sharply early",
-         f"{energy['ke_lost_by_0.5ms']:.1%} of the translational kinetic energy gone by 0.5 ms",
-         bool(energy["ke_lost_by_0.5ms"] > 0.5), "more than half gone by 0.5 ms"),
-        ("Fig 17", "tension dominant, few shear, no compression failures",
-         f"tension {modes['tension']}, shear {modes['shear']}, compression {modes['compression']}, "
-         f"flip {modes['flip']} of {modes['created']} bonds",
-         bool(modes["tension"] > 0.8 * max(n_all, 1) and modes["compression"] == 0),
-         "> 80 % tension and no compression"),
-    ]
+    measurements above: (figure, claim, measured, reproduced, criterion) each, from the rows of
+    ``tbbm.verdicts.RUN_ROWS``.  tbbm validate judges the paper's run with them,
+    bench/handover_rules.py each run of its study."""
+    from .verdicts import RUN_ROWS  # noqa: PLC0415
+
+    nums = {"timing": timing, "localisation": loc, "energy": energy, "modes": modes}
+    return [(figure, claim, *metric(nums), criterion) for figure, claim, criterion, metric in RUN_ROWS]

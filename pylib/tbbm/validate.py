@@ -11,7 +11,9 @@ validation that was cut off resumes.  ``validation.json`` beside the report hold
 
 Each claim gets the measured number and a verdict computed from it by a stated criterion:
 "reproduced", "not reproduced", or "within the seed spread" where the difference the paper
-reports is smaller than what the strength draw and the packing change on their own.
+reports is smaller than what the strength draw and the packing change on their own.  The claims
+are the rows of ``tbbm.verdicts``: this module runs the parts, which put their numbers into the
+report, and the rows judge them (a new claim is one row and one metric there).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import claims
+from .verdicts import ROWS, judge, paired
 from .analysis import Run
 from .errors import UserError
 from .scenarios import ImpactScenario
@@ -83,15 +86,6 @@ STUDIES = (("dt_fraction", ("0.2", "0.1", "0.06"), "0.1"),
 
 
 @dataclass
-class Claim:
-    figure: str
-    claim: str
-    measured: str
-    verdict: str
-    criterion: str
-
-
-@dataclass
 class Context:
     plan: Plan
     work: Path
@@ -99,7 +93,6 @@ class Context:
     jobs: int
     repo: Optional[Path]
     numbers: dict = field(default_factory=dict)
-    claims: List[Claim] = field(default_factory=list)
     sections: List[str] = field(default_factory=list)
 
     @property
@@ -109,10 +102,6 @@ class Context:
     def say(self, text: str) -> None:
         print(f"tbbm validate: {text}", flush=True)
 
-    def claim(self, figure: str, text: str, measured: str, ok: Optional[bool], criterion: str,
-              neutral: str = "within the seed spread") -> None:
-        verdict = neutral if ok is None else "reproduced" if ok else "not reproduced"
-        self.claims.append(Claim(figure, text, measured, verdict, criterion))
 
 
 # --------------------------------------------------------------------------------------
@@ -193,17 +182,6 @@ def stability_ratio(log: Path) -> float:
     return float(m.group(2)) / float(m.group(1)) if m else float("nan")
 
 
-def paired(a: Dict[Tuple[int, int], float], b: Dict[Tuple[int, int], float]) -> Tuple[float, float, int]:
-    """Mean and standard error of a - b over the seeds both have (the same strength draw and
-    packing in both: the difference the parameter makes, with the seed noise paired out)."""
-    keys = sorted(set(a) & set(b))
-    d = np.array([a[k] - b[k] for k in keys])
-    if len(d) == 0:
-        return float("nan"), float("nan"), 0
-    se = float(d.std(ddof=1) / math.sqrt(len(d))) if len(d) > 1 else float("inf")
-    return float(d.mean()), se, len(d)
-
-
 def _plt():
     from .report import _plt as plt  # noqa: PLC0415
 
@@ -254,12 +232,6 @@ def calibration(ctx: Context) -> None:
     strength = float(b.sigma_t[0]) if len(b) else float("nan")
     ctx.numbers["calibration"] = {"slope_Pa": slope, "pull_off_stress_Pa": strength,
                                   "pull_off_force_N": strength * area, "modes": b.mode.tolist()}
-    ctx.claim("Fig 5", "binder tensile test: stress-strain slope 3 GPa (L = 12.5 mm, R_B = 0.67 mm, 0.03 m/s)",
-              f"{slope / 1e9:.6f} GPa", abs(slope / 3e9 - 1) < 1e-6, "within 1e-6 of 3 GPa")
-    ctx.claim("Fig 6", "doublet pull-off breaks in tension at 23 MPa (CoV 0)",
-              f"{strength / 1e6:.4f} MPa, F = {strength * area:.4f} N, mode {[int(m) for m in b.mode]}",
-              len(b) == 1 and b.mode[0] == 1 and abs(strength / 23e6 - 1) < 1e-3,
-              "one break, in tension, within 0.1 % of 23 MPa (the step's overshoot)")
     path, md = _fig(ctx, "calibration")
     plt = _plt()
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.4))
@@ -367,53 +339,11 @@ def paper(ctx: Context) -> Optional[Path]:
         step = max(1, int(round(every / (10 * run.dt))))
         sub[f"{every * 1e6:.0f}us"] = claims.peaks(pt[::step], pth[COL["near_tensile"]][::step])
     nums["near80"] = {"thermo": coarse, "fine": fine, "soft_wall": soft_pk, "readings": read_pk,
-                      "subsampled": sub}
+                      "subsampled": sub, "thermo_every": int(run.params["scenario"]["thermo_every"])}
     rose = claims.rose_at(run, 0.26e-3)
     field_at = claims.stress_field_at(run, 0.26e-3)
     nums.update(rose=rose, stress_field=field_at)
     ctx.numbers["paper"] = nums
-
-    # claims: those the run decides by itself, then those of the probes
-    verdicts = claims.run_verdicts(timing, loc, energy, modes)
-    for figure, text, measured, ok, criterion in verdicts[:4]:
-        ctx.claim(figure, text, measured, ok, criterion)
-    dip = energy_fine["rot_dip_depth"]
-    ctx.claim("Fig 13c", "rotational kinetic energy rises, dips for a short period, then rises to its peak",
-              f"peak {energy['rot_peak'] * 1e3:.3f} mJ at {energy['rot_peak_t'] * 1e3:.3f} ms "
-              f"({energy['rot_peak_over_ke0']:.2%} of the initial kinetic energy); before it the deepest dip is "
-              f"{dip:.1%} at {energy_fine['rot_dip_t'] * 1e3:.3f} ms (from a maximum at "
-              f"{energy_fine['rot_before_dip_t'] * 1e3:.3f} ms, sampled every 10 steps)",
-              dip > 0.05 and energy_fine["rot_dip_t"] < energy["rot_peak_t"],
-              "a dip of more than 5 % below an earlier maximum before the peak")
-    ctx.claim("Fig 14", "the damage rate first grows with the displacement (contact area), then falls",
-              f"rate peaks at {rate['peak_rate']:.4g} /s at {rate['peak_displacement'] * 1e3:.3f} mm "
-              f"({rate['peak_t'] * 1e3:.3f} ms); {rate['rate_at_first']:.3g} /s at contact, "
-              f"{rate['rate_at_end']:.3g} /s at {plan.probe_duration * 1e3:.1f} ms",
-              rate["peak_t"] > 0.01e-3 and rate["rate_at_end"] < 0.2 * rate["peak_rate"],
-              "the peak after the first 10 us, the rate at the end of the probe below 20 % of the peak")
-    ctx.claim(*verdicts[4])
-    ctx.claim("Fig 18", "bonds above 80 % of the tensile strength peak around 0.26 ms",
-              f"thermo (every {int(run.params['scenario']['thermo_every'])} steps): {coarse['peak']:.0f} at "
-              f"{coarse['peak_t'] * 1e3:.3f} ms; every 10 steps, smoothed: early peak {fine['early_peak']:.1f} at "
-              f"{fine['early_peak_t'] * 1e3:.3f} ms, late {fine['late_peak']:.1f} at {fine['late_peak_t'] * 1e3:.3f} ms",
-              abs(fine["peak_t"] - 0.26e-3) < 0.05e-3, "the highest peak within 0.05 ms of 0.26 ms (see 2.1)")
-    ctx.claim("Fig 19", "compressive bond forces largest on vertical bonds, smallest on horizontal ones; "
-              "tensile largest on horizontal bonds; shear weaker than tension",
-              f"at {rose['time'] * 1e3:.3f} ms: compression max at {rose['compression_max_at']:.0f} deg, min at "
-              f"{rose['compression_min_at']:.0f} deg; tension max at {rose['tension_max_at']:.0f} deg; "
-              f"mean shear / mean tension {rose['shear_over_tension']:.2f}",
-              rose["compression_max_at"] >= 60 and rose["compression_min_at"] <= 30 and rose["tension_max_at"] <= 30
-              and rose["shear_over_tension"] < 1, "sectors of 10 deg: compression max >= 60, min <= 30, tension max "
-              "<= 30 deg, shear/tension < 1")
-    ctx.claim("Fig 20", "compression centred in the fracture zone, tension in an arch around its boundary",
-              f"at {field_at['time'] * 1e3:.3f} ms: most compressive {field_at['min_stress'] / 1e6:.1f} MPa at height "
-              f"{field_at['min_at_height'] * 1e3:.2f} mm, most tensile {field_at['max_stress'] / 1e6:.1f} MPa at "
-              f"height {field_at['max_at_height'] * 1e3:.2f} mm, radius {field_at['max_at_radius'] * 1e3:.2f} mm "
-              f"(zone height {field_at['zone_height'] * 1e3:.2f} mm)",
-              field_at["min_stress"] < 0 < field_at["max_stress"]
-              and field_at["min_at_height"] < field_at["zone_height"] < 2.5 * field_at["max_at_height"] + 1
-              and field_at["max_at_height"] > field_at["min_at_height"],
-              "the most compressive point inside the zone's height, the most tensile one above it")
 
     # figures
     path, md_series = _fig(ctx, "paper_series")
@@ -642,37 +572,11 @@ def studies(ctx: Context) -> dict:
         table.append(f"| {key} | {v} | {len(per)} | " + " | ".join(f"{row[m][0]:.4g} ± {row[m][1]:.2g}"
                                                                   for m in measures) + " |")
     spread = summary.get("dt_fraction=0.1", {}).get("particle_damage", [float("nan")] * 2)
-    ctx.numbers["studies"] = {"summary": summary, "seed_spread": spread}
+    # each seed's values, for the paired differences of the claims (tbbm.verdicts)
+    per_seed = {f"{key}={v}": {f"{ss}/{ps}": {m: o[m] for m in ("particle_damage", "broken_above_half")}
+                               for (ss, ps), o in per.items()} for (key, v), per in res.items()}
+    ctx.numbers["studies"] = {"summary": summary, "seed_spread": spread, "per_seed": per_seed}
 
-    def val(key, v, m="particle_damage"):
-        return {k: o[m] for k, o in res[(key, v)].items()}
-
-    def diff_text(a, b, key, m="particle_damage"):
-        d, se, n = paired(val(key, a, m), val(key, b, m))
-        ref = np.mean(list(val(key, b, m).values())) if val(key, b, m) else float("nan")
-        rel = f"{d / ref:+.1%}, " if ref else ""
-        return d, se, n, f"{key} {a} - {b}: {d:+.4g} ± {se:.2g} ({rel}paired over {n} seeds)"
-
-    crit = "a paired difference beyond 2 standard errors, with the paper's sign"
-    d1, se1, _, t1 = diff_text("0.2", "0.06", "dt_fraction")
-    d2, se2, _, t2 = diff_text("0.1", "0.06", "dt_fraction")
-    ctx.claim("Fig 21", "20 % of the critical step slightly over-predicts damage against 6 %", t1,
-              True if d1 > 2 * se1 else (None if abs(d1) <= 2 * se1 else False), crit)
-    ctx.claim("Fig 21", "10 % of the critical step is enough (agrees with 6 %)", t2,
-              abs(d2) <= 2 * se2 or abs(d2) < 0.01 * spread[0], "|difference| within 2 standard errors or 1 %")
-    d3, se3, _, t3 = diff_text("30e6", "10e6", "sigma_s")
-    ctx.claim("Fig 23", "damage decreases slightly as the shear strength goes 10 -> 30 MPa", t3,
-              True if d3 < -2 * se3 else (None if abs(d3) <= 2 * se3 else False), crit)
-    d4, se4, _, t4 = diff_text("0.1", "0", "cov")
-    ctx.claim("Fig 25", "damage increases slightly as the CoV goes 0 -> 0.1", t4,
-              True if d4 > 2 * se4 else (None if abs(d4) <= 2 * se4 else False), crit)
-    d5, se5, _, t5 = diff_text("0.5", "0", "cov")
-    base0 = np.mean(list(val("cov", "0").values())) if val("cov", "0") else float("nan")
-    ctx.claim("Fig 25", "damage increases strongly as the CoV goes 0 -> 0.5", t5,
-              d5 > 2 * se5 and d5 > 0.2 * base0, crit + " and > 20 %")
-    d6, se6, _, t6 = diff_text("0.5", "0", "cov", "broken_above_half")
-    ctx.claim("Fig 26", "with CoV 0.5 damage also appears far from the bottom", t6.replace("cov", "broken above "
-              "mid-height, cov"), d6 > 2 * se6, "more broken bonds above mid-height (paired, 2 standard errors)")
     peaks = [o["peak_near_tensile_t_ms"] for o in res[("cov", "0.1")].values()]
 
     path, md = _fig(ctx, "appendix")
@@ -774,13 +678,6 @@ def work_precision(ctx: Context, base_runs: dict) -> None:
             cluster.append((f, *wp.cluster_run(f, None, dt_ref)))
     ctx.numbers["work_precision_chain"] = chain
     ctx.numbers["work_precision_cluster"] = cluster
-    good = [r for r in rows if r[5] == "stable" and math.isfinite(r[1])]
-    within = [r[0] for r in good if abs(r[1]) <= spread[1]]
-    ctx.claim("Appendix", "one run at the paper's 10 % of the critical step lands within the seed spread of the "
-              f"same run at {plan.wp_reference:g}",
-              f"|mean particle damage - reference at {plan.wp_reference:g}|: "
-              + ", ".join(f"{r[0]:g}: {abs(r[1]):.2g}" for r in good) + f"; seed spread {spread[1]:.2g}",
-              0.1 in within, "the error at 0.1 below the seed spread (standard deviation over seeds)")
     path, md = _fig(ctx, "work_precision")
     plt = _plt()
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
@@ -1017,11 +914,6 @@ def hard_cases(ctx: Context) -> None:
                     f"{'lost' if lost else 'kept'} | {e_max / e0:.3f} | {o['bond_damage']:.4f} / {int(o['fragments'])} | "
                     f"{o['largest_fraction']:.3f} | {vz:+.3f} | {o['loop_s'] * o.get('ranks', 1):.0f} |")
     ctx.numbers["hard_cases"] = nums
-    rk = [nums.get(f"hard_ranks={r}", {}) for r in plan.ranks]
-    same = all(x.get("broken_bonds") == rk[0].get("broken_bonds") for x in rk)
-    ctx.claim("robustness", f"the same impact on {', '.join(map(str, plan.ranks))} ranks gives the same breaks",
-              ", ".join(f"{r}: {int(x.get('broken_bonds', -1))}" for r, x in zip(plan.ranks, rk)), same,
-              "the same number of broken bonds")
     ctx.sections.append(f"""## 7. Hard cases
 
 The paper's agglomerate, {plan.hard_duration * 1e3:g} ms after first contact unless the case changes it.
@@ -1140,10 +1032,11 @@ def write(ctx: Context, started: float) -> Path:
     import tbbm  # noqa: PLC0415
     from .scenarios import PairOptions  # noqa: PLC0415
 
+    verdicts = judge(ROWS, ctx.numbers, ctx.plan)
     table = ["| # | figure | claim | measured | verdict |", "|---:|---|---|---|---|"]
-    for k, c in enumerate(ctx.claims, 1):
+    for k, c in enumerate(verdicts, 1):
         table.append(f"| {k} | {c.figure} | {c.claim} | {c.measured} | **{c.verdict}** |")
-    crit = "\n".join(f"{k}. {c.criterion}" for k, c in enumerate(ctx.claims, 1))
+    crit = "\n".join(f"{k}. {c.criterion}" for k, c in enumerate(verdicts, 1))
     text = f"""# Validation: the paper's claims, measured
 
 Regenerated by `tbbm validate{' --quick' if ctx.plan.name == 'quick' else ''}` (tbbm {tbbm.__version__}{_revision(ctx.repo)},
@@ -1166,7 +1059,7 @@ Criteria (a verdict is computed from the measured number by these):
     path = ctx.out / "validation.md"
     path.write_text(text)
     (ctx.out / "validation.json").write_text(json.dumps(
-        {"plan": asdict(ctx.plan), "claims": [asdict(c) for c in ctx.claims], "numbers": ctx.numbers},
+        {"plan": asdict(ctx.plan), "claims": [asdict(c) for c in verdicts], "numbers": ctx.numbers},
         indent=1, default=_json_default))
     return path
 
