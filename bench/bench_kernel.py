@@ -30,6 +30,8 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "pylib"))    # this checkout's tbbm first
+from tbbm.machine import cpu_model  # noqa: E402
 DRIVER = ROOT / "bench" / "kernel" / "kernel_bench.cpp"
 # the last revision with the incremental (Option B) moment law
 INCREMENTAL_LAW = "3ceb1b2"
@@ -51,14 +53,6 @@ def build(src: Path, exe: Path, target: str) -> None:
         sys.exit("bench_kernel: needs a C++ compiler (c++ or g++)")
     subprocess.run([cxx, "-std=c++17", "-O3", f"-march={target}", *gather_flags(cxx), "-fno-math-errno", f"-I{src}",
                     str(DRIVER), "-o", str(exe)], check=True)
-
-
-def cpu_model() -> str:
-    """The CPU's model name as Linux reports it."""
-    info = Path("/proc/cpuinfo")
-    text = info.read_text() if info.exists() else ""
-    return next((ln.split(":", 1)[1].strip() for ln in text.splitlines() if ln.startswith("model name")),
-                platform.processor() or platform.machine())
 
 
 def runnable(target: str) -> bool:

@@ -48,6 +48,7 @@ from tbbm.scenarios import BondParams, ImpactScenario  # noqa: E402
 
 
 import tbbm.peer as BI  # noqa: E402  (what bench/bench_impact.py runs)
+from tbbm.machine import describe  # noqa: E402
 
 
 def loop_of(log_text: str) -> dict:
@@ -225,7 +226,7 @@ def main(argv=None) -> int:
     lines = ["| target | goal | measured | met | CPU use % |", "|---|---|---|---|---:|"]
     lines += [f"| {t} | {g} | {m} | {'-' if ok is None else 'yes' if ok else 'no'} | {cpu:.0f} |"
               for t, g, m, ok, cpu in rows]
-    md = "\n".join(lines) + "\n"
+    md = describe() + "\n\n" + "\n".join(lines) + "\n"
     print()
     print(md)
     if args.results:

@@ -57,43 +57,13 @@ def _info(args: argparse.Namespace) -> int:
         lmp.close()
     print(f"plugin loaded:      {'yes' if ok else 'NO (pair_style tbbm unknown)'}")
     if ok:
-        print(f"beam kernel:        {_beam_kernel()}")
+        from .machine import beam_kernel  # noqa: PLC0415
+
+        print(f"beam kernel:        {beam_kernel()}")
     print(f"plugin styles:      {len(loaded)}")
     for style, name in loaded:
         print(f"  {style:8s} {name}")
     return 0 if ok else 1
-
-
-def _beam_kernel() -> str:
-    """The batched beam kernel pair_style tbbm chooses on this CPU (or TBBM_KERNEL's), as its
-    log line says it: one sphere, `run 0`."""
-    import tempfile  # noqa: PLC0415
-
-    import lammps  # noqa: PLC0415
-
-    with tempfile.TemporaryDirectory() as tmp:
-        log = os.path.join(tmp, "log.lammps")
-        lmp = lammps.lammps(cmdargs=["-log", log, "-screen", "none"])
-        try:
-            lmp.commands_string("""units si
-atom_style sphere
-atom_modify map array
-comm_modify vel yes
-region box block -1e-3 1e-3 -1e-3 1e-3 -1e-3 1e-3
-create_box 1 box
-create_atoms 1 single 0 0 0
-set atom 1 diameter 1e-3 density 2500
-pair_style tbbm
-pair_coeff * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 bond_E 3e9 bond_nu 0.4 lambda 0.45 sigma_c 300e6 sigma_t 23e6 sigma_s 10e6 cov 0
-fix integrate all nve/sphere
-run 0""")
-        except Exception as exc:  # a TBBM_KERNEL the CPU cannot run, say
-            return f"not chosen ({exc})"
-        finally:
-            lmp.close()
-        with open(log, encoding="utf-8") as f:
-            line = next((ln for ln in f if "beam kernel" in ln), "")
-    return line.split("beam kernel", 1)[1].strip() if line else "unknown (the log does not name it)"
 
 
 def _pack_args(p: argparse.ArgumentParser) -> None:

@@ -64,6 +64,7 @@ from scipy.spatial import cKDTree
 
 from . import packing as packing_module
 from .packing import Packing, PackingParams, bond_pairs, coordination, pack
+from .machine import describe
 from .run import write_agglomerate
 from .scenarios import BondParams, ImpactScenario, PairOptions
 
@@ -510,7 +511,7 @@ def report(args, pk, nb, bpp, t_pack, cached, results, ranks) -> str:
         f"seed {args.seed}, packed in {t_pack:.2f} s wall / {pk.info.get('cpu_s', float('nan')):.2f} s CPU"
         f"{' (cached)' if cached else ''}; "
         f"{nb} bonds at multiplier {args.multiplier} ({bpp:.2f} per particle). "
-        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.python_version()}."
+        f"{describe()}; Python {platform.python_version()}."
     )
     lines.append("")
     lines.append(

@@ -39,6 +39,7 @@ import scipy.linalg
 
 from . import new_lammps as tbbm_lammps
 from .lattice import fcc_ball
+from .machine import describe
 
 FRACTIONS = (0.03, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 0.99)
 HEADER = """units si
@@ -230,7 +231,7 @@ def main(argv=None, default_workdir: Path = Path("runs") / "work-precision") -> 
         curves["impact: damage vs 1 %"] = rows
         out.append(table(f"Quick impact: damage ratio against the same impact at 1 % of the critical step "
                          f"({ref_damage:.4f}, {ref_wall:.1f} s)", rows, "relative difference"))
-    text = "## Work-precision\n\n" + "\n".join(out)
+    text = f"## Work-precision\n\n{describe()}\n\n" + "\n".join(out)
     print(text)
     if args.results:
         args.results.write_text(text)

@@ -1,0 +1,61 @@
+# SPDX-License-Identifier: GPL-2.0-only
+"""What a measured figure was measured on: the CPU's model and the batched beam kernel that
+pair_style tbbm chooses on it (or that TBBM_KERNEL forces).  Benchmarks print these beside
+their figures; ``tbbm info`` shows them."""
+
+from __future__ import annotations
+
+import os
+import platform
+import tempfile
+from pathlib import Path
+
+
+def cpu_model() -> str:
+    """The CPU's model name as Linux reports it (else what Python knows)."""
+    info = Path("/proc/cpuinfo")
+    text = info.read_text() if info.exists() else ""
+    return next((ln.split(":", 1)[1].strip() for ln in text.splitlines() if ln.startswith("model name")),
+                platform.processor() or platform.machine())
+
+
+def avx512() -> bool:
+    """Whether the CPU has AVX-512 (Linux's avx512f flag)."""
+    info = Path("/proc/cpuinfo")
+    return info.exists() and " avx512f" in info.read_text()
+
+
+def beam_kernel() -> str:
+    """The batched beam kernel pair_style tbbm chooses on this CPU (or TBBM_KERNEL's), as its log
+    line says it: one sphere, `run 0`."""
+    import lammps  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory() as tmp:
+        log = os.path.join(tmp, "log.lammps")
+        lmp = lammps.lammps(cmdargs=["-log", log, "-screen", "none"])
+        try:
+            lmp.commands_string("""units si
+atom_style sphere
+atom_modify map array
+comm_modify vel yes
+region box block -1e-3 1e-3 -1e-3 1e-3 -1e-3 1e-3
+create_box 1 box
+create_atoms 1 single 0 0 0
+set atom 1 diameter 1e-3 density 2500
+pair_style tbbm
+pair_coeff * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 bond_E 3e9 bond_nu 0.4 lambda 0.45 sigma_c 300e6 sigma_t 23e6 sigma_s 10e6 cov 0
+fix integrate all nve/sphere
+run 0""")
+        except Exception as exc:  # a TBBM_KERNEL the CPU cannot run, say
+            return f"not chosen ({exc})"
+        finally:
+            lmp.close()
+        with open(log, encoding="utf-8") as f:
+            line = next((ln for ln in f if "beam kernel" in ln), "")
+    return line.split("beam kernel", 1)[1].strip() if line else "unknown (the log does not name it)"
+
+
+def describe() -> str:
+    """One line for a results file: CPU model, AVX-512 or not, cores, and the beam kernel."""
+    return (f"CPU: {cpu_model()} ({platform.machine()}, {'AVX-512' if avx512() else 'no AVX-512'}, "
+            f"{os.cpu_count()} cores); beam kernel: {beam_kernel()}")
