@@ -15,9 +15,9 @@ the validation report runs too; here their runs go to bench/cache/work-precision
 import sys
 from pathlib import Path
 
+from tbbm.work_precision import main    # the installed package: it runs LAMMPS with its plugin in-process
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent / "pylib"))    # this checkout's tbbm first (an installed copy may be older)
-from tbbm.work_precision import main  # noqa: E402
 
 if __name__ == "__main__":
     sys.exit(main(default_workdir=HERE / "cache" / "work-precision"))

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -25,16 +27,7 @@ def avx512() -> bool:
     return info.exists() and " avx512f" in info.read_text()
 
 
-def beam_kernel() -> str:
-    """The batched beam kernel pair_style tbbm chooses on this CPU (or TBBM_KERNEL's), as its log
-    line says it: one sphere, `run 0`."""
-    import lammps  # noqa: PLC0415
-
-    with tempfile.TemporaryDirectory() as tmp:
-        log = os.path.join(tmp, "log.lammps")
-        lmp = lammps.lammps(cmdargs=["-log", log, "-screen", "none"])
-        try:
-            lmp.commands_string("""units si
+_PROBE = """units si
 atom_style sphere
 atom_modify map array
 comm_modify vel yes
@@ -45,14 +38,26 @@ set atom 1 diameter 1e-3 density 2500
 pair_style tbbm
 pair_coeff * * G 26e9 nu 0.2 e 0.6 mu_s 0.1 mu_r 0.045 bond_E 3e9 bond_nu 0.4 lambda 0.45 sigma_c 300e6 sigma_t 23e6 sigma_s 10e6 cov 0
 fix integrate all nve/sphere
-run 0""")
-        except Exception as exc:  # a TBBM_KERNEL the CPU cannot run, say
-            return f"not chosen ({exc})"
-        finally:
-            lmp.close()
-        with open(log, encoding="utf-8") as f:
-            line = next((ln for ln in f if "beam kernel" in ln), "")
-    return line.split("beam kernel", 1)[1].strip() if line else "unknown (the log does not name it)"
+run 0
+"""
+
+
+def beam_kernel() -> str:
+    """The batched beam kernel pair_style tbbm chooses on this CPU (or TBBM_KERNEL's), as its log
+    line says it: one sphere, `run 0`, in the `lmp` that the benchmarks run (this Python's,
+    which loads the installed plugin)."""
+    lmp = Path(sys.executable).parent / "lmp"
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "in.probe").write_text(_PROBE)
+        p = subprocess.run([str(lmp) if lmp.exists() else "lmp", "-in", "in.probe", "-log", "log.lammps", "-screen",
+                            "none"], cwd=tmp, capture_output=True, text=True)
+        log = Path(tmp) / "log.lammps"
+        text = log.read_text(encoding="utf-8") if log.exists() else ""
+    line = next((ln for ln in text.splitlines() if "beam kernel" in ln), "")
+    if line:
+        return line.split("beam kernel", 1)[1].strip()
+    error = next((ln for ln in (text + p.stdout + p.stderr).splitlines() if "ERROR" in ln), "")
+    return f"not chosen ({error.strip()})" if error else "unknown (the log does not name it)"
 
 
 def describe() -> str:
