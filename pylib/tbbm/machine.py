@@ -42,14 +42,20 @@ run 0
 """
 
 
+def tool(name: str) -> str:
+    """This Python's own `name` (bin/ of its venv: the lmp and mpirun its lammps wheel brings), else
+    `name` for the PATH to find."""
+    own = Path(sys.executable).parent / name
+    return str(own) if own.exists() else name
+
+
 def beam_kernel() -> str:
     """The batched beam kernel pair_style tbbm chooses on this CPU (or TBBM_KERNEL's), as its log
     line says it: one sphere, `run 0`, in the `lmp` that the benchmarks run (this Python's,
     which loads the installed plugin)."""
-    lmp = Path(sys.executable).parent / "lmp"
     with tempfile.TemporaryDirectory() as tmp:
         (Path(tmp) / "in.probe").write_text(_PROBE)
-        p = subprocess.run([str(lmp) if lmp.exists() else "lmp", "-in", "in.probe", "-log", "log.lammps", "-screen",
+        p = subprocess.run([tool("lmp"), "-in", "in.probe", "-log", "log.lammps", "-screen",
                             "none"], cwd=tmp, capture_output=True, text=True)
         log = Path(tmp) / "log.lammps"
         text = log.read_text(encoding="utf-8") if log.exists() else ""

@@ -64,7 +64,7 @@ from scipy.spatial import cKDTree
 
 from . import packing as packing_module
 from .packing import Packing, PackingParams, bond_pairs, coordination, pack
-from .machine import describe
+from .machine import describe, tool
 from .run import write_agglomerate
 from .scenarios import BondParams, ImpactScenario, PairOptions
 
@@ -157,11 +157,8 @@ def render(template: Path, values: dict) -> str:
 
 
 def venv_tool(name: str) -> str:
-    cand = Path(sys.executable).parent / name
-    if cand.exists():
-        return str(cand)
-    found = shutil.which(name)
-    if not found:
+    found = tool(name)
+    if not Path(found).exists() and not shutil.which(found):
         raise SystemExit(f"bench_impact: cannot find '{name}' (install lammps[mpi] in this venv)")
     return found
 

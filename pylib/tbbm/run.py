@@ -176,10 +176,9 @@ class _StopOnSignal:
 
 
 def _mpi_command(nprocs: int, infile: str, log: str = "log.lammps") -> list[str]:
-    binary = Path(sys.executable).parent
-    mpirun = binary / "mpirun" if (binary / "mpirun").exists() else "mpirun"
-    lmp = binary / "lmp" if (binary / "lmp").exists() else "lmp"
-    return [str(mpirun), "-np", str(nprocs), str(lmp), "-in", infile, "-log", log, "-screen", "none"]
+    from .machine import tool  # noqa: PLC0415
+
+    return [tool("mpirun"), "-np", str(nprocs), tool("lmp"), "-in", infile, "-log", log, "-screen", "none"]
 
 
 def _run_mpi(nprocs: int, infile: Path, outdir: Path, stopper: _StopOnSignal, log: str = "log.lammps"
