@@ -47,6 +47,7 @@ class FixTBBMStore : public Fix {
   int bond_record(int i, int k) const { return k < nb0[i] ? fb0[i] + k : fb1[i] + (k - nb0[i]); }
   tagint partner(int r) const { return ptag[r]; }
   int state(int r) const { return pstate[r]; }
+  const int *states() const { return pstate.data(); }
   void set_state(int r, int s) { pstate[r] = s; }
   double value(int r, int v) const { return col[v][r]; }
   void set_value(int r, int v, double x) { col[v][r] = x; }

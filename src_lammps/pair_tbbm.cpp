@@ -606,62 +606,95 @@ void PairTBBM::compute_axial_bonds(bool increment)
       xc[c] = store->column(slot::X + c);
       yc[c] = store->column(slot::Y + c);
     }
-  double s[MAX_BOND_WIDTH], d[3], ma[3], mb[3];
+  double s[MAX_BOND_WIDTH], ma[3], mb[3];
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  for (int r = 0; r < nb; r++) {
-    if (store->state(r) != INTACT) continue;    // broke since the last compact
-    const int i = partners.i[r], j = partners.j[r];
-    for (int c = 0; c < 3; c++) d[c] = xf[3 * j + c] - xf[3 * i + c];
-    const double L = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
-    // (the beam kernel compares with the axis carried by the mean spin; here, without moments,
-    // the last axis)
-    const bool flipped = !(L > 0.0) || (frame && increment && xc[0][r] * d[0] + xc[1][r] * d[1] + xc[2][r] * d[2] <= 0.0);
-    if (flipped) {
-      store->get(r, s);
-      store->set_state(r, BROKEN_FLIP);
-      record_break(i, j, s, BROKEN_FLIP);
-      continue;
+  // BATCH bonds at a time in two passes: the first, vectorised, takes each bond's length and
+  // force (a square root and a division per bond, which bound a scalar loop on the divider) and
+  // flags the bonds that need more than their force added (broken, flipped, moved, at a setup);
+  // the second adds the forces to the atoms and handles the flagged bonds, one after the other
+  double dv[3][BATCH], len[BATCH], axial_n[BATCH], n_per_l[BATCH], usual[BATCH];
+  const int *pi = partners.i.data(), *pj = partners.j.data();
+  const int *state = store->states();
+  const double stepping = increment ? 1.0 : 0.0;
+  for (int r0 = 0; r0 < nb; r0 += BATCH) {
+    const int m = std::min(BATCH, nb - r0);
+    TBBM_LANE_LOOP
+    for (int l = 0; l < m; l++) {
+      const int r = r0 + l;
+      const long i3 = 3L * pi[r], j3 = 3L * pj[r];
+      const double dx = xf[j3] - xf[i3], dy = xf[j3 + 1] - xf[i3 + 1], dz = xf[j3 + 2] - xf[i3 + 2];
+      const double L = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double n = ka[r] * (L - l0[r]);
+      const double stress = n * inv_a[r];
+      dv[0][l] = dx;
+      dv[1][l] = dy;
+      dv[2][l] = dz;
+      len[l] = L;
+      axial_n[l] = n;
+      n_per_l[l] = n / L;
+      // written so that NaN lengths are flagged too
+      const bool fine = (L > 0.0) & (stress < str_t[r]) & (-stress < str_c[r]);
+      usual[l] = fine ? stepping : 0.0;
     }
-    if (!increment && std::fabs(L - lprev[r]) > 1e-12 * l0[r]) {    // atoms moved between runs
-      moved[0] += 1.0;
-      moved[1] = std::fmax(moved[1], std::fabs(L - lprev[r]) / l0[r]);
-    }
-    const double n = ka[r] * (L - l0[r]);
-    lprev[r] = L;
-    axial[r] = n;
-    if (frame) {
-      double x[3], y[3];
+    for (int l = 0; l < m; l++) {
+      const int r = r0 + l;
+      if (state[r] != INTACT) continue;    // broke since the last compact
+      const int i = pi[r], j = pj[r];
+      const double d[3] = {dv[0][l], dv[1][l], dv[2][l]}, L = len[l], n = axial_n[l];
+      if (usual[l] == 0.0 || frame) {
+        // coincident centres, or (beam records) an axis turned by 90 degrees or more in one step
+        // (the beam kernel compares with the axis carried by the mean spin; here, without moments,
+        // the last axis)
+        const bool flipped =
+            !(L > 0.0) || (frame && increment && xc[0][r] * d[0] + xc[1][r] * d[1] + xc[2][r] * d[2] <= 0.0);
+        if (flipped) {
+          store->get(r, s);
+          store->set_state(r, BROKEN_FLIP);
+          record_break(i, j, s, BROKEN_FLIP);
+          continue;
+        }
+        if (!increment && std::fabs(L - lprev[r]) > 1e-12 * l0[r]) {    // atoms moved between runs
+          moved[0] += 1.0;
+          moved[1] = std::fmax(moved[1], std::fabs(L - lprev[r]) / l0[r]);
+        }
+        if (frame) {
+          double x[3], y[3];
+          for (int c = 0; c < 3; c++) {
+            x[c] = d[c] / L;
+            y[c] = yc[c][r];
+          }
+          axpy3(-dot3(y, x), x, y);
+          scale3(1.0 / norm3(y), y, y);
+          for (int c = 0; c < 3; c++) {
+            xc[c][r] = x[c];
+            yc[c][r] = y[c];
+          }
+        }
+        const double stress = n * inv_a[r];
+        if (stress >= str_t[r] || -stress >= str_c[r]) {
+          if (increment) {
+            lprev[r] = L;
+            axial[r] = n;
+            store->get(r, s);
+            const int mode = law_failure(bl, s, law_stress(bl, s, opt.beam, opt.shear_factor, ma, mb));
+            store->set_state(r, mode);
+            record_break(i, j, s, mode);
+            continue;
+          }
+          moved[3] += 1.0;    // moved so far that it breaks at the first step
+        }
+      }
+      lprev[r] = L;
+      axial[r] = n;
+      const double f = n_per_l[l];
       for (int c = 0; c < 3; c++) {
-        x[c] = d[c] / L;
-        y[c] = yc[c][r];
+        ff[3 * i + c] += f * d[c];
+        ff[3 * j + c] -= f * d[c];
       }
-      axpy3(-dot3(y, x), x, y);
-      scale3(1.0 / norm3(y), y, y);
-      for (int c = 0; c < 3; c++) {
-        xc[c][r] = x[c];
-        yc[c][r] = y[c];
-      }
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, 1, eflag_either ? 0.5 * n * n / ka[r] : 0.0, 0.0, f * d[0], f * d[1], f * d[2],
+                     -d[0], -d[1], -d[2]);
     }
-    const double stress = n * inv_a[r];
-    if (stress >= str_t[r] || -stress >= str_c[r]) {
-      if (increment) {
-        store->get(r, s);
-        const int mode = law_failure(bl, s, law_stress(bl, s, opt.beam, opt.shear_factor, ma, mb));
-        store->set_state(r, mode);
-        record_break(i, j, s, mode);
-        continue;
-      }
-      moved[3] += 1.0;    // moved so far that it breaks at the first step
-    }
-    const double f = n / L;
-    for (int c = 0; c < 3; c++) {
-      ff[3 * i + c] += f * d[c];
-      ff[3 * j + c] -= f * d[c];
-    }
-    if (evflag)
-      ev_tally_xyz(i, j, nlocal, 1, eflag_either ? 0.5 * n * n / ka[r] : 0.0, 0.0, f * d[0], f * d[1], f * d[2],
-                   -d[0], -d[1], -d[2]);
   }
   if (!increment) report_moved_bonds(moved);
 }

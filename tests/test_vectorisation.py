@@ -18,6 +18,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -85,3 +86,30 @@ def test_aarch64_neon_vectorises_the_kernel():
     missing = [f"line {line}" for line in vector_loops()
                if found[(line, 16)] < 1 and not (line == gather_loop and line in costly)]
     assert not missing, "not vectorised for NEON: " + "; ".join(missing) + f"\nreport: {dict(found)}"
+
+
+def wheel_includes() -> list[str]:
+    """-isystem flags for the LAMMPS wheel's headers and its mpi.h, as CMakeLists.txt finds them."""
+    out = subprocess.run([sys.executable, str(ROOT / "cmake" / "find_lammps_wheel.py")], capture_output=True,
+                         text=True, check=True).stdout
+    found = dict(line.split("=", 1) for line in out.splitlines() if "=" in line)
+    return ["-isystem", found["include"], "-isystem", found["mpi_include"]]
+
+
+@pytest.mark.skipif(os.uname().machine != "x86_64", reason="x86-64 targets need an x86-64 compiler")
+def test_the_axial_step_vectorises_its_first_pass():
+    """The axial step (law truss, and the beam with bending and twisting off) takes each bond's
+    square root and division in a vector loop: compiled as the portable plugin is (x86-64,
+    SSE2: 16-byte vectors), pair_tbbm.cpp's loop marked TBBM_LANE_LOOP must be reported
+    vectorised."""
+    src = SRC / "pair_tbbm.cpp"
+    lines = src.read_text().splitlines()
+    marks = [k for k, text in enumerate(lines) if text.strip() == "TBBM_LANE_LOOP"]
+    assert marks, "pair_tbbm.cpp has no loop marked TBBM_LANE_LOOP"
+    loops = [next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for (")) + 1 for k in marks]
+    out = subprocess.run([compiler(), "-std=c++17", "-O3", "-fno-math-errno", "-march=x86-64", "-mtune=generic",
+                          f"-I{SRC}", *wheel_includes(), "-DLAMMPS_SMALLBIG", "-fopt-info-vec-optimized", "-c",
+                          str(src), "-o", os.devnull], capture_output=True, text=True, check=True).stderr
+    done = {int(m.group(1)) for m in
+            re.finditer(r"pair_tbbm\.cpp:(\d+):\d+: optimized: loop vectorized using 16 byte vectors", out)}
+    assert set(loops) <= done, f"not vectorised: lines {sorted(set(loops) - done)} of pair_tbbm.cpp"
