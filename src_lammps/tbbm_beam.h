@@ -166,7 +166,8 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
   const double cs = dot3(x1, xo);
   if (!(cs > 0.0)) return false;
   cross3(x1, xo, k);
-  const double r = 1.0 / std::sqrt(2.0 * (1.0 + cs));
+  const double sn2 = dot3(k, k);
+  const double r = sn2 < CHORD_SERIES_T2 * cs * cs ? min_rotation_scale_series(cs) : 1.0 / std::sqrt(2.0 * (1.0 + cs));
   const double qc[4] = {r * (1.0 + cs), r * k[0], r * k[1], r * k[2]};
   double qr[4];
   quat_mul(qc, qs, qr);

@@ -72,6 +72,7 @@ template <int K = 6> inline double jacobian_f_series(double a2)
 
 inline double jacobian_f(double a2)
 {
+  if (a2 < BATCH_ROT_A2) return jacobian_f_series<BATCH_TERMS_JACOBIAN>(a2);
   if (a2 < ROT_SERIES_A2) return jacobian_f_series(a2);
   const double a = std::sqrt(a2), h = 0.5 * a;
   return (1.0 - h * std::cos(h) / std::sin(h)) / a2;
@@ -105,6 +106,15 @@ inline void quat_exp_tiny(const double *t, double *q)
 inline void quat_exp(const double *t, double *q)
 {
   const double a2 = dot3(t, t);
+  // the fewest terms that are exact to round-off at this angle (a step's increment: three)
+  if (a2 < ROT_TINY_A2) {
+    quat_exp_tiny(t, q);
+    return;
+  }
+  if (a2 < BATCH_ROT_A2) {
+    quat_exp_series<BATCH_TERMS_EXP>(t, q);
+    return;
+  }
   if (a2 < ROT_SERIES_A2) {
     quat_exp_series(t, q);
     return;
@@ -154,6 +164,10 @@ template <int K = BATCH_TERMS_LOG> inline void quat_log_unit_series(const double
 inline void quat_log(const double *q, double *t)
 {
   const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  if (q[0] > 0.0 && s2 < BATCH_ROT_T2 * q[0] * q[0]) {
+    quat_log_series<BATCH_TERMS_LOG>(q, t);
+    return;
+  }
   if (q[0] > 0.0 && s2 < ROT_SERIES_T2 * q[0] * q[0]) {
     quat_log_series(q, t);
     return;

@@ -362,8 +362,28 @@ int main()
       for (int c = 0; c < 3; c++) unit_log = std::fmax(unit_log, std::fabs(back[c] - t[c]) / a);
     }
     close(unit_log, 0.0, 0.0, "log of unit quaternions by asin agrees with the rotation to 0.1 rad", 5e-16);
+    // quat_exp and jacobian_f take the fewest terms their angle allows: each branch against the
+    // closed forms (long double)
+    double maps = 0.0, closed_f = 0.0;
+    for (double a : {1e-9, 0.0099, 0.05, 0.0999, 0.2, 0.249, 0.26, 1.0, 3.0}) {
+      const double t[3] = {0.36 * a, -0.48 * a, 0.8 * a};
+      double q[4];
+      quat_exp(t, q);
+      const long double h = 0.5L * a;
+      maps = std::fmax(maps, std::fabs(q[0] - (double) std::cos(h)));
+      for (int c = 0; c < 3; c++) maps = std::fmax(maps, std::fabs(q[c + 1] - (double) (std::sin(h) / a * t[c])));
+      // beyond its series (0.25 rad) jacobian_f is the closed form in double, which cancels like
+      // 1e-16 / a^2 (1.6e-15 at 0.26 rad): the check there is 1e-14
+      if (a > 0.01) {
+        const double f_exact = (double) ((1.0L - h * std::cos(h) / std::sin(h)) / ((long double) a * a));
+        double &worst_here = a < 0.25 ? maps : closed_f;
+        worst_here = std::fmax(worst_here, std::fabs(jacobian_f(a * a) - f_exact) * 12.0);
+      }
+    }
+    close(maps, 0.0, 0.0, "quat_exp (1e-9 to 3 rad) and jacobian_f (to 0.25 rad) agree with the closed forms", 4e-16);
+    close(closed_f, 0.0, 0.0, "jacobian_f agrees with its closed form from 0.25 to 3 rad", 1e-14);
     double roundtrip = 0.0;
-    for (double a : {1e-9, 1e-4, 0.1, 0.24, 0.26, 1.0, 3.0}) {
+    for (double a : {1e-9, 1e-4, 0.0099, 0.0999, 0.1, 0.24, 0.26, 1.0, 3.0}) {
       double t[3] = {0.36 * a, -0.48 * a, 0.8 * a}, q[4], back[3];
       quat_exp(t, q);
       for (int c = 0; c < 4; c++) q[c] *= 3.7;    // log does not depend on |q|
