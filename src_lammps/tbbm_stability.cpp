@@ -181,6 +181,8 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
     MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_SUM, world);
     return all;
   };
+  // bonds with an axial stiffness only (their k_t, k_4 and k_2 are zero): the short product
+  const bool axial_only = pair.opt.law->id == LAW_TRUSS || (!pair.opt.beam.bending && !pair.opt.beam.twisting);
   const double still[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // a wall's motion and rotation
   double wall_load[6];                                         // what a wall takes (unused)
   // w = A v
@@ -191,8 +193,11 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
-      bond_stiffness_apply(e.x, e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], za, za + 3, zb, zb + 3,
-                           &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
+      if (axial_only)
+        axial_stiffness_apply(e.x, e.k[0], za, zb, &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
+      else
+        bond_stiffness_apply(e.x, e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], za, za + 3, zb, zb + 3,
+                             &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
     }
     for (const ContactElement &e : conts) {
       const double *za = &z[6 * (size_t) e.i], *zb = e.j >= 0 ? &z[6 * (size_t) e.j] : still;

@@ -70,6 +70,18 @@ inline void bond_stiffness_apply(const double *x, double ka, double kt, double k
   }
 }
 
+// The same for a bond with an axial stiffness only (law truss; the beam with bending and
+// twisting off): y_ua = ka P (ua - ub), y_ub = -y_ua, the rotations untouched.
+inline void axial_stiffness_apply(const double *x, double ka, const double *ua, const double *ub, double *ya,
+                                  double *yb)
+{
+  const double f = ka * (x[0] * (ua[0] - ub[0]) + x[1] * (ua[1] - ub[1]) + x[2] * (ua[2] - ub[2]));
+  for (int c = 0; c < 3; c++) {
+    ya[c] += f * x[c];
+    yb[c] -= f * x[c];
+  }
+}
+
 // y += K_c v for one Hertz-Mindlin contact (section 6): normal tangent stiffness Sn =
 // 2 E* sqrt(R* delta) along n (unit, a to b), tangential spring St = 8 G* sqrt(R* delta)
 // at the contact point, whose displacement relative to b is

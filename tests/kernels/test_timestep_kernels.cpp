@@ -190,6 +190,20 @@ int main()
     }
   }
 
+  // --- the axial-only product (truss) is the bond element with k_t = k_4 = k_2 = 0 ---
+  {
+    const double x[3] = {0.48, -0.6, 0.64}, ka = 3.1e6, L0 = 1.4e-3;
+    double worst = 0.0;
+    for (int col = 0; col < 12; col++) {
+      double v[12] = {0}, ya[6] = {0}, yb[6] = {0}, za[6] = {0}, zb[6] = {0};
+      v[col] = 1.0 + 0.1 * col;
+      bond_stiffness_apply(x, ka, 0.0, 0.0, 0.0, L0, v, v + 3, v + 6, v + 9, ya, yb);
+      axial_stiffness_apply(x, ka, v, v + 6, za, zb);
+      for (int r = 0; r < 6; r++) worst = std::fmax(worst, std::fmax(std::fabs(ya[r] - za[r]), std::fabs(yb[r] - zb[r])));
+    }
+    close(worst / ka, 0.0, 0.0, "axial-only product equals the bond element without bending and twisting", 1e-15);
+  }
+
   // --- the contact element: symmetric, positive semi-definite, normal stiffness Sn ---
   {
     double n[3] = {0.6, 0.0, -0.8};
