@@ -122,11 +122,16 @@ inline void law_axis(const BondLaw &law, const double *s, const double *d, doubl
 
 // Stiffness constants for the stability estimate (the beam element of tbbm_timestep.h with
 // the truss's bending and twisting stiffness zero).
+// value(v) gives the bond's slot v (from a record, or from the store's columns).
+template <class Value> inline BeamStiffness law_stiffness_by(const BondLaw &law, Value value, const BeamOptions &opt)
+{
+  if (law.id == LAW_TRUSS) return {value(truss_slot::KA), 0.0, 0.0, 0.0};
+  return {value(slot::KA), opt.twisting ? value(slot::KT) : 0.0, opt.bending ? value(slot::K4) : 0.0,
+          opt.bending ? value(slot::K2) : 0.0};
+}
 inline BeamStiffness law_stiffness(const BondLaw &law, const double *s, const BeamOptions &opt)
 {
-  if (law.id == LAW_TRUSS) return {s[truss_slot::KA], 0.0, 0.0, 0.0};
-  return {s[slot::KA], opt.twisting ? s[slot::KT] : 0.0, opt.bending ? s[slot::K4] : 0.0,
-          opt.bending ? s[slot::K2] : 0.0};
+  return law_stiffness_by(law, [s](int v) { return s[v]; }, opt);
 }
 
 // A strength the law has, or 0 (the truss has no shear strength).

@@ -52,11 +52,9 @@ constexpr double GUARD_SHARE = 0.8;    // the guard warns once the timestep pass
 constexpr double GUARD_WATCH = 0.4;    // where the bound cannot show dt below this share: Lanczos at each check
 constexpr int GUARD_RECORD = 10;       // elsewhere Lanczos at every 10th check at most, for the run's record
 
-struct BondElem {    // one intact bond, read once per estimate
-  int i, j;            // keeper, partner (local or ghost)
-  double x[3];         // axis from i to j (made a unit vector only where Lanczos runs)
-  double k[5];         // ka, kt, k4, k2 as the switches leave them, L0
-};
+struct BondElem {    // one intact bond of the estimate: its axis and stiffness are read again
+  int i, j, r;         // where Lanczos needs them (12 bytes a bond, not 72: the peak memory of a
+};                     // setup holds this list); keeper, partner (local or ghost), store record
 }    // namespace
 
 /* ----------------------------------------------------------------------
@@ -87,6 +85,11 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
   std::vector<double> sums((size_t) nall, 0.0);
 
   // the elements: intact bonds of local keepers, as compute_bonds takes them
+  const BondLaw &law = *pair.opt.law;
+  const double *l0 = pair.store->column(law.l0);
+  auto stiffness = [&](int r) {
+    return law_stiffness_by(law, [&](int v) { return pair.store->value(r, v); }, pair.opt.beam);
+  };
   std::vector<BondElem> bonds;
   bonds.reserve(pair.store->intact_end());
   for (int i = 0; i < nlocal; i++) {
@@ -99,15 +102,13 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
       const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 0.0) || !(b.value(k, pair.opt.law->l0) > 0.0))
         continue;    // degenerate: compute_bonds breaks it
-      double s[MAX_BOND_WIDTH];
-      b.get(k, s);
-      const BeamStiffness kb = law_stiffness(*pair.opt.law, s, pair.opt.beam);
-      BondElem e{i, j, {d[0], d[1], d[2]}, {kb.ka, kb.kt, kb.k4, kb.k2, s[pair.opt.law->l0]}};
+      const int r = b.record(k);
+      const BeamStiffness kb = stiffness(r);
       const double top =
-          bond_element_top(e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
+          bond_element_top(kb.ka, kb.kt, kb.k4, kb.k2, l0[r], inv_m[i], inv_i[i], inv_m[j], inv_i[j]);
       sums[i] += top;
       sums[j] += top;
-      bonds.push_back(e);
+      bonds.push_back(BondElem{i, j, r});
     }
   }
 
@@ -160,10 +161,6 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
   for (int i = 0; i < nlocal; i++) local_max = std::fmax(local_max, sums[i]);
   MPI_Allreduce(&local_max, &bound, 1, MPI_DOUBLE, MPI_MAX, world);
   if (!wanted(bound)) return -1.0;
-  for (BondElem &e : bonds) {
-    const double L = std::sqrt(e.x[0] * e.x[0] + e.x[1] * e.x[1] + e.x[2] * e.x[2]);
-    for (double &c : e.x) c /= L;
-  }
 
   // M^-1/2 of the local atoms: translation and rotation
   std::vector<double> hinv(2 * (size_t) nlocal);
@@ -174,7 +171,8 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
   }
 
   const size_t nl6 = 6 * (size_t) nlocal;
-  std::vector<double> v(nl6), vold(nl6, 0.0), w(nl6), z(6 * (size_t) nall), y(6 * (size_t) nall);
+  // v: the Lanczos vector; vold: the one before it, overwritten by the next one (w) as it is made
+  std::vector<double> v(nl6), vold(nl6, 0.0), z(6 * (size_t) nall), y(6 * (size_t) nall);
   auto dot = [&](const std::vector<double> &p, const std::vector<double> &q) {
     double local = 0.0, all;
     for (size_t k = 0; k < nl6; k++) local += p[k] * q[k];
@@ -185,19 +183,24 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
   const bool axial_only = pair.opt.law->id == LAW_TRUSS || (!pair.opt.beam.bending && !pair.opt.beam.twisting);
   const double still[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // a wall's motion and rotation
   double wall_load[6];                                         // what a wall takes (unused)
-  // w = A v
-  auto apply = [&]() {
+  // vold <- A v - beta vold
+  auto apply = [&](double beta) {
     for (size_t k = 0; k < nl6; k++) z[k] = hinv[k / 3] * v[k];
     pair.commbuf.vec = z.data();
     comm->forward_comm(&pair);
     std::fill(y.begin(), y.end(), 0.0);
     for (const BondElem &e : bonds) {
       const double *za = &z[6 * (size_t) e.i], *zb = &z[6 * (size_t) e.j];
-      if (axial_only)
-        axial_stiffness_apply(e.x, e.k[0], za, zb, &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
-      else
-        bond_stiffness_apply(e.x, e.k[0], e.k[1], e.k[2], e.k[3], e.k[4], za, za + 3, zb, zb + 3,
-                             &y[6 * (size_t) e.i], &y[6 * (size_t) e.j]);
+      double u[3] = {x[e.j][0] - x[e.i][0], x[e.j][1] - x[e.i][1], x[e.j][2] - x[e.i][2]};
+      scale3(1.0 / norm3(u), u, u);
+      if (axial_only) {
+        axial_stiffness_apply(u, pair.store->value(e.r, law.ka), za, zb, &y[6 * (size_t) e.i],
+                              &y[6 * (size_t) e.j]);
+      } else {
+        const BeamStiffness kb = stiffness(e.r);
+        bond_stiffness_apply(u, kb.ka, kb.kt, kb.k4, kb.k2, l0[e.r], za, za + 3, zb, zb + 3, &y[6 * (size_t) e.i],
+                             &y[6 * (size_t) e.j]);
+      }
     }
     for (const ContactElement &e : conts) {
       const double *za = &z[6 * (size_t) e.i], *zb = e.j >= 0 ? &z[6 * (size_t) e.j] : still;
@@ -207,7 +210,7 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
     pair.commbuf.vec = y.data();
     comm->reverse_comm(&pair);
     pair.commbuf.vec = nullptr;
-    for (size_t k = 0; k < nl6; k++) w[k] = hinv[k / 3] * y[k];
+    for (size_t k = 0; k < nl6; k++) vold[k] = hinv[k / 3] * y[k] - beta * vold[k];
   };
 
   for (int i = 0; i < nlocal; i++)
@@ -218,8 +221,8 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
   std::vector<double> alpha, beta;
   double beta_prev = 0.0, estimate = 0.0;
   for (int it = 0; it < MAXIT; it++) {
-    apply();
-    for (size_t k = 0; k < nl6; k++) w[k] -= beta_prev * vold[k];
+    apply(beta_prev);
+    std::vector<double> &w = vold;
     const double a = dot(w, v);
     for (size_t k = 0; k < nl6; k++) w[k] -= a * v[k];
     const double b = std::sqrt(dot(w, w));
@@ -231,10 +234,8 @@ double TBBMStability::estimate_omega2(int &iterations, const std::function<bool(
     // converged, or the Krylov space is invariant (small systems: exact)
     if (residual <= TOL * top.theta || b <= 1e-13 * top.theta) break;
     beta.push_back(b);
-    for (size_t k = 0; k < nl6; k++) {
-      vold[k] = v[k];
-      v[k] = w[k] / b;
-    }
+    v.swap(vold);    // vold: this v; v: the next, w / b
+    for (size_t k = 0; k < nl6; k++) v[k] /= b;
     beta_prev = b;
   }
   return estimate;
