@@ -730,6 +730,7 @@ void PairTBBM::compute_bonds(bool increment)
   KeeperSum keeper;
   bool done[BATCH];
   for (int l = 0; l < BATCH; l++) done[l] = false;
+  const int *state = store->states();
   for (int start = 0; start < nb; start += BATCH) {
     const int n = MIN(BATCH, nb - start);
     if (increment) {
@@ -739,7 +740,7 @@ void PairTBBM::compute_bonds(bool increment)
         batch.ja[l] = 3L * partners.j[start + l];
       }
       // lanes past the end and bonds broken since the last compact keep their state
-      for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || store->state(start + l) != INTACT;
+      for (int l = 0; l < BATCH; l++) batch.skip[l] = l >= n || state[start + l] != INTACT;
       for (int v = 0; v < slot::NVALUES; v++) batch.col[v] = col[v] + start;
       kernel->step(batch, dt, opt.beam, opt.shear_factor);
       // without energy and virial, the finished lanes' loads at once; the rest below
