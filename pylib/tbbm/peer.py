@@ -466,22 +466,28 @@ def bytes_per_bond(options: str) -> int:
 
 def switches_table(args, work: Path, nr: int) -> str:
     """What each pair_style switch (and the truss law) saves in step cost and memory and changes
-    in the outcome (broken bonds after the same steps), fastest of --repeat runs each."""
-    rows = []
-    for options in SWITCHES:
-        scenario = tbbm_scenario(args, max(1, args.steps // 4), options)
-        script = scenario.render("agglomerate.data", DT, steps=args.steps)
-        best = None
-        for rep in range(args.repeat):
+    in the outcome (broken bonds after the same steps), fastest of --repeat runs each, the
+    settings alternating."""
+    scripts = {options: tbbm_scenario(args, max(1, args.steps // 4), options).render("agglomerate.data", DT,
+                                                                                     steps=args.steps)
+               for options in SWITCHES}
+    best: dict[str, tuple] = {}
+    # the settings in turn within each repetition, so that a slow spell of a shared machine
+    # (they last seconds to minutes) does not fall on all the runs of one setting
+    for rep in range(args.repeat):
+        for options in SWITCHES:
             name = f"tbbm.switch-{options.replace(' ', '-') or 'default'}.np{nr}.r{rep}"
-            info = parse_log(run_lammps(work, name, script, nr, args.timeout))
+            info = parse_log(run_lammps(work, name, scripts[options], nr, args.timeout))
             th = info["thermo"]
             broken = int(round(th[0]["c_bonds[1]"])) - int(round(th[-1]["c_bonds[1]"]))
             pair_s = info["sections"].get("Pair", {}).get("avg", float("nan"))
-            if best is None or info["loop_s"] < best[0]:
-                best = (info["loop_s"], pair_s, broken, info["cpu_pct"])
-        rows.append((options or "(default)", *best, bytes_per_bond(options)))
-        print(f"# tbbm {options or '(default)'}: loop {best[0]:.3f} s, Pair {best[1]:.3f} s, broken {best[2]}")
+            if options not in best or info["loop_s"] < best[options][0]:
+                best[options] = (info["loop_s"], pair_s, broken, info["cpu_pct"])
+    rows = []
+    for options in SWITCHES:
+        b = best[options]
+        rows.append((options or "(default)", *b, bytes_per_bond(options)))
+        print(f"# tbbm {options or '(default)'}: loop {b[0]:.3f} s, Pair {b[1]:.3f} s, broken {b[2]}")
     base_s, base_pair, base_broken, base_bytes = rows[0][1], rows[0][2], rows[0][3], rows[0][5]
     lines = [f"### pair_style tbbm switches and bond laws ({nr} rank(s), {args.steps} steps)", "",
              "Step cost: the whole loop and the Pair section (bonds and contacts) against the default (the "
