@@ -610,8 +610,9 @@ void PairTBBM::compute_axial_bonds(bool increment)
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   // BATCH bonds at a time in two passes: the first, vectorised, takes each bond's length and
   // force (a square root and a division per bond, which bound a scalar loop on the divider) and
-  // flags the bonds that need more than their force added (broken, flipped, moved, at a setup);
-  // the second adds the forces to the atoms and handles the flagged bonds, one after the other
+  // flags the bonds that need more than their force added (breaking, of no length, all at a
+  // setup; beam records, whose frame follows the chord, always take the full path); the second
+  // adds the forces to the atoms and handles the flagged bonds, one after the other
   double dv[3][BATCH], len[BATCH], axial_n[BATCH], n_per_l[BATCH], usual[BATCH];
   const int *pi = partners.i.data(), *pj = partners.j.data();
   const int *state = store->states();

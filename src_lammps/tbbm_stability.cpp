@@ -52,9 +52,11 @@ constexpr double GUARD_SHARE = 0.8;    // the guard warns once the timestep pass
 constexpr double GUARD_WATCH = 0.4;    // where the bound cannot show dt below this share: Lanczos at each check
 constexpr int GUARD_RECORD = 10;       // elsewhere Lanczos at every 10th check at most, for the run's record
 
-struct BondElem {    // one intact bond of the estimate: its axis and stiffness are read again
-  int i, j, r;         // where Lanczos needs them (12 bytes a bond, not 72: the peak memory of a
-};                     // setup holds this list); keeper, partner (local or ghost), store record
+// One intact bond of the estimate: keeper, partner (local or ghost), store record.  12 bytes: a
+// setup's peak memory holds this list, so the axis and stiffness are read again where Lanczos needs them.
+struct BondElem {
+  int i, j, r;
+};
 }    // namespace
 
 /* ----------------------------------------------------------------------
