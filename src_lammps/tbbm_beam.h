@@ -190,13 +190,7 @@ inline bool beam_update(double *s, const double *d, const double *wa, const doub
     quat_exp(theta, qd);
     quat_mul(qrc, qw, q1);
     quat_mul(q1, qd, q2);
-    // q2 is unit to round-off (a product of unit quaternions): inside the batch's range its log
-    // needs no division
-    const double s2 = q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3];
-    if (q2[0] > 0.0 && s2 < BATCH_ROT_T2 * q2[0] * q2[0])
-      quat_log_unit_series(q2, theta);
-    else
-      quat_log(q2, theta);
+    quat_log_unit(q2, theta);
   }
 
   s[slot::N] = s[slot::KA] * (L - s[slot::L0]);

@@ -180,6 +180,17 @@ inline void quat_log(const double *q, double *t)
   t[2] = scale * q[3];
 }
 
+// Rotation vector of a unit quaternion q (unit to round-off: a product of unit quaternions):
+// inside the batch's range by asin, with no division, else quat_log.
+inline void quat_log_unit(const double *q, double *t)
+{
+  const double s2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  if (q[0] > 0.0 && s2 < BATCH_ROT_T2 * q[0] * q[0])
+    quat_log_unit_series(q, t);
+  else
+    quat_log(q, t);
+}
+
 // out = a (x) b (Hamilton product; out may alias neither input)
 inline void quat_mul(const double *a, const double *b, double *out)
 {

@@ -391,6 +391,15 @@ int main()
       for (int c = 0; c < 3; c++) roundtrip = std::fmax(roundtrip, std::fabs(back[c] - t[c]) / a);
     }
     close(roundtrip, 0.0, 0.0, "log(exp(theta)) = theta from 1e-9 to 3 rad", 1e-14);
+    // the log of unit quaternions takes the asin series inside the batch's range, quat_log outside
+    double unit_roundtrip = 0.0;
+    for (double a : {1e-9, 1e-4, 0.0099, 0.0999, 0.1, 0.24, 0.26, 1.0, 3.0}) {
+      double t[3] = {0.36 * a, -0.48 * a, 0.8 * a}, q[4], back[3];
+      quat_exp(t, q);
+      quat_log_unit(q, back);
+      for (int c = 0; c < 3; c++) unit_roundtrip = std::fmax(unit_roundtrip, std::fabs(back[c] - t[c]) / a);
+    }
+    close(unit_roundtrip, 0.0, 0.0, "log_unit(exp(theta)) = theta from 1e-9 to 3 rad", 1e-14);
     // the moment is the work-conjugate of a left increment: U(log(exp(eps e) exp(theta))) - U(theta)
     // = eps M.e + O(eps^2), for each axis e (central difference)
     double jac = 0.0;
