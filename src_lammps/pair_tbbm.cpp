@@ -613,12 +613,19 @@ void PairTBBM::compute_axial_bonds(bool increment)
   // flags the bonds that need more than their force added (breaking, of no length, all at a
   // setup; beam records, whose frame follows the chord, always take the full path); the second
   // adds the forces to the atoms and handles the flagged bonds, one after the other
-  double dv[3][BATCH], len[BATCH], axial_n[BATCH], n_per_l[BATCH], usual[BATCH];
+  // (with vector gathers; without them, on SSE2 and NEON, loading the positions lane by lane
+  // costs more than the divider saves: there the first pass takes one bond)
+#if defined(__AVX2__)
+  constexpr int LANES = BATCH;
+#else
+  constexpr int LANES = 1;
+#endif
+  double dv[3][LANES], len[LANES], axial_n[LANES], n_per_l[LANES], usual[LANES];
   const int *pi = partners.i.data(), *pj = partners.j.data();
   const int *state = store->states();
   const double stepping = increment ? 1.0 : 0.0;
-  for (int r0 = 0; r0 < nb; r0 += BATCH) {
-    const int m = std::min(BATCH, nb - r0);
+  for (int r0 = 0; r0 < nb; r0 += LANES) {
+    const int m = std::min(LANES, nb - r0);
     TBBM_LANE_LOOP
     for (int l = 0; l < m; l++) {
       const int r = r0 + l;

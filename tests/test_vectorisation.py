@@ -99,17 +99,18 @@ def wheel_includes() -> list[str]:
 @pytest.mark.skipif(os.uname().machine != "x86_64", reason="x86-64 targets need an x86-64 compiler")
 def test_the_axial_step_vectorises_its_first_pass():
     """The axial step (law truss, and the beam with bending and twisting off) takes each bond's
-    square root and division in a vector loop: compiled as the portable plugin is (x86-64,
-    SSE2: 16-byte vectors), pair_tbbm.cpp's loop marked TBBM_LANE_LOOP must be reported
-    vectorised."""
+    square root and division in a vector loop where the CPU has vector gathers: compiled for
+    x86-64-v3 (AVX2: 32-byte vectors), pair_tbbm.cpp's loop marked TBBM_LANE_LOOP must be
+    reported vectorised.  (Without gathers, on SSE2 and NEON, the first pass takes one bond:
+    loading the positions lane by lane cost more there than the divider saved.)"""
     src = SRC / "pair_tbbm.cpp"
     lines = src.read_text().splitlines()
     marks = [k for k, text in enumerate(lines) if text.strip() == "TBBM_LANE_LOOP"]
     assert marks, "pair_tbbm.cpp has no loop marked TBBM_LANE_LOOP"
     loops = [next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for (")) + 1 for k in marks]
-    out = subprocess.run([compiler(), "-std=c++17", "-O3", "-fno-math-errno", "-march=x86-64", "-mtune=generic",
+    out = subprocess.run([compiler(), "-std=c++17", "-O3", "-fno-math-errno", "-march=x86-64-v3", "-mtune=generic",
                           f"-I{SRC}", *wheel_includes(), "-DLAMMPS_SMALLBIG", "-fopt-info-vec-optimized", "-c",
                           str(src), "-o", os.devnull], capture_output=True, text=True, check=True).stderr
     done = {int(m.group(1)) for m in
-            re.finditer(r"pair_tbbm\.cpp:(\d+):\d+: optimized: loop vectorized using 16 byte vectors", out)}
+            re.finditer(r"pair_tbbm\.cpp:(\d+):\d+: optimized: loop vectorized using 32 byte vectors", out)}
     assert set(loops) <= done, f"not vectorised: lines {sorted(set(loops) - done)} of pair_tbbm.cpp"
