@@ -608,13 +608,13 @@ void PairTBBM::compute_axial_bonds(bool increment)
     }
   double s[MAX_BOND_WIDTH], ma[3], mb[3];
   double moved[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  // BATCH bonds at a time in two passes: the first, vectorised, takes each bond's length and
+  // LANES bonds at a time in two passes: the first, vectorised, takes each bond's length and
   // force (a square root and a division per bond, which bound a scalar loop on the divider) and
   // flags the bonds that need more than their force added (breaking, of no length, all at a
   // setup; beam records, whose frame follows the chord, always take the full path); the second
-  // adds the forces to the atoms and handles the flagged bonds, one after the other
-  // (with vector gathers; without them, on SSE2 and NEON, loading the positions lane by lane
-  // costs more than the divider saves: there the first pass takes one bond)
+  // adds the forces to the atoms and handles the flagged bonds, one after the other.  Only with
+  // vector gathers (AVX2 and up): on SSE2 and NEON loading the positions lane by lane costs more
+  // than the divider saves, and the first pass takes one bond
 #if defined(__AVX2__)
   constexpr int LANES = BATCH;
 #else

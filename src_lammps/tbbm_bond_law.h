@@ -121,8 +121,8 @@ inline void law_axis(const BondLaw &law, const double *s, const double *d, doubl
 }
 
 // Stiffness constants for the stability estimate (the beam element of tbbm_timestep.h with
-// the truss's bending and twisting stiffness zero).
-// value(v) gives the bond's slot v (from a record, or from the store's columns).
+// the truss's bending and twisting stiffness zero), from a record s, or (law_stiffness_by) from
+// value(v), the bond's slot v wherever it is kept (the store's columns).
 template <class Value> inline BeamStiffness law_stiffness_by(const BondLaw &law, Value value, const BeamOptions &opt)
 {
   if (law.id == LAW_TRUSS) return {value(truss_slot::KA), 0.0, 0.0, 0.0};

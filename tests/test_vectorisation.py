@@ -31,16 +31,20 @@ FLAGS = ["-std=c++17", "-O3", "-fno-math-errno", f"-I{SRC}", "-fopt-info-vec-opt
          str(SRC / "tbbm_kernel_targets.cpp"), "-o", os.devnull]
 
 
+def marked_loops(path: Path) -> list[int]:
+    """Line (1-based) of each loop of a source file marked TBBM_LANE_LOOP."""
+    lines = path.read_text().splitlines()
+    return [next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for (")) + 1
+            for k, text in enumerate(lines) if text.strip() == "TBBM_LANE_LOOP"]
+
+
 def vector_loops() -> list[int]:
     """Line of each loop of the kernel that must vectorise: those marked TBBM_LANE_LOOP and
     the write-back blend."""
     lines = BATCH_HEADER.read_text().splitlines()
-    loops = []
-    for k, text in enumerate(lines):
-        if text.strip() == "TBBM_LANE_LOOP":
-            loops.append(next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for (")) + 1)
-        if text.strip().startswith("const double old = col[v][l]"):
-            loops.append(k)    # the write-back blend: its `for (int l ...` is the line above
+    # the write-back blend: its `for (int l ...` is the line above this one
+    blend = [k for k, text in enumerate(lines) if text.strip().startswith("const double old = col[v][l]")]
+    loops = sorted(marked_loops(BATCH_HEADER) + blend)
     assert len(loops) >= 4, f"expected the kernel's loops, found lines {loops}"
     return loops
 
@@ -104,10 +108,8 @@ def test_the_axial_step_vectorises_its_first_pass():
     reported vectorised.  (Without gathers, on SSE2 and NEON, the first pass takes one bond:
     loading the positions lane by lane cost more there than the divider saved.)"""
     src = SRC / "pair_tbbm.cpp"
-    lines = src.read_text().splitlines()
-    marks = [k for k, text in enumerate(lines) if text.strip() == "TBBM_LANE_LOOP"]
-    assert marks, "pair_tbbm.cpp has no loop marked TBBM_LANE_LOOP"
-    loops = [next(m for m in range(k + 1, len(lines)) if lines[m].lstrip().startswith("for (")) + 1 for k in marks]
+    loops = marked_loops(src)
+    assert loops, "pair_tbbm.cpp has no loop marked TBBM_LANE_LOOP"
     out = subprocess.run([compiler(), "-std=c++17", "-O3", "-fno-math-errno", "-march=x86-64-v3", "-mtune=generic",
                           f"-I{SRC}", *wheel_includes(), "-DLAMMPS_SMALLBIG", "-fopt-info-vec-optimized", "-c",
                           str(src), "-o", os.devnull], capture_output=True, text=True, check=True).stderr
